@@ -1,0 +1,123 @@
+//! `cadence`: run a scenario, validate a config, or clean stale shared memory.
+
+use cadence_processes::launcher::{self, RunOutcome, RunRequest};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "cadence",
+    about = "Cadence: multi-rate control runs as separate processes"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario end to end and write its report.
+    Run {
+        /// Scenario file.
+        #[arg(long)]
+        config: PathBuf,
+        /// realtime or lockstep (default: the scenario's).
+        #[arg(long, value_parser = cadence_processes::parse_clock)]
+        clock: Option<cadence::config::ClockMode>,
+        /// Simulated duration, s (default: the scenario's).
+        #[arg(long, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// Run directory (default: runs/<scenario>-<time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a scenario file and print the resolved configuration.
+    Validate {
+        /// Scenario file.
+        #[arg(long)]
+        config: PathBuf,
+    },
+    /// Remove shared memory left by dead runs.
+    Clean,
+}
+
+fn default_out(name: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from("runs").join(format!("{name}-{secs}-{}", std::process::id()))
+}
+
+fn main() -> ExitCode {
+    cadence_processes::init_logging();
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::Validate { config } => match cadence::config::Scenario::load(&config) {
+            Ok(s) => {
+                print!("{}", s.to_toml());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("cadence: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Clean => {
+            let lines = launcher::clean_stale_runs();
+            if lines.is_empty() {
+                eprintln!("cadence: no stale shared memory");
+            }
+            for l in lines {
+                eprintln!("cadence: {l}");
+            }
+            ExitCode::SUCCESS
+        }
+        Cmd::Run {
+            config,
+            clock,
+            duration,
+            out,
+        } => {
+            let bin_dir = std::env::current_exe()
+                .ok()
+                .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+                .unwrap_or_else(|| PathBuf::from("."));
+            let name = cadence::config::Scenario::load(&config)
+                .map(|s| s.scenario.name)
+                .unwrap_or_else(|_| "run".into());
+            let req = RunRequest {
+                config,
+                clock,
+                duration_s: duration,
+                out: out.unwrap_or_else(|| default_out(&name)),
+                bin_dir,
+            };
+            match launcher::run(&req) {
+                Ok((RunOutcome::Completed, path)) => {
+                    eprintln!("cadence: report: {}", path.display());
+                    ExitCode::SUCCESS
+                }
+                Ok((RunOutcome::Failed(problems), path)) => {
+                    for p in problems {
+                        eprintln!("cadence: FAILED: {p}");
+                    }
+                    eprintln!("cadence: partial report: {}", path.display());
+                    ExitCode::FAILURE
+                }
+                Ok((RunOutcome::Interrupted, path)) => {
+                    eprintln!(
+                        "cadence: interrupted; partial report (marked incomplete): {}",
+                        path.display()
+                    );
+                    ExitCode::from(130)
+                }
+                Err(e) => {
+                    eprintln!("cadence: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,552 @@
+//! The launcher: validates a scenario, starts the four processes, holds the start barrier,
+//! supervises them, stops all of them by PID when one fails or on Ctrl-C/SIGTERM, cleans the
+//! run's shared memory, and writes the report.
+
+use cadence::channels::{self, Endpoint, ReaderDepth};
+use cadence::config::{ClockMode, Scenario};
+use cadence::process::{install_signal_handlers, stop_signalled};
+use cadence::report::{self, ProcessExit, RunInfo};
+use cadence::time::monotonic_ns;
+use cadence::wire::{lifecycle_command, process_state, Heartbeat, Lifecycle, Role};
+use std::collections::BTreeMap;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+/// What `cadence run` was asked to do.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    /// Scenario file.
+    pub config: PathBuf,
+    /// Clock override.
+    pub clock: Option<ClockMode>,
+    /// Duration override, s.
+    pub duration_s: Option<f64>,
+    /// Run directory (created).
+    pub out: PathBuf,
+    /// Directory holding the process binaries.
+    pub bin_dir: PathBuf,
+}
+
+/// How a run ended.
+#[derive(Debug)]
+pub enum RunOutcome {
+    /// Every process completed; the report is written.
+    Completed,
+    /// A process failed; the others were stopped. The messages name it.
+    Failed(Vec<String>),
+    /// Interrupted by a signal; partial report written.
+    Interrupted,
+}
+
+/// Errors before any process starts, or of the launcher itself.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    /// The scenario is invalid (nothing was started).
+    #[error(transparent)]
+    Config(#[from] cadence::config::ConfigError),
+    /// A command-line override is invalid (nothing was started).
+    #[error("--{flag} {value}: {why}")]
+    Override {
+        /// Flag.
+        flag: &'static str,
+        /// Value.
+        value: String,
+        /// What is allowed.
+        why: String,
+    },
+    /// File system.
+    #[error("cannot write {path}: {reason}")]
+    Io {
+        /// Path.
+        path: String,
+        /// OS reason.
+        reason: String,
+    },
+    /// iceoryx2.
+    #[error(transparent)]
+    Channel(#[from] channels::ChannelError),
+    /// A binary is missing.
+    #[error("cannot start {role} from {path}: {reason}")]
+    Spawn {
+        /// Role.
+        role: Role,
+        /// Binary.
+        path: String,
+        /// OS reason.
+        reason: String,
+    },
+}
+
+fn io_err(path: &Path, e: std::io::Error) -> LaunchError {
+    LaunchError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Load the scenario and apply the command-line overrides; validates everything.
+pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
+    let mut s = Scenario::load(&req.config)?;
+    if let Some(d) = req.duration_s {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(LaunchError::Override {
+                flag: "duration",
+                value: d.to_string(),
+                why: "must be a positive number of seconds".into(),
+            });
+        }
+        s.scenario.duration_s = d;
+        s.validate()?;
+    }
+    let clock = req.clock.unwrap_or(s.scenario.clock);
+    Ok((s, clock))
+}
+
+fn new_run_id() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: valid timespec; CLOCK_REALTIME exists.
+    unsafe { libc::clock_gettime(libc::CLOCK_REALTIME, &mut ts) };
+    let mut x = (ts.tv_sec as u64).wrapping_mul(1_000_000_007)
+        ^ (ts.tv_nsec as u64)
+        ^ ((std::process::id() as u64) << 40)
+        ^ monotonic_ns();
+    // splitmix64 finaliser: spread the bits.
+    x ^= x >> 30;
+    x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x ^= x >> 27;
+    x = x.wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+struct Proc {
+    role: Role,
+    child: Child,
+    exit: Option<ProcessExit>,
+}
+
+impl Proc {
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    fn poll(&mut self) -> Option<&ProcessExit> {
+        if self.exit.is_none() {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                self.exit = Some(ProcessExit {
+                    role: self.role,
+                    pid: self.child.id(),
+                    code: status.code(),
+                    signal: status.signal(),
+                });
+            }
+        }
+        self.exit.as_ref()
+    }
+
+    fn signal(&self, sig: i32) {
+        if self.exit.is_none() {
+            // SAFETY: plain kill(2) on our own child's pid, which we have not reaped yet.
+            unsafe { libc::kill(self.pid() as libc::pid_t, sig) };
+        }
+    }
+}
+
+/// Stop every live process: SIGTERM, wait up to `grace`, then SIGKILL, and reap all.
+fn stop_all(procs: &mut [Proc], grace: Duration) {
+    for p in procs.iter_mut() {
+        if p.poll().is_none() {
+            p.signal(libc::SIGTERM);
+        }
+    }
+    let t0 = monotonic_ns();
+    while procs.iter_mut().any(|p| p.poll().is_none()) {
+        if monotonic_ns() - t0 > grace.as_nanos() as u64 {
+            for p in procs.iter_mut() {
+                p.signal(libc::SIGKILL);
+            }
+            for p in procs.iter_mut() {
+                let _ = p.child.wait();
+                p.poll();
+                if p.exit.is_none() {
+                    p.exit = Some(ProcessExit {
+                        role: p.role,
+                        pid: p.pid(),
+                        code: None,
+                        signal: Some(libc::SIGKILL),
+                    });
+                }
+            }
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn spawn(
+    role: Role,
+    req: &RunRequest,
+    dir: &Path,
+    run_id: u64,
+    clock: ClockMode,
+) -> Result<Child, LaunchError> {
+    let bin = req.bin_dir.join(role.name());
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).map_err(|e| io_err(&logs, e))?;
+    let log_path = logs.join(format!("{role}.log"));
+    let log = std::fs::File::create(&log_path).map_err(|e| io_err(&log_path, e))?;
+    let mut cmd = Command::new(&bin);
+    cmd.arg("--config")
+        .arg(dir.join("config.toml"))
+        .arg("--out")
+        .arg(dir)
+        .arg("--run-id")
+        .arg(format!("{run_id:016x}"))
+        .arg("--clock")
+        .arg(clock.name())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(log);
+    // SAFETY: prctl is async-signal-safe; it only asks the kernel to SIGTERM the child when the
+    // launcher dies, so no process outlives a killed launcher.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(
+                libc::PR_SET_PDEATHSIG,
+                libc::SIGTERM as libc::c_ulong,
+                0,
+                0,
+                0,
+            );
+            Ok(())
+        });
+    }
+    cmd.spawn().map_err(|e| LaunchError::Spawn {
+        role,
+        path: bin.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
+fn tail(path: &Path, lines: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let all: Vec<&str> = text.lines().collect();
+    all[all.len().saturating_sub(lines)..].join("\n")
+}
+
+/// Clean what dead earlier runs left in shared memory; returns a line per run cleaned.
+pub fn clean_stale_runs() -> Vec<String> {
+    let mut lines = Vec::new();
+    for id in channels::runs_with_resources() {
+        let o = channels::clean_run(id);
+        if o.alive_nodes == 0 && (o.dead_nodes_cleaned > 0 || o.files_removed > 0) {
+            lines.push(format!(
+                "cleaned stale run {id:016x}: {} dead node(s), {} file(s)",
+                o.dead_nodes_cleaned, o.files_removed
+            ));
+        }
+    }
+    lines
+}
+
+/// Run a scenario end to end. Returns the outcome and the report path.
+pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
+    let (scenario, clock) = resolve(req)?;
+    install_signal_handlers();
+    channels::quiet_iceoryx_logging();
+    let dir = req.out.clone();
+    std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+    let cfg_path = dir.join("config.toml");
+    std::fs::write(&cfg_path, scenario.to_toml()).map_err(|e| io_err(&cfg_path, e))?;
+    for line in clean_stale_runs() {
+        eprintln!("cadence: {line}");
+    }
+
+    let run_id = new_run_id();
+    let endpoint = Endpoint::create(Role::Launcher, run_id)?;
+    let mut lifecycle = endpoint.writer::<Lifecycle>()?;
+    let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, scenario.robot.dof)?;
+
+    let mut procs: Vec<Proc> = Vec::new();
+    for role in Role::PROCESSES {
+        match spawn(role, req, &dir, run_id, clock) {
+            Ok(child) => procs.push(Proc {
+                role,
+                child,
+                exit: None,
+            }),
+            Err(e) => {
+                stop_all(&mut procs, Duration::from_secs(2));
+                return Err(e);
+            }
+        }
+    }
+    // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
+    // the run id that names the shared memory.
+    let mut pids = serde_json::Map::new();
+    pids.insert("run_id".into(), format!("{run_id:016x}").into());
+    pids.insert("launcher".into(), std::process::id().into());
+    for p in &procs {
+        pids.insert(p.role.name().into(), p.pid().into());
+    }
+    let pid_path = dir.join("pids.json");
+    let _ = std::fs::write(
+        &pid_path,
+        serde_json::to_string_pretty(&pids).unwrap_or_default(),
+    );
+    eprintln!(
+        "cadence: run {run_id:016x} '{}' ({}, {} s) in {}: {}",
+        scenario.scenario.name,
+        clock.name(),
+        scenario.scenario.duration_s,
+        dir.display(),
+        procs
+            .iter()
+            .map(|p| format!("{} pid {}", p.role, p.pid()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+
+    let mut problems: Vec<String> = Vec::new();
+    let mut interrupted = false;
+
+    // Start barrier: every process READY (heartbeat from its pid) before the epoch is set.
+    let t0 = monotonic_ns();
+    let mut ready: BTreeMap<Role, bool> = BTreeMap::new();
+    while ready.len() < procs.len() && problems.is_empty() && !interrupted {
+        while let Ok(Some(hb)) = heartbeats.next_valid() {
+            if let Some(role) = Role::from_code(hb.header.source) {
+                if procs.iter().any(|p| p.role == role && p.pid() == hb.pid)
+                    && hb.state >= process_state::READY
+                {
+                    ready.insert(role, true);
+                }
+            }
+        }
+        for p in procs.iter_mut() {
+            if let Some(e) = p.poll() {
+                problems.push(format!(
+                    "{} (pid {}) {} before the start",
+                    e.role,
+                    e.pid,
+                    e.describe()
+                ));
+            }
+        }
+        if stop_signalled() {
+            interrupted = true;
+        }
+        if monotonic_ns() - t0 > 30_000_000_000 {
+            let missing: Vec<&str> = procs
+                .iter()
+                .filter(|p| !ready.contains_key(&p.role))
+                .map(|p| p.role.name())
+                .collect();
+            problems.push(format!("not ready within 30 s: {}", missing.join(", ")));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+
+    let mut started_ns = monotonic_ns();
+    if problems.is_empty() && !interrupted {
+        // The epoch lies a little ahead so every process is asleep waiting for it.
+        let epoch = monotonic_ns() + 50_000_000;
+        started_ns = epoch;
+        lifecycle.set_epoch(epoch);
+        lifecycle.publish(Lifecycle {
+            command: lifecycle_command::START,
+            epoch_ns: epoch,
+            ..Default::default()
+        })?;
+        supervise(
+            &mut procs,
+            &mut lifecycle,
+            &scenario,
+            clock,
+            &mut problems,
+            &mut interrupted,
+        )?;
+    }
+    if !problems.is_empty() || interrupted {
+        let _ = lifecycle.publish(Lifecycle {
+            command: lifecycle_command::STOP,
+            ..Default::default()
+        });
+        stop_all(&mut procs, Duration::from_secs(3));
+    }
+    let wall_s = monotonic_ns().saturating_sub(started_ns) as f64 * 1e-9;
+    let exits: Vec<ProcessExit> = procs.iter_mut().filter_map(|p| p.poll().cloned()).collect();
+    for e in &exits {
+        if !e.success() && problems.iter().all(|p| !p.starts_with(e.role.name())) && !interrupted {
+            problems.push(format!("{} (pid {}) {}", e.role, e.pid, e.describe()));
+        }
+    }
+    for p in &problems {
+        for proc_ in &procs {
+            if p.starts_with(proc_.role.name()) {
+                let t = tail(&dir.join("logs").join(format!("{}.log", proc_.role)), 5);
+                if !t.is_empty() {
+                    eprintln!("cadence: last lines of {}'s log:\n{t}", proc_.role);
+                }
+            }
+        }
+    }
+
+    drop(heartbeats);
+    drop(lifecycle);
+    drop(endpoint);
+    let cleaned = channels::clean_run(run_id);
+    let left = channels::resource_files(Some(run_id));
+    if !left.is_empty() {
+        problems.push(format!(
+            "shared memory left behind: {}",
+            left.iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    if cleaned.alive_nodes > 0 {
+        problems.push(format!(
+            "{} node(s) of the run still alive after stop",
+            cleaned.alive_nodes
+        ));
+    }
+
+    let complete = problems.is_empty() && !interrupted;
+    let info = RunInfo {
+        scenario: &scenario,
+        clock,
+        run_id,
+        wall_s,
+        exits: &exits,
+        complete,
+        problems: &problems,
+    };
+    let report = report::assemble(&dir, &info);
+    let report_path = dir.join("report.json");
+    std::fs::write(
+        &report_path,
+        serde_json::to_string_pretty(&report).unwrap_or_default(),
+    )
+    .map_err(|e| io_err(&report_path, e))?;
+    print_summary(&report);
+    let outcome = if interrupted {
+        RunOutcome::Interrupted
+    } else if !problems.is_empty() {
+        RunOutcome::Failed(problems)
+    } else {
+        RunOutcome::Completed
+    };
+    Ok((outcome, report_path))
+}
+
+fn supervise(
+    procs: &mut [Proc],
+    lifecycle: &mut channels::Writer<Lifecycle>,
+    scenario: &Scenario,
+    clock: ClockMode,
+    problems: &mut Vec<String>,
+    interrupted: &mut bool,
+) -> Result<(), LaunchError> {
+    let t0 = monotonic_ns();
+    // A bound on the whole run so nothing hangs: realtime runs take their duration; lockstep
+    // runs are bounded by their per-tick timeouts, this is the backstop.
+    let limit_ns = match clock {
+        ClockMode::Realtime => ((scenario.scenario.duration_s + 30.0) * 1e9) as u64,
+        ClockMode::Lockstep => ((scenario.scenario.duration_s * 60.0 + 120.0) * 1e9) as u64,
+    };
+    let mut stop_sent = false;
+    let mut stop_sent_at = 0;
+    loop {
+        if stop_signalled() {
+            *interrupted = true;
+            return Ok(());
+        }
+        for p in procs.iter_mut() {
+            if let Some(e) = p.poll() {
+                if !e.success() {
+                    problems.push(format!(
+                        "{} (pid {}) {}; stopping the others",
+                        e.role,
+                        e.pid,
+                        e.describe()
+                    ));
+                }
+            }
+        }
+        if !problems.is_empty() {
+            return Ok(());
+        }
+        let control_done = procs
+            .iter_mut()
+            .filter(|p| p.role != Role::Logger)
+            .all(|p| p.poll().is_some());
+        if control_done && !stop_sent {
+            lifecycle.publish(Lifecycle {
+                command: lifecycle_command::STOP,
+                ..Default::default()
+            })?;
+            stop_sent = true;
+            stop_sent_at = monotonic_ns();
+        }
+        if procs.iter_mut().all(|p| p.poll().is_some()) {
+            return Ok(());
+        }
+        if stop_sent && monotonic_ns() - stop_sent_at > 10_000_000_000 {
+            problems.push("logger did not stop within 10 s of the stop command".into());
+            return Ok(());
+        }
+        if monotonic_ns() - t0 > limit_ns {
+            problems.push(format!(
+                "run exceeded its time bound of {} s",
+                limit_ns / 1_000_000_000
+            ));
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn print_summary(r: &serde_json::Value) {
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    eprintln!(
+        "cadence: scenario '{}', clock {}, complete: {}",
+        r["scenario"].as_str().unwrap_or("?"),
+        r["clock"].as_str().unwrap_or("?"),
+        r["complete"]
+    );
+    let m = &r["machine"];
+    for key in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
+        if m[key]["status"] == "refused" {
+            eprintln!(
+                "cadence: WARNING: {key} was REFUSED ({}); timing figures are not representative",
+                m[key]["refusals"]
+            );
+        }
+    }
+    if let Some(loops) = r["loops"].as_object() {
+        for (name, l) in loops {
+            eprintln!(
+                "cadence:   {name:<6} {:>6} cycles, {:>4} misses, {:>4} overruns, wake-up p99 {:>8.1} µs, compute p99 {:>8.1} µs ({})",
+                l["cycles"],
+                l["deadline_misses"],
+                l["overruns"],
+                f(&l["wakeup_latency_us"]["p99"]),
+                f(&l["compute_us"]["p99"]),
+                l["policy"].as_str().unwrap_or("?")
+            );
+        }
+    }
+    if let Some(rms) = r["tracking"]["rms_error"].as_array() {
+        let v: Vec<String> = rms.iter().map(|x| format!("{:.3e}", f(x))).collect();
+        eprintln!(
+            "cadence:   tracking RMS error per joint: [{}]",
+            v.join(", ")
+        );
+    }
+}

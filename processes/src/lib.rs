@@ -1,0 +1,70 @@
+//! Cadence's binaries: the four process shells (`plant`, `fast`, `slow`, `logger`), the launcher
+//! (`cadence`) and the benchmarks (`cadence-bench`). No control math lives here: each process
+//! binary parses its arguments and hands over to [`cadence::process::run`].
+
+pub mod launcher;
+
+use cadence::config::ClockMode;
+use cadence::process::ProcessArgs;
+use cadence::wire::Role;
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Arguments of every process binary (the launcher passes them).
+#[derive(Debug, Parser)]
+pub struct ProcessCli {
+    /// The resolved scenario file.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// The run directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Run id, hexadecimal.
+    #[arg(long, value_parser = parse_hex)]
+    pub run_id: u64,
+    /// realtime or lockstep.
+    #[arg(long, value_parser = parse_clock)]
+    pub clock: ClockMode,
+}
+
+/// Parse a hexadecimal run id.
+pub fn parse_hex(s: &str) -> Result<u64, String> {
+    u64::from_str_radix(s.trim_start_matches("0x"), 16)
+        .map_err(|e| format!("run id '{s}' is not hexadecimal: {e}"))
+}
+
+/// Parse a clock name.
+pub fn parse_clock(s: &str) -> Result<ClockMode, String> {
+    ClockMode::from_name(s)
+        .ok_or_else(|| format!("clock '{s}' is neither 'realtime' nor 'lockstep'"))
+}
+
+/// Set up logging to stderr (RUST_LOG overrides the level).
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}
+
+/// `main` of a process binary.
+pub fn process_main(role: Role) -> std::process::ExitCode {
+    init_logging();
+    let cli = ProcessCli::parse();
+    let args = ProcessArgs {
+        config: cli.config,
+        out: cli.out,
+        run_id: cli.run_id,
+        clock: cli.clock,
+    };
+    match cadence::process::run(role, &args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

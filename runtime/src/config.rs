@@ -1,0 +1,721 @@
+//! Scenario configuration: TOML, every field checked before any process starts.
+//!
+//! Unknown keys are errors (a typo must not silently fall back to a default). Every check names
+//! the field by its TOML path and the offending value.
+//!
+//! ```
+//! let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/double-integrator.toml")).unwrap();
+//! let s = cadence::config::Scenario::from_toml(&text).unwrap();
+//! assert_eq!(s.robot.dof, 3);
+//! let bad = text.replacen("period_us = 1000", "period_us = 0", 1);
+//! let err = cadence::config::Scenario::from_toml(&bad).unwrap_err();
+//! assert!(err.to_string().contains("plant.period_us"));
+//! ```
+
+use crate::wire::{MAX_DOF, MAX_PLAN_STEPS};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// How simulated time advances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockMode {
+    /// Wall-clock paced on CLOCK_MONOTONIC: timing is measured.
+    Realtime,
+    /// Simulated time, as fast as possible, deterministic: each tick waits for its inputs.
+    Lockstep,
+}
+
+impl ClockMode {
+    /// Name as on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ClockMode::Realtime => "realtime",
+            ClockMode::Lockstep => "lockstep",
+        }
+    }
+
+    /// Parse a command-line name.
+    pub fn from_name(s: &str) -> Option<ClockMode> {
+        match s {
+            "realtime" => Some(ClockMode::Realtime),
+            "lockstep" => Some(ClockMode::Lockstep),
+            _ => None,
+        }
+    }
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name, description, duration, default clock.
+    pub scenario: ScenarioSection,
+    /// The robot (plant model and its initial state).
+    pub robot: RobotSection,
+    /// The plant loop.
+    pub plant: PlantSection,
+    /// The fast loop.
+    pub fast: FastSection,
+    /// The slow loop.
+    pub slow: SlowSection,
+    /// The logger loop.
+    #[serde(default)]
+    pub logger: LoggerSection,
+    /// Real-time requests (used in the realtime clock only).
+    #[serde(default)]
+    pub realtime: RealtimeSection,
+    /// Lockstep settings.
+    #[serde(default)]
+    pub lockstep: LockstepSection,
+}
+
+/// `[scenario]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSection {
+    /// Short name, used in reports.
+    pub name: String,
+    /// One line for people.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// Clock when the command line does not choose one.
+    #[serde(default = "default_clock")]
+    pub clock: ClockMode,
+    /// Seed of every random choice in the scenario.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_clock() -> ClockMode {
+    ClockMode::Lockstep
+}
+
+/// Robot models the plant can simulate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotModel {
+    /// n decoupled double integrators `m_i q̈_i = τ_i`.
+    DoubleIntegrator,
+}
+
+/// `[robot]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// Which model.
+    pub model: RobotModel,
+    /// Joints.
+    pub dof: usize,
+    /// Inertia per joint (double integrator), kg·m².
+    #[serde(default)]
+    pub inertia: Vec<f64>,
+    /// Initial positions.
+    pub q0: Vec<f64>,
+    /// Initial velocities (zeros if absent).
+    #[serde(default)]
+    pub qd0: Vec<f64>,
+    /// Torque limit per joint; commands are saturated to ±tau_max.
+    pub tau_max: Vec<f64>,
+}
+
+/// Placement and timing shared by every loop section.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopTiming {
+    /// Period, µs.
+    pub period_us: u64,
+    /// Release offset from the epoch, µs (< period).
+    #[serde(default)]
+    pub phase_us: u64,
+    /// Relative deadline, µs (default: the period).
+    #[serde(default)]
+    pub deadline_us: Option<u64>,
+    /// Core to pin to (realtime clock).
+    #[serde(default)]
+    pub core: Option<usize>,
+    /// SCHED_FIFO priority 1..=99 (realtime clock, when granted); absent: normal policy.
+    #[serde(default)]
+    pub priority: Option<i32>,
+}
+
+impl LoopTiming {
+    /// Period, ns.
+    pub fn period_ns(&self) -> u64 {
+        self.period_us * 1000
+    }
+    /// Phase, ns.
+    pub fn phase_ns(&self) -> u64 {
+        self.phase_us * 1000
+    }
+    /// Deadline, ns.
+    pub fn deadline_ns(&self) -> u64 {
+        self.deadline_us.unwrap_or(self.period_us) * 1000
+    }
+}
+
+/// `[plant]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// Timing and placement.
+    #[serde(flatten)]
+    pub timing: LoopTiming,
+    /// RK4 sub-steps per period.
+    #[serde(default = "default_substeps")]
+    pub substeps: u32,
+}
+
+fn default_substeps() -> u32 {
+    10
+}
+
+/// Fast-loop control laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FastLaw {
+    /// PD on the plan's reference with its acceleration as feedforward.
+    Pd,
+}
+
+/// `[fast.pd]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PdGains {
+    /// Position gain per joint, 1/s².
+    pub kp: Vec<f64>,
+    /// Velocity gain per joint, 1/s.
+    pub kd: Vec<f64>,
+}
+
+/// `[fast]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FastSection {
+    /// Timing and placement.
+    #[serde(flatten)]
+    pub timing: LoopTiming,
+    /// Which law.
+    pub law: FastLaw,
+    /// Gains of the PD law.
+    #[serde(default)]
+    pub pd: Option<PdGains>,
+}
+
+/// Slow-loop planners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlowPlanner {
+    /// Quintic point-to-point move from `robot.q0` to `goal`, then hold.
+    Quintic,
+}
+
+/// `[slow.quintic]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuinticMove {
+    /// Goal positions.
+    pub goal: Vec<f64>,
+    /// Duration of the move, s.
+    pub move_s: f64,
+    /// Start of the move, s.
+    #[serde(default)]
+    pub start_s: f64,
+}
+
+/// `[slow]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlowSection {
+    /// Timing and placement.
+    #[serde(flatten)]
+    pub timing: LoopTiming,
+    /// Which planner.
+    pub planner: SlowPlanner,
+    /// Steps of each published plan.
+    #[serde(default = "default_plan_steps")]
+    pub plan_steps: usize,
+    /// Length of one plan step, µs.
+    pub plan_step_us: u64,
+    /// Quintic planner settings.
+    #[serde(default)]
+    pub quintic: Option<QuinticMove>,
+}
+
+fn default_plan_steps() -> usize {
+    MAX_PLAN_STEPS
+}
+
+/// `[logger]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoggerSection {
+    /// Timing and placement.
+    #[serde(flatten)]
+    pub timing: LoopTiming,
+}
+
+impl Default for LoggerSection {
+    fn default() -> Self {
+        LoggerSection {
+            timing: LoopTiming {
+                period_us: 10_000,
+                phase_us: 0,
+                deadline_us: None,
+                core: None,
+                priority: None,
+            },
+        }
+    }
+}
+
+/// `[realtime]`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealtimeSection {
+    /// Ask for SCHED_FIFO at each loop's `priority`.
+    #[serde(default = "yes")]
+    pub sched_fifo: bool,
+    /// Ask for mlockall.
+    #[serde(default = "yes")]
+    pub mlockall: bool,
+    /// Hold /dev/cpu_dma_latency at 0.
+    #[serde(default = "yes")]
+    pub cpu_dma_latency: bool,
+    /// Busy-spin before each release, µs (0: sleep only).
+    #[serde(default)]
+    pub spin_us: u64,
+    /// Timer slack, ns.
+    #[serde(default = "one")]
+    pub timer_slack_ns: u64,
+}
+
+fn yes() -> bool {
+    true
+}
+fn one() -> u64 {
+    1
+}
+
+impl Default for RealtimeSection {
+    fn default() -> Self {
+        RealtimeSection {
+            sched_fifo: true,
+            mlockall: true,
+            cpu_dma_latency: true,
+            spin_us: 0,
+            timer_slack_ns: 1,
+        }
+    }
+}
+
+/// `[lockstep]`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LockstepSection {
+    /// How long a tick waits for an input before the peer is declared dead, ms (wall clock).
+    #[serde(default = "default_timeout_ms")]
+    pub timeout_ms: u64,
+}
+
+fn default_timeout_ms() -> u64 {
+    3000
+}
+
+impl Default for LockstepSection {
+    fn default() -> Self {
+        LockstepSection {
+            timeout_ms: default_timeout_ms(),
+        }
+    }
+}
+
+/// A configuration error: which field, which value, what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config {path}: {reason}")]
+    Read {
+        /// Path.
+        path: String,
+        /// OS reason.
+        reason: String,
+    },
+    /// Not valid TOML, a missing or unknown key, or a wrong type (the message names the key).
+    #[error("config is not a valid scenario: {0}")]
+    Parse(String),
+    /// A value outside its allowed range.
+    #[error("config field `{field}` = {value}: {why}")]
+    Invalid {
+        /// TOML path of the field.
+        field: String,
+        /// The value as written.
+        value: String,
+        /// What is allowed.
+        why: String,
+    },
+}
+
+fn invalid(
+    field: impl Into<String>,
+    value: impl core::fmt::Debug,
+    why: impl Into<String>,
+) -> ConfigError {
+    ConfigError::Invalid {
+        field: field.into(),
+        value: format!("{value:?}"),
+        why: why.into(),
+    }
+}
+
+impl Scenario {
+    /// Parse and validate TOML text.
+    pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Read, parse and validate a file.
+    pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Scenario::from_toml(&text)
+    }
+
+    /// The resolved scenario as TOML (what a run directory records).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+    }
+
+    /// Plant ticks in the run: states 0..=ticks are produced.
+    pub fn ticks(&self) -> u64 {
+        (self.scenario.duration_s * 1e6 / self.plant.timing.period_us as f64).round() as u64
+    }
+
+    /// Plant ticks per slow-loop period.
+    pub fn slow_ratio(&self) -> u64 {
+        self.slow.timing.period_us / self.plant.timing.period_us
+    }
+
+    /// Initial velocities, with zeros where absent.
+    pub fn qd0(&self) -> Vec<f64> {
+        if self.robot.qd0.is_empty() {
+            vec![0.0; self.robot.dof]
+        } else {
+            self.robot.qd0.clone()
+        }
+    }
+
+    /// Check every field; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let sc = &self.scenario;
+        if sc.name.trim().is_empty() {
+            return Err(invalid("scenario.name", &sc.name, "must not be empty"));
+        }
+        if !(sc.duration_s.is_finite() && sc.duration_s > 0.0 && sc.duration_s <= 86_400.0) {
+            return Err(invalid(
+                "scenario.duration_s",
+                sc.duration_s,
+                "must be in (0, 86400] s",
+            ));
+        }
+
+        let r = &self.robot;
+        if r.dof == 0 || r.dof > MAX_DOF {
+            return Err(invalid(
+                "robot.dof",
+                r.dof,
+                format!("must be in 1..={MAX_DOF}"),
+            ));
+        }
+        let n = r.dof;
+        check_vec("robot.q0", &r.q0, n, |_| true, "finite")?;
+        if !r.qd0.is_empty() {
+            check_vec("robot.qd0", &r.qd0, n, |_| true, "finite")?;
+        }
+        check_vec("robot.tau_max", &r.tau_max, n, |v| v > 0.0, "> 0")?;
+        match r.model {
+            RobotModel::DoubleIntegrator => {
+                check_vec("robot.inertia", &r.inertia, n, |v| v > 0.0, "> 0")?;
+            }
+        }
+
+        check_timing("plant", &self.plant.timing)?;
+        check_timing("fast", &self.fast.timing)?;
+        check_timing("slow", &self.slow.timing)?;
+        check_timing("logger", &self.logger.timing)?;
+        if self.plant.substeps == 0 || self.plant.substeps > 1000 {
+            return Err(invalid(
+                "plant.substeps",
+                self.plant.substeps,
+                "must be in 1..=1000",
+            ));
+        }
+        if self.fast.timing.period_us != self.plant.timing.period_us {
+            return Err(invalid(
+                "fast.period_us",
+                self.fast.timing.period_us,
+                format!(
+                    "must equal plant.period_us ({})",
+                    self.plant.timing.period_us
+                ),
+            ));
+        }
+        if !self
+            .slow
+            .timing
+            .period_us
+            .is_multiple_of(self.plant.timing.period_us)
+        {
+            return Err(invalid(
+                "slow.period_us",
+                self.slow.timing.period_us,
+                format!(
+                    "must be a multiple of plant.period_us ({})",
+                    self.plant.timing.period_us
+                ),
+            ));
+        }
+        if self.ticks() == 0 {
+            return Err(invalid(
+                "scenario.duration_s",
+                sc.duration_s,
+                "is shorter than one plant period",
+            ));
+        }
+
+        match self.fast.law {
+            FastLaw::Pd => {
+                let g = self.fast.pd.as_ref().ok_or_else(|| {
+                    invalid("fast.pd", "missing", "law = \"pd\" needs a [fast.pd] table")
+                })?;
+                check_vec("fast.pd.kp", &g.kp, n, |v| v >= 0.0, ">= 0")?;
+                check_vec("fast.pd.kd", &g.kd, n, |v| v >= 0.0, ">= 0")?;
+            }
+        }
+
+        let s = &self.slow;
+        if s.plan_steps == 0 || s.plan_steps > MAX_PLAN_STEPS {
+            return Err(invalid(
+                "slow.plan_steps",
+                s.plan_steps,
+                format!("must be in 1..={MAX_PLAN_STEPS}"),
+            ));
+        }
+        if s.plan_step_us == 0 {
+            return Err(invalid("slow.plan_step_us", s.plan_step_us, "must be > 0"));
+        }
+        if s.plan_step_us * s.plan_steps as u64 <= s.timing.period_us {
+            return Err(invalid(
+                "slow.plan_steps",
+                s.plan_steps,
+                format!(
+                    "plan horizon {} µs must exceed slow.period_us ({}) or every plan goes stale before the next",
+                    s.plan_step_us * s.plan_steps as u64,
+                    s.timing.period_us
+                ),
+            ));
+        }
+        match s.planner {
+            SlowPlanner::Quintic => {
+                let m = s.quintic.as_ref().ok_or_else(|| {
+                    invalid(
+                        "slow.quintic",
+                        "missing",
+                        "planner = \"quintic\" needs a [slow.quintic] table",
+                    )
+                })?;
+                check_vec("slow.quintic.goal", &m.goal, n, |_| true, "finite")?;
+                if !(m.move_s.is_finite() && m.move_s > 0.0) {
+                    return Err(invalid("slow.quintic.move_s", m.move_s, "must be > 0"));
+                }
+                if !(m.start_s.is_finite() && m.start_s >= 0.0) {
+                    return Err(invalid("slow.quintic.start_s", m.start_s, "must be >= 0"));
+                }
+            }
+        }
+
+        let rt = &self.realtime;
+        if rt.spin_us >= self.plant.timing.period_us {
+            return Err(invalid(
+                "realtime.spin_us",
+                rt.spin_us,
+                "must be shorter than the plant period",
+            ));
+        }
+        if self.lockstep.timeout_ms == 0 {
+            return Err(invalid("lockstep.timeout_ms", 0, "must be > 0"));
+        }
+        Ok(())
+    }
+}
+
+fn check_vec(
+    field: &str,
+    v: &[f64],
+    n: usize,
+    ok: impl Fn(f64) -> bool,
+    what: &str,
+) -> Result<(), ConfigError> {
+    if v.len() != n {
+        return Err(invalid(
+            field,
+            v,
+            format!("must have robot.dof = {n} entries, has {}", v.len()),
+        ));
+    }
+    for (i, &x) in v.iter().enumerate() {
+        if !x.is_finite() || !ok(x) {
+            return Err(invalid(
+                format!("{field}[{i}]"),
+                x,
+                format!("must be finite and {what}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_timing(section: &str, t: &LoopTiming) -> Result<(), ConfigError> {
+    if t.period_us == 0 || t.period_us > 10_000_000 {
+        return Err(invalid(
+            format!("{section}.period_us"),
+            t.period_us,
+            "must be in 1..=10000000 µs",
+        ));
+    }
+    if t.phase_us >= t.period_us {
+        return Err(invalid(
+            format!("{section}.phase_us"),
+            t.phase_us,
+            format!("must be less than {section}.period_us ({})", t.period_us),
+        ));
+    }
+    if let Some(d) = t.deadline_us {
+        if d == 0 || d > t.period_us {
+            return Err(invalid(
+                format!("{section}.deadline_us"),
+                d,
+                format!("must be in 1..={} (the period)", t.period_us),
+            ));
+        }
+    }
+    if let Some(p) = t.priority {
+        if !(1..=99).contains(&p) {
+            return Err(invalid(
+                format!("{section}.priority"),
+                p,
+                "must be in 1..=99",
+            ));
+        }
+    }
+    if let Some(c) = t.core {
+        if c >= 1024 {
+            return Err(invalid(
+                format!("{section}.core"),
+                c,
+                "must be a core index < 1024",
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> String {
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/double-integrator.toml"
+        ))
+        .unwrap()
+    }
+
+    fn err_of(text: &str) -> String {
+        Scenario::from_toml(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn the_shipped_scenario_is_valid() {
+        let s = Scenario::from_toml(&base()).unwrap();
+        assert_eq!(s.ticks(), 5000);
+        assert_eq!(s.slow_ratio(), 20);
+        // A round trip through the resolved TOML gives the same scenario.
+        assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    }
+
+    #[test]
+    fn bad_values_name_their_field_and_value() {
+        let cases = [
+            (
+                "duration_s = 5.0",
+                "duration_s = -1.0",
+                "scenario.duration_s",
+                "-1.0",
+            ),
+            ("dof = 3", "dof = 17", "robot.dof", "17"),
+            (
+                "tau_max = [200.0, 200.0, 200.0]",
+                "tau_max = [200.0, 0.0, 200.0]",
+                "robot.tau_max[1]",
+                "0.0",
+            ),
+            (
+                "q0 = [0.0, 0.0, 0.0]",
+                "q0 = [0.0, 0.0]",
+                "robot.q0",
+                "[0.0, 0.0]",
+            ),
+            ("substeps = 10", "substeps = 0", "plant.substeps", "0"),
+            ("phase_us = 250", "phase_us = 1000", "fast.phase_us", "1000"),
+            (
+                "period_us = 20000",
+                "period_us = 20500",
+                "slow.period_us",
+                "20500",
+            ),
+            ("priority = 70", "priority = 120", "slow.priority", "120"),
+            (
+                "kp = [400.0, 400.0, 400.0]",
+                "kp = [400.0, -1.0, 400.0]",
+                "fast.pd.kp[1]",
+                "-1.0",
+            ),
+            ("plan_steps = 32", "plan_steps = 1", "slow.plan_steps", "1"),
+            ("move_s = 2.0", "move_s = 0.0", "slow.quintic.move_s", "0.0"),
+        ];
+        for (from, to, field, value) in cases {
+            let text = base();
+            assert!(text.contains(from), "fixture lacks {from}");
+            let msg = err_of(&text.replacen(from, to, 1));
+            assert!(msg.contains(field), "{msg} should name {field}");
+            assert!(msg.contains(value), "{msg} should show {value}");
+        }
+    }
+
+    #[test]
+    fn unknown_and_missing_keys_are_errors_naming_the_key() {
+        let msg = err_of(&base().replace("substeps = 10", "substeps = 10\nsubstep = 3"));
+        assert!(msg.contains("substep"), "{msg}");
+        let msg = err_of(&base().replace("dof = 3\n", ""));
+        assert!(msg.contains("dof"), "{msg}");
+        let msg = err_of(&base().replace("law = \"pd\"", "law = \"lqr\""));
+        assert!(msg.contains("lqr"), "{msg}");
+    }
+
+    #[test]
+    fn a_law_without_its_table_is_rejected() {
+        let text = base();
+        let start = text.find("[fast.pd]").unwrap();
+        let end = start + text[start..].find("\n\n").unwrap();
+        let msg = err_of(&format!("{}{}", &text[..start], &text[end..]));
+        assert!(msg.contains("fast.pd"), "{msg}");
+    }
+}

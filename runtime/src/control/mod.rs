@@ -1,0 +1,11 @@
+//! Control laws and the reference they follow. Allocation-free after construction.
+
+mod pd;
+mod plan_follower;
+mod quintic;
+mod tracking;
+
+pub use pd::PdFeedforward;
+pub use plan_follower::{PlanFollower, ReferencePoint};
+pub use quintic::QuinticTrajectory;
+pub use tracking::{TrackingStats, TrackingSummary};

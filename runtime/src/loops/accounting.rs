@@ -1,0 +1,131 @@
+use crate::metrics::{LatencyHistogram, Percentiles};
+use serde::Serialize;
+
+/// The four instants of one cycle, ns on the loop's clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CycleTimes {
+    /// Planned release r_k.
+    pub release_ns: u64,
+    /// When the loop woke.
+    pub wake_ns: u64,
+    /// When computing started (inputs read).
+    pub start_ns: u64,
+    /// When outputs were published.
+    pub end_ns: u64,
+}
+
+/// What one cycle was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CycleVerdict {
+    /// Response time exceeded the deadline.
+    pub deadline_miss: bool,
+    /// The cycle ended past the next release.
+    pub overrun: bool,
+}
+
+/// Per-loop histograms and counters. Recording allocates nothing and takes no lock.
+#[derive(Debug, Clone)]
+pub struct LoopMetrics {
+    /// Period, ns.
+    pub period_ns: u64,
+    /// Relative deadline D, ns.
+    pub deadline_ns: u64,
+    /// wake − release.
+    pub wakeup: LatencyHistogram,
+    /// end − start.
+    pub compute: LatencyHistogram,
+    /// end − release.
+    pub response: LatencyHistogram,
+    /// now − publish time of the newest primary input.
+    pub input_age: LatencyHistogram,
+    /// Cycles run.
+    pub cycles: u64,
+    /// Cycles with response > deadline.
+    pub deadline_misses: u64,
+    /// Cycles that ended past the next release.
+    pub overruns: u64,
+    /// Releases skipped after overruns.
+    pub skipped_releases: u64,
+}
+
+impl LoopMetrics {
+    /// Empty metrics for a loop with this period and deadline.
+    pub fn new(period_ns: u64, deadline_ns: u64) -> Self {
+        LoopMetrics {
+            period_ns,
+            deadline_ns,
+            wakeup: LatencyHistogram::new(),
+            compute: LatencyHistogram::new(),
+            response: LatencyHistogram::new(),
+            input_age: LatencyHistogram::new(),
+            cycles: 0,
+            deadline_misses: 0,
+            overruns: 0,
+            skipped_releases: 0,
+        }
+    }
+
+    /// Record one cycle.
+    #[inline]
+    pub fn record(&mut self, t: &CycleTimes) -> CycleVerdict {
+        let response = t.end_ns.saturating_sub(t.release_ns);
+        self.wakeup.record(t.wake_ns.saturating_sub(t.release_ns));
+        self.compute.record(t.end_ns.saturating_sub(t.start_ns));
+        self.response.record(response);
+        self.cycles += 1;
+        let verdict = CycleVerdict {
+            deadline_miss: response > self.deadline_ns,
+            overrun: response >= self.period_ns,
+        };
+        self.deadline_misses += verdict.deadline_miss as u64;
+        self.overruns += verdict.overrun as u64;
+        verdict
+    }
+
+    /// Record the age of the newest input, ns.
+    #[inline]
+    pub fn record_input_age(&mut self, age_ns: u64) {
+        self.input_age.record(age_ns);
+    }
+
+    /// Totals and percentiles for the report.
+    pub fn summary(&self) -> LoopSummary {
+        LoopSummary {
+            period_us: self.period_ns as f64 / 1000.0,
+            deadline_us: self.deadline_ns as f64 / 1000.0,
+            cycles: self.cycles,
+            deadline_misses: self.deadline_misses,
+            overruns: self.overruns,
+            skipped_releases: self.skipped_releases,
+            wakeup_latency_us: self.wakeup.summary_us(),
+            compute_us: self.compute.summary_us(),
+            response_us: self.response.summary_us(),
+            input_age_us: self.input_age.summary_us(),
+        }
+    }
+}
+
+/// A loop's totals and percentiles, as written to the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopSummary {
+    /// Period, µs.
+    pub period_us: f64,
+    /// Deadline, µs.
+    pub deadline_us: f64,
+    /// Cycles run.
+    pub cycles: u64,
+    /// Cycles with response > deadline.
+    pub deadline_misses: u64,
+    /// Cycles that ended past the next release.
+    pub overruns: u64,
+    /// Releases skipped after overruns.
+    pub skipped_releases: u64,
+    /// Wake-up latency.
+    pub wakeup_latency_us: Percentiles,
+    /// Compute time.
+    pub compute_us: Percentiles,
+    /// Response time.
+    pub response_us: Percentiles,
+    /// Age of the newest primary input.
+    pub input_age_us: Percentiles,
+}

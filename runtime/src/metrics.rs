@@ -1,0 +1,238 @@
+//! Latency histograms (HdrHistogram, ns, 3 significant digits) and their text formats.
+//!
+//! Recording is allocation- and lock-free: the histogram's buckets are sized once at creation
+//! and values beyond its range saturate at the top bucket instead of growing it.
+
+use hdrhistogram::Histogram;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// Largest value a latency histogram holds before it saturates: 60 s in ns.
+pub const MAX_TRACKABLE_NS: u64 = 60_000_000_000;
+
+/// A latency histogram in ns.
+#[derive(Debug, Clone)]
+pub struct LatencyHistogram {
+    hist: Histogram<u64>,
+}
+
+impl Default for LatencyHistogram {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LatencyHistogram {
+    /// An empty histogram from 1 ns to [`MAX_TRACKABLE_NS`], 3 significant digits.
+    pub fn new() -> Self {
+        // Bounds are constants that hdrhistogram accepts: 1 <= low, high >= 2 * low, sigfig 3.
+        let hist = Histogram::new_with_bounds(1, MAX_TRACKABLE_NS, 3)
+            .unwrap_or_else(|_| unreachable!("constant histogram bounds are valid"));
+        LatencyHistogram { hist }
+    }
+
+    /// Record one value, ns. Allocation-free; values beyond the range saturate.
+    #[inline]
+    pub fn record(&mut self, ns: u64) {
+        self.hist.saturating_record(ns.max(1));
+    }
+
+    /// Values recorded.
+    pub fn len(&self) -> u64 {
+        self.hist.len()
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.hist.is_empty()
+    }
+
+    /// Value at quantile `q` in ns (0 when empty).
+    pub fn quantile_ns(&self, q: f64) -> u64 {
+        if self.hist.is_empty() {
+            0
+        } else {
+            self.hist.value_at_quantile(q)
+        }
+    }
+
+    /// Largest value recorded, ns (0 when empty).
+    pub fn max_ns(&self) -> u64 {
+        if self.hist.is_empty() {
+            0
+        } else {
+            self.hist.max()
+        }
+    }
+
+    /// Add another histogram's counts.
+    pub fn merge(&mut self, other: &LatencyHistogram) {
+        // Same bounds on both sides, so addition cannot fail.
+        let _ = self.hist.add(&other.hist);
+    }
+
+    /// Percentile summary in µs.
+    pub fn summary_us(&self) -> Percentiles {
+        let us = |ns: u64| ns as f64 / 1000.0;
+        Percentiles {
+            p50: us(self.quantile_ns(0.5)),
+            p90: us(self.quantile_ns(0.9)),
+            p99: us(self.quantile_ns(0.99)),
+            p999: us(self.quantile_ns(0.999)),
+            max: us(self.max_ns()),
+            mean: if self.is_empty() {
+                0.0
+            } else {
+                self.hist.mean() / 1000.0
+            },
+            min: if self.is_empty() {
+                0.0
+            } else {
+                us(self.hist.min())
+            },
+            std: if self.is_empty() {
+                0.0
+            } else {
+                self.hist.stdev() / 1000.0
+            },
+            count: self.len(),
+        }
+    }
+
+    /// The histogram in HdrHistogram's standard percentile-distribution text (`.hgrm`), values
+    /// in µs (`outputValueUnitScalingRatio` 1000), 5 ticks per half distance: the format of
+    /// `Histogram.outputPercentileDistribution` that HdrHistogram's plotters read.
+    pub fn to_hgrm(&self) -> String {
+        let scale = 1000.0;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{:>12} {:>14} {:>10} {:>14}\n",
+            "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
+        );
+        if !self.hist.is_empty() {
+            let mut total = 0u64;
+            for v in self.hist.iter_quantiles(5) {
+                total += v.count_since_last_iteration();
+                let p = v.quantile_iterated_to();
+                let value = v.value_iterated_to() as f64 / scale;
+                if p < 1.0 {
+                    let _ = writeln!(
+                        out,
+                        "{:>12.3} {:>2.12} {:>10} {:>14.2}",
+                        value,
+                        p,
+                        total,
+                        1.0 / (1.0 - p)
+                    );
+                } else {
+                    let _ = writeln!(out, "{:>12.3} {:>2.12} {:>10}", value, p, total);
+                }
+            }
+        }
+        let (mean, std, max) = if self.hist.is_empty() {
+            (0.0, 0.0, 0.0)
+        } else {
+            (
+                self.hist.mean() / scale,
+                self.hist.stdev() / scale,
+                self.hist.max() as f64 / scale,
+            )
+        };
+        let _ = writeln!(
+            out,
+            "#[Mean    = {mean:>12.3}, StdDeviation   = {std:>12.3}]"
+        );
+        let _ = writeln!(
+            out,
+            "#[Max     = {max:>12.3}, Total count    = {:>12}]",
+            self.hist.len()
+        );
+        let buckets = self.hist.buckets();
+        // Sub-buckets per bucket for 3 significant digits: 2^ceil(log2(2·10³)) = 2048, as
+        // HdrHistogram computes it (the Rust crate does not expose the number).
+        let sub = 2048;
+        let _ = writeln!(
+            out,
+            "#[Buckets = {buckets:>12}, SubBuckets     = {sub:>12}]"
+        );
+        out
+    }
+}
+
+/// Percentiles of a histogram, µs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// 99.9th percentile.
+    pub p999: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Mean.
+    pub mean: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Standard deviation.
+    pub std: f64,
+    /// Values recorded.
+    pub count: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_of_a_known_distribution() {
+        let mut h = LatencyHistogram::new();
+        for v in 1..=1000u64 {
+            h.record(v * 1000); // 1..1000 µs
+        }
+        let s = h.summary_us();
+        assert_eq!(s.count, 1000);
+        assert!((s.p50 - 500.0).abs() <= 1.0, "{s:?}");
+        assert!((s.p99 - 990.0).abs() <= 1.0, "{s:?}");
+        assert!((s.max - 1000.0).abs() <= 1.0, "{s:?}");
+        assert!((s.mean - 500.5).abs() <= 1.0, "{s:?}");
+    }
+
+    #[test]
+    fn values_beyond_the_range_saturate_instead_of_failing() {
+        let mut h = LatencyHistogram::new();
+        h.record(u64::MAX);
+        h.record(0);
+        assert_eq!(h.len(), 2);
+        assert!(h.max_ns() >= MAX_TRACKABLE_NS / 2);
+    }
+
+    #[test]
+    fn hgrm_has_the_standard_header_rows_and_footer() {
+        let mut h = LatencyHistogram::new();
+        for v in [10_000u64, 20_000, 30_000, 40_000] {
+            h.record(v);
+        }
+        let text = h.to_hgrm();
+        let mut lines = text.lines();
+        let head = lines.next().unwrap();
+        for col in ["Value", "Percentile", "TotalCount", "1/(1-Percentile)"] {
+            assert!(head.contains(col));
+        }
+        let rows: Vec<&str> = text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty() && !l.contains("Value"))
+            .collect();
+        assert!(rows.len() >= 4, "{text}");
+        // The last row is the max at percentile 1 with the total count.
+        let last: Vec<&str> = rows.last().unwrap().split_whitespace().collect();
+        assert!((last[0].parse::<f64>().unwrap() - 40.0).abs() < 0.05);
+        assert_eq!(last[1].parse::<f64>().unwrap(), 1.0);
+        assert_eq!(last[2], "4");
+        assert!(text.contains("#[Mean    ="));
+        assert!(text.contains("Total count    =            4]"));
+    }
+}

@@ -1,0 +1,83 @@
+use super::ForwardDynamics;
+use crate::wire::MAX_DOF;
+
+/// A joint-space vector on the stack.
+pub type JointVec = [f64; MAX_DOF];
+
+/// One classical Runge–Kutta step of length `dt` with τ held constant (zero-order hold).
+/// Allocation-free: all stages live on the stack.
+pub fn rk4_step<M: ForwardDynamics + ?Sized>(
+    model: &M,
+    q: &mut JointVec,
+    qd: &mut JointVec,
+    tau: &JointVec,
+    dt: f64,
+) {
+    let n = model.dof();
+    let mut a = [[0.0; MAX_DOF]; 4];
+    let mut v = [[0.0; MAX_DOF]; 4];
+    let mut qs = *q;
+    let mut vs = *qd;
+    for stage in 0..4 {
+        if stage > 0 {
+            let h = if stage == 3 { dt } else { 0.5 * dt };
+            for i in 0..n {
+                qs[i] = q[i] + h * v[stage - 1][i];
+                vs[i] = qd[i] + h * a[stage - 1][i];
+            }
+        }
+        v[stage] = vs;
+        model.forward_dynamics(&qs, &vs, tau, &mut a[stage]);
+    }
+    for i in 0..n {
+        q[i] += dt / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
+        qd[i] += dt / 6.0 * (a[0][i] + 2.0 * a[1][i] + 2.0 * a[2][i] + a[3][i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::DoubleIntegrator;
+
+    /// A harmonic oscillator q̈ = −ω² q: RK4 must be 4th order.
+    struct Oscillator(f64);
+    impl ForwardDynamics for Oscillator {
+        fn dof(&self) -> usize {
+            1
+        }
+        fn forward_dynamics(&self, q: &[f64], _qd: &[f64], _tau: &[f64], qdd: &mut [f64]) {
+            qdd[0] = -self.0 * self.0 * q[0];
+        }
+    }
+
+    fn oscillator_error(dt: f64) -> f64 {
+        let m = Oscillator(2.0);
+        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        q[0] = 1.0;
+        let steps = (1.0 / dt).round() as usize;
+        for _ in 0..steps {
+            rk4_step(&m, &mut q, &mut qd, &[0.0; MAX_DOF], dt);
+        }
+        (q[0] - (2.0f64).cos()).abs()
+    }
+
+    #[test]
+    fn rk4_converges_at_fourth_order() {
+        let ratio = oscillator_error(0.02) / oscillator_error(0.01);
+        assert!((ratio - 16.0).abs() < 1.0, "error ratio {ratio}");
+    }
+
+    #[test]
+    fn constant_torque_on_a_double_integrator_is_exact() {
+        let m = DoubleIntegrator::new(&[2.0]);
+        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        let mut tau = [0.0; MAX_DOF];
+        tau[0] = 4.0; // q̈ = 2
+        for _ in 0..1000 {
+            rk4_step(&m, &mut q, &mut qd, &tau, 1e-3);
+        }
+        assert!((q[0] - 1.0).abs() < 1e-12, "{}", q[0]);
+        assert!((qd[0] - 2.0).abs() < 1e-12);
+    }
+}

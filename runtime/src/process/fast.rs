@@ -1,0 +1,191 @@
+use super::{LoopResult, ProcessError, ProcessStats, Session};
+use crate::channels::{Reader, ReaderDepth, Writer};
+use crate::config::ClockMode;
+use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
+use crate::metrics::LatencyHistogram;
+use crate::tasks::FastTask;
+use crate::time::{monotonic_ns, Monotonic};
+use crate::wire::{fault_kind, JointCommand, JointState, Plan, Role, Telemetry};
+
+const STATS_EVERY: u64 = 1000;
+
+struct Fast {
+    task: FastTask,
+    state_in: Reader<JointState>,
+    plan_in: Reader<Plan>,
+    command_out: Writer<JointCommand>,
+    telemetry_out: Writer<Telemetry>,
+    plan_age: LatencyHistogram,
+    cycles_without_state: u64,
+    in_fallback: bool,
+    fallback_entries: u64,
+    metrics: LoopMetrics,
+}
+
+impl Fast {
+    fn on_plan(&mut self, plan: &Plan, now_rel: u64) {
+        self.plan_age
+            .record(now_rel.saturating_sub(plan.header.publish_ns));
+        self.task.on_plan(plan);
+    }
+
+    /// Run the law on a state and publish; returns whether the fallback law ran.
+    fn control(&mut self, s: &mut Session, state: &JointState) -> Result<(), ProcessError> {
+        let out = self.task.step(state);
+        self.command_out.publish(out.command)?;
+        self.telemetry_out.publish(out.telemetry)?;
+        if out.fallback != self.in_fallback {
+            self.in_fallback = out.fallback;
+            self.fallback_entries += out.fallback as u64;
+            s.fault(
+                fault_kind::FALLBACK,
+                out.fallback as u32,
+                Some(Role::Slow),
+                state.header.sample_time_ns as f64 * 1e-9,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn stats(&self) -> ProcessStats {
+        let mut st = ProcessStats::new(Role::Fast).with_loop(&self.metrics);
+        st.add_rejects(self.state_in.rejects());
+        st.add_rejects(self.plan_in.rejects());
+        st.put("tracking", self.task.tracking.summary());
+        st.put("fallback_cycles", self.task.fallback_cycles);
+        st.put("fallback_entries", self.fallback_entries);
+        st.put("plans_adopted", self.task.plans_adopted);
+        st.put("cycles_without_state", self.cycles_without_state);
+        st.put("plan_age_us", self.plan_age.summary_us());
+        st.histograms
+            .push(("plan_age".into(), self.plan_age.clone()));
+        st
+    }
+
+    fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError> {
+        s.report_rejects(&mut self.state_in, Some(Role::Plant))?;
+        s.report_rejects(&mut self.plan_in, Some(Role::Slow))
+    }
+
+    fn rejects(&self) -> u64 {
+        self.state_in.rejects().total() + self.plan_in.rejects().total()
+    }
+}
+
+pub(super) fn run(s: &mut Session) -> LoopResult {
+    let timing = s.scenario.fast.timing;
+    let open = || -> Result<Fast, ProcessError> {
+        Ok(Fast {
+            task: FastTask::from_scenario(&s.scenario),
+            state_in: s.reader(ReaderDepth::Control)?,
+            plan_in: s.reader(ReaderDepth::Control)?,
+            command_out: s.writer()?,
+            telemetry_out: s.writer()?,
+            plan_age: LatencyHistogram::new(),
+            cycles_without_state: 0,
+            in_fallback: false,
+            fallback_entries: 0,
+            metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
+        })
+    };
+    let mut f = open().map_err(|e| (e, Box::new(ProcessStats::new(Role::Fast))))?;
+    s.apply_realtime(&timing);
+    let result = (|| {
+        let epoch = s.wait_for_start()?;
+        f.command_out.set_epoch(epoch);
+        f.telemetry_out.set_epoch(epoch);
+        match s.args.clock {
+            ClockMode::Realtime => {
+                let schedule = ReleaseSchedule {
+                    epoch_ns: epoch,
+                    phase_ns: timing.phase_ns(),
+                    period_ns: timing.period_ns(),
+                };
+                let clock = Monotonic {
+                    spin_ns: s.scenario.realtime.spin_us * 1000,
+                };
+                let mut lp = PeriodicLoop::new(clock, schedule, timing.deadline_ns());
+                let r = realtime_cycles(s, &mut f, &mut lp, epoch);
+                f.metrics = lp.metrics;
+                r
+            }
+            ClockMode::Lockstep => lockstep(s, &mut f, epoch),
+        }
+    })();
+    let mut stats = f.stats();
+    match result {
+        Ok(()) => {
+            stats.complete = true;
+            Ok(stats)
+        }
+        Err(e) => Err((e, Box::new(stats))),
+    }
+}
+
+fn realtime_cycles(
+    s: &mut Session,
+    f: &mut Fast,
+    lp: &mut PeriodicLoop<Monotonic>,
+    epoch: u64,
+) -> Result<(), ProcessError> {
+    let ticks = s.scenario.ticks();
+    let mut last_state_seq = None;
+    while lp.next_k() <= ticks {
+        let release = lp.wait_release();
+        if s.stop_requested() {
+            return Err(ProcessError::Stopped { role: Role::Fast });
+        }
+        let start = lp.now_ns();
+        let now_rel = start.saturating_sub(epoch);
+        if let Some(plan) = f.plan_in.drain_latest()? {
+            f.on_plan(&plan, now_rel);
+        }
+        match f.state_in.drain_latest()? {
+            Some(state) if Some(state.header.seq) != last_state_seq => {
+                last_state_seq = Some(state.header.seq);
+                lp.metrics
+                    .record_input_age(now_rel.saturating_sub(state.header.publish_ns));
+                f.control(s, &state)?;
+            }
+            // No new state since the last cycle: the plant is late or gone; never act twice
+            // on the same measurement.
+            _ => f.cycles_without_state += 1,
+        }
+        lp.finish(&release, start);
+        if release.k.is_multiple_of(STATS_EVERY) {
+            s.publish_loop_stats(&lp.metrics, f.rejects())?;
+            f.report_rejects(s)?;
+        }
+    }
+    f.report_rejects(s)
+}
+
+fn lockstep(s: &mut Session, f: &mut Fast, epoch: u64) -> Result<(), ProcessError> {
+    let ticks = s.scenario.ticks();
+    let ratio = s.scenario.slow_ratio();
+    for k in 0..=ticks {
+        let state = s.wait_tick(&mut f.state_in, k, Role::Plant)?;
+        if k % ratio == 0 {
+            let plan = s.wait_tick(&mut f.plan_in, k, Role::Slow)?;
+            f.on_plan(&plan, monotonic_ns().saturating_sub(epoch));
+        }
+        let start = monotonic_ns();
+        f.metrics.record_input_age(
+            start
+                .saturating_sub(epoch)
+                .saturating_sub(state.header.publish_ns),
+        );
+        f.control(s, &state)?;
+        let end = monotonic_ns();
+        f.metrics.record(&CycleTimes {
+            release_ns: start,
+            wake_ns: start,
+            start_ns: start,
+            end_ns: end,
+        });
+        if k % STATS_EVERY == 0 {
+            s.publish_loop_stats(&f.metrics, f.rejects())?;
+        }
+    }
+    f.report_rejects(s)
+}

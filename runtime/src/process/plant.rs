@@ -1,0 +1,179 @@
+use super::{LoopResult, ProcessError, ProcessStats, Session};
+use crate::channels::{Reader, ReaderDepth, Writer};
+use crate::config::ClockMode;
+use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
+use crate::metrics::LatencyHistogram;
+use crate::tasks::PlantTask;
+use crate::time::{monotonic_ns, Monotonic};
+use crate::wire::{JointCommand, JointState, Role};
+
+/// Publish times of the last states, by seq, to measure sense-to-actuate latency.
+const SENT_RING: usize = 64;
+/// Loop statistics are published this often, in cycles.
+const STATS_EVERY: u64 = 1000;
+
+struct Plant {
+    task: PlantTask,
+    state_out: Writer<JointState>,
+    command_in: Reader<JointCommand>,
+    held: Option<JointCommand>,
+    sent: [(u64, u64); SENT_RING],
+    sense_to_actuate: LatencyHistogram,
+    commands_applied: u64,
+    metrics: LoopMetrics,
+}
+
+impl Plant {
+    fn on_command(&mut self, cmd: JointCommand) {
+        let (seq, published) = self.sent[(cmd.state_seq % SENT_RING as u64) as usize];
+        if seq == cmd.state_seq {
+            self.sense_to_actuate
+                .record(cmd.header.publish_ns.saturating_sub(published));
+        }
+        self.held = Some(cmd);
+        self.commands_applied += 1;
+    }
+
+    fn publish_state(&mut self) -> Result<(), ProcessError> {
+        let sent = self.state_out.publish(self.task.state())?;
+        self.sent[(sent.seq % SENT_RING as u64) as usize] = (sent.seq, sent.publish_ns);
+        Ok(())
+    }
+
+    fn stats(&self) -> ProcessStats {
+        let mut st = ProcessStats::new(Role::Plant).with_loop(&self.metrics);
+        st.add_rejects(self.command_in.rejects());
+        st.put("ticks", self.task.tick());
+        st.put("final_q", self.task.q());
+        st.put("final_qd", self.task.qd());
+        st.put(
+            "trajectory_hash",
+            format!("{:016x}", self.task.trajectory_hash()),
+        );
+        st.put("saturations", self.task.saturations);
+        st.put("periods_without_command", self.task.periods_without_command);
+        st.put("commands_applied", self.commands_applied);
+        st.put("sense_to_actuate_us", self.sense_to_actuate.summary_us());
+        st.histograms
+            .push(("sense_to_actuate".into(), self.sense_to_actuate.clone()));
+        st
+    }
+}
+
+pub(super) fn run(s: &mut Session) -> LoopResult {
+    let timing = s.scenario.plant.timing;
+    let open = || -> Result<Plant, ProcessError> {
+        Ok(Plant {
+            task: PlantTask::from_scenario(&s.scenario),
+            state_out: s.writer()?,
+            command_in: s.reader(ReaderDepth::Control)?,
+            held: None,
+            sent: [(u64::MAX, 0); SENT_RING],
+            sense_to_actuate: LatencyHistogram::new(),
+            commands_applied: 0,
+            metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
+        })
+    };
+    let mut p = open().map_err(|e| (e, Box::new(ProcessStats::new(Role::Plant))))?;
+    s.apply_realtime(&timing);
+    let result = match s.args.clock {
+        ClockMode::Realtime => realtime(s, &mut p),
+        ClockMode::Lockstep => lockstep(s, &mut p),
+    };
+    let mut stats = p.stats();
+    match result {
+        Ok(()) => {
+            stats.complete = true;
+            Ok(stats)
+        }
+        Err(e) => Err((e, Box::new(stats))),
+    }
+}
+
+fn realtime(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
+    let timing = s.scenario.plant.timing;
+    let epoch = s.wait_for_start()?;
+    p.state_out.set_epoch(epoch);
+    let ticks = s.scenario.ticks();
+    let schedule = ReleaseSchedule {
+        epoch_ns: epoch,
+        phase_ns: timing.phase_ns(),
+        period_ns: timing.period_ns(),
+    };
+    let clock = Monotonic {
+        spin_ns: s.scenario.realtime.spin_us * 1000,
+    };
+    let mut lp = PeriodicLoop::new(clock, schedule, timing.deadline_ns());
+    let result = realtime_cycles(s, p, &mut lp, epoch, ticks);
+    p.metrics = lp.metrics;
+    result
+}
+
+fn realtime_cycles(
+    s: &mut Session,
+    p: &mut Plant,
+    lp: &mut PeriodicLoop<Monotonic>,
+    epoch: u64,
+    ticks: u64,
+) -> Result<(), ProcessError> {
+    while lp.next_k() <= ticks {
+        let release = lp.wait_release();
+        if s.stop_requested() {
+            return Err(ProcessError::Stopped { role: Role::Plant });
+        }
+        let start = lp.now_ns();
+        if let Some(cmd) = p.command_in.drain_latest()? {
+            p.on_command(cmd);
+        }
+        // After an overrun the plant integrates every period that passed: physics does not skip.
+        let behind = release.k.min(ticks) - p.task.tick();
+        if behind > 0 {
+            p.task.advance(p.held.as_ref().map(|c| &c.tau), behind);
+        }
+        p.publish_state()?;
+        if let Some(c) = &p.held {
+            let now_rel = monotonic_ns().saturating_sub(epoch);
+            lp.metrics
+                .record_input_age(now_rel.saturating_sub(c.header.publish_ns));
+        }
+        lp.finish(&release, start);
+        if release.k.is_multiple_of(STATS_EVERY) {
+            s.publish_loop_stats(&lp.metrics, p.command_in.rejects().total())?;
+            s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+        }
+    }
+    s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+    Ok(())
+}
+
+fn lockstep(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
+    let epoch = s.wait_for_start()?;
+    p.state_out.set_epoch(epoch);
+    let ticks = s.scenario.ticks();
+    for k in 0..=ticks {
+        if k > 0 {
+            let cmd = s.wait_tick(&mut p.command_in, k - 1, Role::Fast)?;
+            let now_rel = monotonic_ns().saturating_sub(epoch);
+            p.metrics
+                .record_input_age(now_rel.saturating_sub(cmd.header.publish_ns));
+            p.on_command(cmd);
+        }
+        let start = monotonic_ns();
+        if k > 0 {
+            p.task.advance(p.held.as_ref().map(|c| &c.tau), 1);
+        }
+        p.publish_state()?;
+        let end = monotonic_ns();
+        p.metrics.record(&CycleTimes {
+            release_ns: start,
+            wake_ns: start,
+            start_ns: start,
+            end_ns: end,
+        });
+        if k % STATS_EVERY == 0 {
+            s.publish_loop_stats(&p.metrics, p.command_in.rejects().total())?;
+        }
+    }
+    s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+    Ok(())
+}

@@ -1,0 +1,377 @@
+use super::{ProcessError, ProcessStats, HGRM_DIR, STATS_DIR};
+use crate::channels::{Endpoint, Reader, ReaderDepth, Topic, Writer};
+use crate::config::{ClockMode, LoopTiming, Scenario};
+use crate::loops::LoopMetrics;
+use crate::rt::{self, RtRequest, RtSession};
+use crate::time::monotonic_ns;
+use crate::wire::*;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What every process is started with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ProcessArgs {
+    /// The resolved scenario file.
+    pub config: PathBuf,
+    /// The run directory.
+    pub out: PathBuf,
+    /// Run id (shared by every process of the run).
+    pub run_id: u64,
+    /// Clock.
+    pub clock: ClockMode,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// SIGINT and SIGTERM set a flag that every loop polls each cycle: the loop ends its cycle,
+/// writes its statistics and exits.
+pub fn install_signal_handlers() {
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+        unsafe {
+            libc::signal(sig, on_signal as *const () as libc::sighandler_t);
+        }
+    }
+}
+
+/// True once SIGINT or SIGTERM arrived.
+pub fn stop_signalled() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
+/// How long a process waits at the start barrier.
+const START_TIMEOUT_NS: u64 = 60_000_000_000;
+/// Log the first rejects of a channel, then one in this many.
+const REJECT_LOG_EVERY: u64 = 1000;
+
+/// The parts every process shell shares: scenario, channels to the launcher, real-time setup,
+/// heartbeats, fault events, loop statistics.
+pub struct Session {
+    /// This process's role.
+    pub role: Role,
+    /// Start arguments.
+    pub args: ProcessArgs,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Channel access.
+    pub endpoint: Endpoint,
+    /// Run epoch, absolute CLOCK_MONOTONIC ns (known after [`Session::wait_for_start`]).
+    pub epoch_ns: u64,
+    heartbeat: Writer<Heartbeat>,
+    faults: Writer<FaultEvent>,
+    loop_stats: Writer<LoopStats>,
+    lifecycle: Reader<Lifecycle>,
+    rt: Option<RtSession>,
+    stop_requested: bool,
+    rejects_logged: u64,
+}
+
+impl Session {
+    /// Load the scenario and open the shared channels.
+    pub fn open(role: Role, args: &ProcessArgs) -> Result<Self, ProcessError> {
+        let scenario = Scenario::load(&args.config)?;
+        let endpoint = Endpoint::create(role, args.run_id)?;
+        let heartbeat = endpoint.writer::<Heartbeat>()?;
+        let faults = endpoint.writer::<FaultEvent>()?;
+        let loop_stats = endpoint.writer::<LoopStats>()?;
+        let lifecycle = endpoint.reader::<Lifecycle>(ReaderDepth::Log, scenario.robot.dof)?;
+        Ok(Session {
+            role,
+            args: args.clone(),
+            scenario,
+            endpoint,
+            epoch_ns: 0,
+            heartbeat,
+            faults,
+            loop_stats,
+            lifecycle,
+            rt: None,
+            stop_requested: false,
+            rejects_logged: 0,
+        })
+    }
+
+    /// Joints of the scenario.
+    pub fn dof(&self) -> usize {
+        self.scenario.robot.dof
+    }
+
+    /// A writer whose publish times count from the run epoch.
+    pub fn writer<T: Topic + crate::channels::HasHeaderMut>(
+        &self,
+    ) -> Result<Writer<T>, ProcessError> {
+        let mut w = self.endpoint.writer::<T>()?;
+        w.set_epoch(self.epoch_ns);
+        Ok(w)
+    }
+
+    /// A validating reader.
+    pub fn reader<T: Topic>(&self, depth: ReaderDepth) -> Result<Reader<T>, ProcessError> {
+        Ok(self.endpoint.reader::<T>(depth, self.dof())?)
+    }
+
+    /// Apply the loop's real-time requests (realtime clock only; lockstep asks for nothing, so
+    /// that waiting processes share cores fairly). Refusals are logged loudly, never fatal.
+    pub fn apply_realtime(&mut self, timing: &LoopTiming) {
+        let req = match self.args.clock {
+            ClockMode::Lockstep => RtRequest::default(),
+            ClockMode::Realtime => {
+                let rt = &self.scenario.realtime;
+                RtRequest {
+                    fifo_priority: if rt.sched_fifo { timing.priority } else { None },
+                    mlockall: rt.mlockall,
+                    core: timing.core,
+                    cpu_dma_latency: rt.cpu_dma_latency,
+                    timer_slack_ns: Some(rt.timer_slack_ns),
+                }
+            }
+        };
+        let session = rt::apply(&req);
+        for refusal in session.grants.refusals() {
+            tracing::warn!(role = %self.role, "REAL-TIME REQUEST REFUSED: {refusal}; timing figures of this run are not representative");
+        }
+        self.rt = Some(session);
+    }
+
+    /// Announce readiness and wait for the launcher's start command; returns the run epoch.
+    pub fn wait_for_start(&mut self) -> Result<u64, ProcessError> {
+        let t0 = monotonic_ns();
+        let mut last_beat = 0;
+        loop {
+            if stop_signalled() {
+                return Err(ProcessError::Stopped { role: self.role });
+            }
+            let now = monotonic_ns();
+            if now - last_beat > 10_000_000 {
+                self.beat(process_state::READY)?;
+                last_beat = now;
+            }
+            while let Some(cmd) = self.lifecycle.next_valid()? {
+                match cmd.command {
+                    lifecycle_command::START => {
+                        self.epoch_ns = cmd.epoch_ns;
+                        for w in [
+                            &mut self.heartbeat as &mut dyn SetEpoch,
+                            &mut self.faults,
+                            &mut self.loop_stats,
+                        ] {
+                            w.set_epoch_dyn(cmd.epoch_ns);
+                        }
+                        self.beat(process_state::RUNNING)?;
+                        return Ok(cmd.epoch_ns);
+                    }
+                    lifecycle_command::STOP => {
+                        return Err(ProcessError::Stopped { role: self.role })
+                    }
+                    _ => {}
+                }
+            }
+            if now - t0 > START_TIMEOUT_NS {
+                return Err(ProcessError::StartTimeout {
+                    role: self.role,
+                    waited_ms: (now - t0) / 1_000_000,
+                });
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+    }
+
+    /// Publish a heartbeat with `state`.
+    pub fn beat(&mut self, state: u32) -> Result<(), ProcessError> {
+        self.heartbeat.publish(Heartbeat {
+            pid: std::process::id(),
+            state,
+            ..Default::default()
+        })?;
+        Ok(())
+    }
+
+    /// True once a signal arrived or the launcher sent STOP. Cheap: one poll of a mailbox.
+    pub fn stop_requested(&mut self) -> bool {
+        if !self.stop_requested {
+            self.stop_requested = stop_signalled();
+            while let Ok(Some(cmd)) = self.lifecycle.next_valid() {
+                if cmd.command == lifecycle_command::STOP {
+                    self.stop_requested = true;
+                }
+            }
+        }
+        self.stop_requested
+    }
+
+    /// Publish the loop's running totals (about once a second) and a heartbeat.
+    pub fn publish_loop_stats(
+        &mut self,
+        m: &LoopMetrics,
+        rejects: u64,
+    ) -> Result<(), ProcessError> {
+        let p3 = |h: &crate::metrics::LatencyHistogram| {
+            [h.quantile_ns(0.5), h.quantile_ns(0.99), h.max_ns()]
+        };
+        self.loop_stats.publish(LoopStats {
+            cycles: m.cycles,
+            deadline_misses: m.deadline_misses,
+            overruns: m.overruns,
+            rejects,
+            wakeup_ns: p3(&m.wakeup),
+            compute_ns: p3(&m.compute),
+            response_ns: p3(&m.response),
+            ..Default::default()
+        })?;
+        self.beat(process_state::RUNNING)
+    }
+
+    /// Turn new rejects of `reader` into a fault event and a (rate-limited) log line.
+    pub fn report_rejects<T: Topic>(
+        &mut self,
+        reader: &mut Reader<T>,
+        peer: Option<Role>,
+    ) -> Result<(), ProcessError> {
+        if let Some((n, reject)) = reader.take_new_rejects() {
+            self.faults.publish(FaultEvent {
+                kind: fault_kind::REJECT,
+                code: reject.code() as u32,
+                peer: peer.map(|r| r.code()).unwrap_or(0),
+                value: reject.value(),
+                ..Default::default()
+            })?;
+            let before = self.rejects_logged;
+            self.rejects_logged += n;
+            if before < 10 || before / REJECT_LOG_EVERY != self.rejects_logged / REJECT_LOG_EVERY {
+                tracing::warn!(role = %self.role, channel = T::NAME, "rejected {n} message(s): {reject} (total {})", self.rejects_logged);
+            }
+        }
+        Ok(())
+    }
+
+    /// Publish a fault event.
+    pub fn fault(
+        &mut self,
+        kind: u32,
+        code: u32,
+        peer: Option<Role>,
+        value: f64,
+    ) -> Result<(), ProcessError> {
+        self.faults.publish(FaultEvent {
+            kind,
+            code,
+            peer: peer.map(|r| r.code()).unwrap_or(0),
+            value,
+            ..Default::default()
+        })?;
+        Ok(())
+    }
+
+    /// Write `stats/<role>.json` and the `.hgrm` files into the run directory.
+    pub fn finish(&mut self, mut stats: ProcessStats) -> Result<(), ProcessError> {
+        let _ = self.beat(process_state::STOPPING);
+        if let Some(rt) = &self.rt {
+            stats.policy = rt.grants.policy().to_string();
+            stats.core = rt.grants.core;
+            stats.grants = Some(rt.grants.clone());
+        }
+        let dir = self.args.out.join(STATS_DIR);
+        let hgrm_dir = self.args.out.join(HGRM_DIR);
+        let io = |path: &std::path::Path, e: std::io::Error| ProcessError::Io {
+            role: self.role,
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        std::fs::create_dir_all(&hgrm_dir).map_err(|e| io(&hgrm_dir, e))?;
+        for (name, h) in &stats.histograms {
+            let path = hgrm_dir.join(format!("{}_{name}.hgrm", self.role));
+            std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
+        }
+        let path = dir.join(format!("{}.json", self.role));
+        let text = serde_json::to_string_pretty(&stats)
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+        // Write then rename, so the launcher never reads half a file.
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
+        Ok(())
+    }
+
+    /// In lockstep: wait for the message of `reader` stamped with `tick`, polling with backoff,
+    /// until the scenario's timeout. Rejected messages are counted by the reader and reported.
+    pub fn wait_tick<T: Topic>(
+        &mut self,
+        reader: &mut Reader<T>,
+        tick: u64,
+        peer: Role,
+    ) -> Result<T, ProcessError> {
+        let timeout_ns = self.scenario.lockstep.timeout_ms * 1_000_000;
+        let t0 = monotonic_ns();
+        let mut backoff = Backoff::default();
+        loop {
+            while let Some(msg) = reader.next_valid()? {
+                let found = msg.header().tick;
+                if found == tick {
+                    return Ok(msg);
+                }
+                if found > tick {
+                    return Err(ProcessError::LockstepSkew {
+                        role: self.role,
+                        channel: T::NAME,
+                        expected: tick,
+                        found,
+                    });
+                }
+            }
+            self.report_rejects(reader, Some(peer))?;
+            if backoff.polls % 256 == 0 && self.stop_requested() {
+                return Err(ProcessError::Stopped { role: self.role });
+            }
+            let waited = monotonic_ns() - t0;
+            if waited > timeout_ns {
+                return Err(ProcessError::LockstepTimeout {
+                    role: self.role,
+                    channel: T::NAME,
+                    peer,
+                    tick,
+                    waited_ms: waited / 1_000_000,
+                });
+            }
+            backoff.snooze();
+        }
+    }
+}
+
+/// Type-erased epoch setter for the session's writers.
+trait SetEpoch {
+    fn set_epoch_dyn(&mut self, epoch_ns: u64);
+}
+
+impl<T: Topic> SetEpoch for Writer<T> {
+    fn set_epoch_dyn(&mut self, epoch_ns: u64) {
+        self.set_epoch(epoch_ns);
+    }
+}
+
+/// Polling backoff for lockstep waits: spin briefly (the peer is usually microseconds away),
+/// then yield the core (plant and fast loop may share one), then sleep so a dead peer costs
+/// no CPU.
+#[derive(Debug, Default)]
+struct Backoff {
+    polls: u64,
+}
+
+impl Backoff {
+    fn snooze(&mut self) {
+        self.polls += 1;
+        if self.polls < 64 {
+            for _ in 0..32 {
+                core::hint::spin_loop();
+            }
+        } else if self.polls < 4096 {
+            std::thread::yield_now();
+        } else {
+            std::thread::sleep(std::time::Duration::from_micros(50));
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! Real-time setup of a process: scheduling policy, memory locking, core pinning, CPU idle
+//! latency and timer slack. Each request is reported as granted or refused (with the OS error)
+//! and none is fatal: a machine without the privileges still runs, and the report says so.
+
+use serde::Serialize;
+use std::fs::File;
+use std::io::Write as _;
+
+/// What a process asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RtRequest {
+    /// SCHED_FIFO with this priority (1..=99), or `None` for the default policy.
+    pub fifo_priority: Option<i32>,
+    /// Lock all current and future memory (`mlockall`).
+    pub mlockall: bool,
+    /// Pin the process to this logical core.
+    pub core: Option<usize>,
+    /// Hold `/dev/cpu_dma_latency` at 0 while running (idle cores poll instead of halting).
+    pub cpu_dma_latency: bool,
+    /// Set the timer slack to this many ns (`prctl(PR_SET_TIMERSLACK)`).
+    pub timer_slack_ns: Option<u64>,
+}
+
+/// The outcome of one request.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Grant {
+    /// Not asked for.
+    NotRequested,
+    /// Granted.
+    Granted,
+    /// Refused by the OS.
+    Refused {
+        /// errno.
+        errno: i32,
+        /// The OS's message.
+        error: String,
+    },
+}
+
+impl Grant {
+    /// True when granted.
+    pub fn granted(&self) -> bool {
+        matches!(self, Grant::Granted)
+    }
+
+    fn from_rc(rc: i32) -> Grant {
+        if rc == 0 {
+            Grant::Granted
+        } else {
+            Grant::last_os_error()
+        }
+    }
+
+    fn last_os_error() -> Grant {
+        let e = std::io::Error::last_os_error();
+        Grant::Refused {
+            errno: e.raw_os_error().unwrap_or(0),
+            error: e.to_string(),
+        }
+    }
+}
+
+/// What was granted, per request.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct RtGrants {
+    /// SCHED_FIFO.
+    pub sched_fifo: Grant,
+    /// Priority asked for, if any.
+    pub priority: Option<i32>,
+    /// mlockall.
+    pub mlockall: Grant,
+    /// Core pinning.
+    pub pinned: Grant,
+    /// Core asked for, if any.
+    pub core: Option<usize>,
+    /// /dev/cpu_dma_latency held at 0.
+    pub cpu_dma_latency: Grant,
+    /// Timer slack.
+    pub timer_slack: Grant,
+}
+
+impl RtGrants {
+    /// Scheduling policy in effect, as the report names it.
+    pub fn policy(&self) -> &'static str {
+        if self.sched_fifo.granted() {
+            "SCHED_FIFO"
+        } else {
+            "SCHED_OTHER"
+        }
+    }
+
+    /// One line per refused request, for a loud warning.
+    pub fn refusals(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (what, g) in [
+            ("SCHED_FIFO", &self.sched_fifo),
+            ("mlockall", &self.mlockall),
+            ("core pinning", &self.pinned),
+            ("/dev/cpu_dma_latency", &self.cpu_dma_latency),
+            ("timer slack", &self.timer_slack),
+        ] {
+            if let Grant::Refused { errno, error } = g {
+                out.push(format!("{what} refused (errno {errno}: {error})"));
+            }
+        }
+        out
+    }
+}
+
+/// Holds what must stay open while the loop runs (the cpu_dma_latency file).
+#[derive(Debug)]
+pub struct RtSession {
+    /// What was granted.
+    pub grants: RtGrants,
+    _dma_latency: Option<File>,
+}
+
+/// Apply `req` to the calling process (and thread). Never fails; see [`RtSession::grants`].
+pub fn apply(req: &RtRequest) -> RtSession {
+    let timer_slack = match req.timer_slack_ns {
+        None => Grant::NotRequested,
+        // SAFETY: PR_SET_TIMERSLACK takes one unsigned long argument.
+        Some(ns) => Grant::from_rc(unsafe {
+            libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0)
+        }),
+    };
+    let pinned = match req.core {
+        None => Grant::NotRequested,
+        Some(core) => {
+            // Not `core_affinity::get_core_ids()`: it lists only the cores in the *current*
+            // mask, so a child of a pinned process could never move to another core.
+            // SAFETY: sysconf has no preconditions.
+            let online = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1) as usize;
+            if core >= online {
+                Grant::Refused {
+                    errno: libc::EINVAL,
+                    error: format!("core {core} does not exist ({online} online)"),
+                }
+            } else if core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
+                Grant::Granted
+            } else {
+                Grant::last_os_error()
+            }
+        }
+    };
+    let mlockall = if req.mlockall {
+        // SAFETY: plain syscall with flag arguments.
+        Grant::from_rc(unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) })
+    } else {
+        Grant::NotRequested
+    };
+    let sched_fifo = match req.fifo_priority {
+        None => Grant::NotRequested,
+        Some(p) => {
+            let param = libc::sched_param { sched_priority: p };
+            // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
+            Grant::from_rc(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
+        }
+    };
+    let (cpu_dma_latency, file) = if req.cpu_dma_latency {
+        match hold_cpu_dma_latency() {
+            Ok(f) => (Grant::Granted, Some(f)),
+            Err(e) => (
+                Grant::Refused {
+                    errno: e.raw_os_error().unwrap_or(0),
+                    error: e.to_string(),
+                },
+                None,
+            ),
+        }
+    } else {
+        (Grant::NotRequested, None)
+    };
+    RtSession {
+        grants: RtGrants {
+            sched_fifo,
+            priority: req.fifo_priority,
+            mlockall,
+            pinned,
+            core: req.core,
+            cpu_dma_latency,
+            timer_slack,
+        },
+        _dma_latency: file,
+    }
+}
+
+fn hold_cpu_dma_latency() -> std::io::Result<File> {
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/cpu_dma_latency")?;
+    // The PM QoS interface takes a 32-bit binary value; it holds while the file is open.
+    f.write_all(&0i32.to_ne_bytes())?;
+    Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nothing_requested_grants_nothing_and_refuses_nothing() {
+        let s = apply(&RtRequest::default());
+        assert_eq!(s.grants.sched_fifo, Grant::NotRequested);
+        assert!(s.grants.refusals().is_empty());
+        assert_eq!(s.grants.policy(), "SCHED_OTHER");
+    }
+
+    #[test]
+    fn an_absent_core_is_refused_not_fatal() {
+        let s = apply(&RtRequest {
+            core: Some(100_000),
+            ..Default::default()
+        });
+        assert!(matches!(s.grants.pinned, Grant::Refused { .. }));
+        assert_eq!(s.grants.refusals().len(), 1);
+    }
+
+    #[test]
+    fn timer_slack_is_granted_to_anyone() {
+        let s = apply(&RtRequest {
+            timer_slack_ns: Some(1),
+            ..Default::default()
+        });
+        assert_eq!(s.grants.timer_slack, Grant::Granted);
+    }
+}

@@ -1,0 +1,101 @@
+//! The whole closed loop in one process, without IPC: the lockstep rule applied directly.
+//!
+//! The rule (the same one the lockstep processes follow): at tick k the plant's state x_k is
+//! read by the slow loop when k is a multiple of the slow ratio (its plan is adopted by the fast
+//! loop at the same tick), then by the fast loop, whose torque the plant holds over
+//! [t_k, t_{k+1}]. States 0..=K are produced, K = duration / plant period.
+
+use crate::config::Scenario;
+use crate::control::TrackingSummary;
+use crate::tasks::{FastTask, PlantTask, SlowTask};
+use serde::{Deserialize, Serialize};
+
+/// What a closed-loop run produced: enough to compare two runs bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimOutcome {
+    /// Last tick integrated.
+    pub ticks: u64,
+    /// Final positions.
+    pub final_q: Vec<f64>,
+    /// Final velocities.
+    pub final_qd: Vec<f64>,
+    /// Fingerprint of every plant state (see [`PlantTask::trajectory_hash`]).
+    pub trajectory_hash: u64,
+    /// Tracking statistics of the fast loop.
+    pub tracking: TrackingSummary,
+    /// Fast-loop cycles on the fallback law.
+    pub fallback_cycles: u64,
+    /// Plans produced by the slow loop.
+    pub plans: u64,
+}
+
+/// Run a validated scenario in-process.
+pub fn simulate(s: &Scenario) -> SimOutcome {
+    let mut plant = PlantTask::from_scenario(s);
+    let mut fast = FastTask::from_scenario(s);
+    let mut slow = SlowTask::from_scenario(s);
+    let ticks = s.ticks();
+    let ratio = s.slow_ratio();
+    for k in 0..=ticks {
+        let state = plant.state();
+        if k % ratio == 0 {
+            let plan = slow.step(&state);
+            fast.on_plan(&plan);
+        }
+        let out = fast.step(&state);
+        if k < ticks {
+            plant.advance(Some(&out.command.tau), 1);
+        }
+    }
+    SimOutcome {
+        ticks,
+        final_q: plant.q().to_vec(),
+        final_qd: plant.qd().to_vec(),
+        trajectory_hash: plant.trajectory_hash(),
+        tracking: fast.tracking.summary(),
+        fallback_cycles: fast.fallback_cycles,
+        plans: slow.plans,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario() -> Scenario {
+        Scenario::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/double-integrator.toml"
+        )))
+        .unwrap()
+    }
+
+    #[test]
+    fn the_double_integrator_tracks_its_quintic_and_settles_at_the_goal() {
+        let s = scenario();
+        let out = simulate(&s);
+        let goal = &s.slow.quintic.as_ref().unwrap().goal;
+        for (i, g) in goal.iter().enumerate() {
+            assert!(
+                (out.final_q[i] - g).abs() < 1e-6,
+                "joint {i}: {:?}",
+                out.final_q
+            );
+            assert!(out.final_qd[i].abs() < 1e-6);
+            // The plan's reference is exact for the double integrator up to the one-period
+            // torque hold, so the error stays far below the move.
+            assert!(out.tracking.rms_error[i] < 1e-3, "{:?}", out.tracking);
+        }
+        assert_eq!(out.fallback_cycles, 0);
+        assert_eq!(out.plans, 5000 / 20 + 1);
+    }
+
+    #[test]
+    fn the_run_is_deterministic_and_sensitive_to_its_inputs() {
+        let s = scenario();
+        assert_eq!(simulate(&s), simulate(&s));
+        let mut t = s.clone();
+        t.fast.pd.as_mut().unwrap().kp[0] += 1.0;
+        assert_ne!(simulate(&s).trajectory_hash, simulate(&t).trajectory_hash);
+    }
+}

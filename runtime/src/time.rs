@@ -1,0 +1,91 @@
+//! Clocks: CLOCK_MONOTONIC readings and absolute-deadline sleeps.
+
+/// CLOCK_MONOTONIC now, ns.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleep until the absolute CLOCK_MONOTONIC time `t_ns` with `clock_nanosleep(TIMER_ABSTIME)`,
+/// waking `spin_ns` early and busy-waiting the rest (a short spin trades CPU for a wake-up that
+/// does not depend on the idle state of the core). Returns the time of waking.
+pub fn sleep_until(t_ns: u64, spin_ns: u64) -> u64 {
+    let sleep_to = t_ns.saturating_sub(spin_ns);
+    loop {
+        let now = monotonic_ns();
+        if now >= sleep_to {
+            break;
+        }
+        let ts = libc::timespec {
+            tv_sec: (sleep_to / 1_000_000_000) as libc::time_t,
+            tv_nsec: (sleep_to % 1_000_000_000) as libc::c_long,
+        };
+        // SAFETY: `ts` is a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                core::ptr::null_mut(),
+            )
+        };
+        // EINTR (a signal) sleeps again; anything else falls through to the spin.
+        if rc != libc::EINTR {
+            break;
+        }
+    }
+    loop {
+        let now = monotonic_ns();
+        if now >= t_ns {
+            return now;
+        }
+        core::hint::spin_loop();
+    }
+}
+
+/// The time source a periodic loop runs on. Real loops use [`Monotonic`]; tests drive the loop
+/// accounting with a fake clock.
+pub trait Clock {
+    /// Now, ns on this clock.
+    fn now_ns(&mut self) -> u64;
+    /// Block until `t_ns` (or later); return the time of waking.
+    fn sleep_until(&mut self, t_ns: u64) -> u64;
+}
+
+/// CLOCK_MONOTONIC with an optional busy-spin tail before each release.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Monotonic {
+    /// Busy-wait this long before each release, ns.
+    pub spin_ns: u64,
+}
+
+impl Clock for Monotonic {
+    fn now_ns(&mut self) -> u64 {
+        monotonic_ns()
+    }
+    fn sleep_until(&mut self, t_ns: u64) -> u64 {
+        sleep_until(t_ns, self.spin_ns)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sleep_until_never_wakes_early() {
+        for spin in [0, 50_000] {
+            let t = monotonic_ns() + 2_000_000;
+            let woke = sleep_until(t, spin);
+            assert!(woke >= t);
+        }
+        // A time in the past returns at once.
+        let past = monotonic_ns().saturating_sub(1_000_000);
+        assert!(sleep_until(past, 0) >= past);
+    }
+}

@@ -1,0 +1,379 @@
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Version of the wire layout. Bump on any change to a payload type.
+pub const SCHEMA_VERSION: u32 = 1;
+/// Joints a message can carry.
+pub const MAX_DOF: usize = 16;
+/// Input steps a plan can carry (it carries one more predicted state than steps).
+pub const MAX_PLAN_STEPS: usize = 32;
+
+/// Which process published a message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u32)]
+pub enum Role {
+    /// The simulated (or real) robot.
+    Plant = 1,
+    /// The fast inner loop (inverse dynamics + sliding mode, or PD).
+    Fast = 2,
+    /// The slow outer loop (MPC or planner).
+    Slow = 3,
+    /// The logger.
+    Logger = 4,
+    /// The launcher that starts and stops a run.
+    Launcher = 5,
+}
+
+impl Role {
+    /// Every role, in launch order.
+    pub const ALL: [Role; 5] = [
+        Role::Plant,
+        Role::Fast,
+        Role::Slow,
+        Role::Logger,
+        Role::Launcher,
+    ];
+    /// The four processes of a run (not the launcher).
+    pub const PROCESSES: [Role; 4] = [Role::Plant, Role::Fast, Role::Slow, Role::Logger];
+
+    /// Wire code.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// Role from its wire code.
+    pub fn from_code(code: u32) -> Option<Role> {
+        Role::ALL.into_iter().find(|r| r.code() == code)
+    }
+
+    /// Short name, as used for binaries, config sections and report keys.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Fast => "fast",
+            Role::Slow => "slow",
+            Role::Logger => "logger",
+            Role::Launcher => "launcher",
+        }
+    }
+
+    /// Role from its short name.
+    pub fn from_name(name: &str) -> Option<Role> {
+        Role::ALL.into_iter().find(|r| r.name() == name)
+    }
+}
+
+impl core::fmt::Display for Role {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Common header of every payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.Header.v1")]
+pub struct Header {
+    /// [`SCHEMA_VERSION`] of the writer.
+    pub schema: u32,
+    /// [`Role::code`] of the writer.
+    pub source: u32,
+    /// OS process id of the writer: a restarted writer starts a new sequence.
+    pub pid: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// Run the message belongs to.
+    pub run_id: u64,
+    /// Per-publisher sequence number, strictly increasing from 0.
+    pub seq: u64,
+    /// Plant tick the data refers to (state: measured at; command: computed from; plan: start).
+    pub tick: u64,
+    /// Simulated time of the data, ns since the run epoch (`tick × plant period` for states).
+    pub sample_time_ns: u64,
+    /// CLOCK_MONOTONIC when the message was published, ns since the run epoch (data age).
+    pub publish_ns: u64,
+}
+
+impl Header {
+    /// A header for `source` in `run_id`; `seq`, `tick` and times are filled in per message.
+    pub fn new(source: Role, run_id: u64) -> Self {
+        Header {
+            schema: SCHEMA_VERSION,
+            source: source.code(),
+            pid: std::process::id(),
+            run_id,
+            ..Default::default()
+        }
+    }
+}
+
+/// Bits of [`JointState::flags`].
+pub mod state_flags {
+    /// The plant is applying its safe torque (no fresh command).
+    pub const WATCHDOG: u32 = 1 << 0;
+    /// A joint is outside its limits.
+    pub const LIMIT: u32 = 1 << 1;
+    /// The applied torque was saturated on some joint.
+    pub const SATURATED: u32 = 1 << 2;
+}
+
+/// Measured joint state, published by the plant every plant period.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.JointState.v1")]
+pub struct JointState {
+    /// Common header; `tick` is the plant tick of the measurement.
+    pub header: Header,
+    /// Joints in use (the first `dof` entries of each array).
+    pub dof: u32,
+    /// [`state_flags`] bits.
+    pub flags: u32,
+    /// Joint positions, rad (or m for prismatic joints).
+    pub q: [f64; MAX_DOF],
+    /// Joint velocities.
+    pub qd: [f64; MAX_DOF],
+    /// Torque the plant applied over the previous period (after saturation).
+    pub tau_applied: [f64; MAX_DOF],
+}
+
+impl Default for JointState {
+    fn default() -> Self {
+        JointState {
+            header: Header::default(),
+            dof: 0,
+            flags: 0,
+            q: [0.0; MAX_DOF],
+            qd: [0.0; MAX_DOF],
+            tau_applied: [0.0; MAX_DOF],
+        }
+    }
+}
+
+/// Bits of [`JointCommand::flags`].
+pub mod command_flags {
+    /// The fast loop had no valid plan and used its fallback law.
+    pub const FALLBACK_LAW: u32 = 1 << 0;
+}
+
+/// Joint torque command, published by the fast loop every fast period.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.JointCommand.v1")]
+pub struct JointCommand {
+    /// Common header; `tick` is the plant tick of the state it was computed from.
+    pub header: Header,
+    /// Joints in use.
+    pub dof: u32,
+    /// [`command_flags`] bits.
+    pub flags: u32,
+    /// Sequence number of the state this command was computed from.
+    pub state_seq: u64,
+    /// Joint torques (forces for prismatic joints).
+    pub tau: [f64; MAX_DOF],
+}
+
+impl Default for JointCommand {
+    fn default() -> Self {
+        JointCommand {
+            header: Header::default(),
+            dof: 0,
+            flags: 0,
+            state_seq: 0,
+            tau: [0.0; MAX_DOF],
+        }
+    }
+}
+
+/// Bits of [`Plan::status`].
+pub mod plan_status {
+    /// The plan is a fallback (solver failed or infeasible); follow it but count it.
+    pub const FALLBACK: u32 = 1 << 0;
+    /// The solver hit its iteration or time bound.
+    pub const LIMIT_HIT: u32 = 1 << 1;
+}
+
+/// A planned trajectory: piecewise-constant acceleration `u[j]` over steps of `step_ns`, with the
+/// states `q[j]`, `qd[j]` at the step boundaries. Between boundaries the reference is the exact
+/// double-integrator motion, so the fast loop can pick the element for any time (zero-order hold
+/// on `u`) and a late plan degrades gracefully instead of stopping the arm.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.Plan.v1")]
+pub struct Plan {
+    /// Common header; `sample_time_ns` is the plan's start time, `tick` the state it used.
+    pub header: Header,
+    /// Joints in use.
+    pub dof: u32,
+    /// Steps in use (`1..=MAX_PLAN_STEPS`).
+    pub steps: u32,
+    /// Length of one step, ns.
+    pub step_ns: u64,
+    /// [`plan_status`] bits.
+    pub status: u32,
+    /// Solver iterations used (0 for a planner without iterations).
+    pub iterations: u32,
+    /// Planned acceleration per step and joint.
+    pub u: [[f64; MAX_DOF]; MAX_PLAN_STEPS],
+    /// Planned positions at the step boundaries (`steps + 1` used).
+    pub q: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
+    /// Planned velocities at the step boundaries (`steps + 1` used).
+    pub qd: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
+}
+
+impl Default for Plan {
+    fn default() -> Self {
+        Plan {
+            header: Header::default(),
+            dof: 0,
+            steps: 0,
+            step_ns: 0,
+            status: 0,
+            iterations: 0,
+            u: [[0.0; MAX_DOF]; MAX_PLAN_STEPS],
+            q: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
+            qd: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
+        }
+    }
+}
+
+impl Plan {
+    /// Time covered by the plan, ns.
+    pub fn horizon_ns(&self) -> u64 {
+        self.step_ns.saturating_mul(self.steps as u64)
+    }
+}
+
+/// What the fast loop did in one cycle, for the logger and the reports.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.Telemetry.v1")]
+pub struct Telemetry {
+    /// Common header; `tick` as the command of the same cycle.
+    pub header: Header,
+    /// Joints in use.
+    pub dof: u32,
+    /// [`command_flags`] bits of the same cycle.
+    pub flags: u32,
+    /// Reference position used this cycle.
+    pub q_ref: [f64; MAX_DOF],
+    /// Reference velocity used this cycle.
+    pub qd_ref: [f64; MAX_DOF],
+    /// Commanded acceleration (the outer-loop input v).
+    pub v: [f64; MAX_DOF],
+    /// Controller-specific signal (sliding variable σ for ISM, 0 otherwise).
+    pub aux_a: [f64; MAX_DOF],
+    /// Controller-specific signal (u_ISM for ISM, 0 otherwise).
+    pub aux_b: [f64; MAX_DOF],
+}
+
+impl Default for Telemetry {
+    fn default() -> Self {
+        Telemetry {
+            header: Header::default(),
+            dof: 0,
+            flags: 0,
+            q_ref: [0.0; MAX_DOF],
+            qd_ref: [0.0; MAX_DOF],
+            v: [0.0; MAX_DOF],
+            aux_a: [0.0; MAX_DOF],
+            aux_b: [0.0; MAX_DOF],
+        }
+    }
+}
+
+/// A loop's running totals and recent percentiles, published about once a second.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.LoopStats.v1")]
+pub struct LoopStats {
+    /// Common header; `source` says which loop.
+    pub header: Header,
+    /// Cycles run so far.
+    pub cycles: u64,
+    /// Cycles whose response time exceeded the deadline.
+    pub deadline_misses: u64,
+    /// Cycles that ran past the next release (releases were skipped).
+    pub overruns: u64,
+    /// Messages rejected by validation so far.
+    pub rejects: u64,
+    /// Wake-up latency p50 / p99 / max, ns.
+    pub wakeup_ns: [u64; 3],
+    /// Compute time p50 / p99 / max, ns.
+    pub compute_ns: [u64; 3],
+    /// Response time p50 / p99 / max, ns.
+    pub response_ns: [u64; 3],
+}
+
+/// Lifecycle of a process, as published in its heartbeat.
+pub mod process_state {
+    /// Channels open, waiting for the start barrier.
+    pub const READY: u32 = 1;
+    /// Running its loop.
+    pub const RUNNING: u32 = 2;
+    /// Finished its loop, writing its statistics.
+    pub const STOPPING: u32 = 3;
+}
+
+/// Liveness of a process, published while it waits for the start and then about once a second.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.Heartbeat.v1")]
+pub struct Heartbeat {
+    /// Common header; `source` says which process.
+    pub header: Header,
+    /// OS process id.
+    pub pid: u32,
+    /// [`process_state`] value.
+    pub state: u32,
+}
+
+/// Kinds of [`FaultEvent`].
+pub mod fault_kind {
+    /// A message was rejected by validation (`code` = [`crate::wire::Reject::code`]).
+    pub const REJECT: u32 = 1;
+    /// A loop switched to its fallback law (`code` = 1 on entry, 0 on exit).
+    pub const FALLBACK: u32 = 2;
+    /// The plant's watchdog engaged (`code` = 1) or released (`code` = 0).
+    pub const WATCHDOG: u32 = 3;
+}
+
+/// Something a process detected that a person should see in the log.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.FaultEvent.v1")]
+pub struct FaultEvent {
+    /// Common header; `source` is the detector.
+    pub header: Header,
+    /// [`fault_kind`] value.
+    pub kind: u32,
+    /// Kind-specific code.
+    pub code: u32,
+    /// Role code of the peer involved (0 if none).
+    pub peer: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// Kind-specific value (for a reject: the offending value if numeric).
+    pub value: f64,
+}
+
+/// Launcher commands.
+pub mod lifecycle_command {
+    /// Start the loops at `epoch_ns`.
+    pub const START: u32 = 1;
+    /// Finish the current cycle, write statistics and exit.
+    pub const STOP: u32 = 2;
+}
+
+/// The start barrier and the stop request, published by the launcher.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("cadence.Lifecycle.v1")]
+pub struct Lifecycle {
+    /// Common header.
+    pub header: Header,
+    /// [`lifecycle_command`] value.
+    pub command: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// The run epoch: absolute CLOCK_MONOTONIC time, ns, at which tick 0 is released.
+    pub epoch_ns: u64,
+}

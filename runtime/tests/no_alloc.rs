@@ -1,0 +1,192 @@
+//! The hot paths allocate nothing: plant step, fast step, slow step, loop accounting, receive
+//! through iceoryx2; a publish allocates only iceoryx2's own per-sample block. A counting global allocator counts allocations made by
+//! the test's own thread while armed.
+
+use cadence::channels::{clean_run, Endpoint, ReaderDepth};
+use cadence::config::Scenario;
+use cadence::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
+use cadence::tasks::{FastTask, PlantTask, SlowTask};
+use cadence::time::{monotonic_ns, Monotonic};
+use cadence::wire::{JointCommand, JointState, Plan, Role};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ARMED.try_with(|a| {
+            if a.get() {
+                COUNT.with(|c| c.set(c.get() + 1));
+            }
+        });
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ARMED.try_with(|a| {
+            if a.get() {
+                COUNT.with(|c| c.set(c.get() + 1));
+            }
+        });
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn allocations<R>(f: impl FnOnce() -> R) -> (u64, R) {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    let r = f();
+    ARMED.with(|a| a.set(false));
+    (COUNT.with(|c| c.get()), r)
+}
+
+fn scenario() -> Scenario {
+    Scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/double-integrator.toml"
+    )))
+    .unwrap()
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let (n, v) = allocations(|| vec![1u8; 64]);
+    assert!(n >= 1);
+    drop(v);
+}
+
+#[test]
+fn plant_fast_and_slow_steps_allocate_nothing() {
+    let s = scenario();
+    let mut plant = PlantTask::from_scenario(&s);
+    let mut fast = FastTask::from_scenario(&s);
+    let mut slow = SlowTask::from_scenario(&s);
+    let (n, _) = allocations(|| {
+        for k in 0..200u64 {
+            let state = plant.state();
+            if k % 20 == 0 {
+                let plan = slow.step(&state);
+                fast.on_plan(&plan);
+            }
+            let out = fast.step(&state);
+            plant.advance(Some(&out.command.tau), 1);
+        }
+    });
+    assert_eq!(n, 0, "closed-loop steps allocated {n} times");
+}
+
+#[test]
+fn loop_accounting_allocates_nothing() {
+    let mut m = LoopMetrics::new(1_000_000, 500_000);
+    let schedule = ReleaseSchedule {
+        epoch_ns: monotonic_ns(),
+        phase_ns: 0,
+        period_ns: 100_000,
+    };
+    let mut lp = PeriodicLoop::new(Monotonic::default(), schedule, 100_000);
+    let (n, _) = allocations(|| {
+        for k in 0..1000u64 {
+            m.record(&CycleTimes {
+                release_ns: k * 1000,
+                wake_ns: k * 1000 + 7,
+                start_ns: k * 1000 + 9,
+                end_ns: k * 1000 + 400 + k,
+            });
+            m.record_input_age(k * 13);
+        }
+        for _ in 0..20 {
+            let r = lp.wait_release();
+            let start = lp.now_ns();
+            lp.finish(&r, start);
+        }
+    });
+    assert_eq!(n, 0, "loop accounting allocated {n} times");
+}
+
+#[test]
+fn receive_allocates_nothing_and_publish_only_iceoryx2s_one_loan_block() {
+    let id = 0xA110_C000_0000_0000 | u64::from(std::process::id());
+    struct Cleanup(u64);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            clean_run(self.0);
+        }
+    }
+    let _cleanup = Cleanup(id);
+    let plant = Endpoint::create(Role::Plant, id).unwrap();
+    let fast = Endpoint::create(Role::Fast, id).unwrap();
+    let slow = Endpoint::create(Role::Slow, id).unwrap();
+    let mut state_out = plant.writer::<JointState>().unwrap();
+    let mut state_in = fast.reader::<JointState>(ReaderDepth::Control, 3).unwrap();
+    let mut cmd_out = fast.writer::<JointCommand>().unwrap();
+    let mut cmd_in = plant
+        .reader::<JointCommand>(ReaderDepth::Control, 3)
+        .unwrap();
+    let mut plan_out = slow.writer::<Plan>().unwrap();
+    let mut plan_in = fast.reader::<Plan>(ReaderDepth::Control, 3).unwrap();
+    // Warm up: the first send and receive establish the connections (that may allocate).
+    let state = JointState {
+        dof: 3,
+        ..Default::default()
+    };
+    let plan = Plan {
+        dof: 3,
+        steps: 4,
+        step_ns: 1_000_000,
+        ..Default::default()
+    };
+    let cmd = JointCommand {
+        dof: 3,
+        ..Default::default()
+    };
+    state_out.publish(state).unwrap();
+    cmd_out.publish(cmd).unwrap();
+    plan_out.publish(plan).unwrap();
+    state_in.drain_latest().unwrap();
+    cmd_in.drain_latest().unwrap();
+    plan_in.drain_latest().unwrap();
+    // iceoryx2 0.10 allocates one small reference-counted block per loaned sample
+    // (`ChunkMutSharedState::new` in `SampleMutUninit::new`) and frees it on send: measured as
+    // exactly one allocation per publish. Receiving allocates nothing. Everything of Cadence's
+    // own around the transport allocates nothing, so the count is pinned exactly.
+    let (n_pub, _) = allocations(|| {
+        for _ in 0..100 {
+            state_out.publish(state).unwrap();
+            cmd_out.publish(cmd).unwrap();
+            plan_out.publish(plan).unwrap();
+        }
+    });
+    assert_eq!(
+        n_pub, 300,
+        "publishing allocated {n_pub} times for 300 samples"
+    );
+    let (n_recv, received) = allocations(|| {
+        let mut received = 0;
+        for _ in 0..100 {
+            received += state_in.drain_latest().unwrap().is_some() as u32;
+            received += cmd_in.drain_latest().unwrap().is_some() as u32;
+            received += plan_in.drain_latest().unwrap().is_some() as u32;
+            state_out.publish(state).unwrap();
+            cmd_out.publish(cmd).unwrap();
+            plan_out.publish(plan).unwrap();
+        }
+        received
+    });
+    assert_eq!(received, 300);
+    assert_eq!(
+        n_recv, 300,
+        "receive must add nothing to the one allocation per publish"
+    );
+}

@@ -1,0 +1,499 @@
+//! Multi-process tests: whole runs through the launcher, as a user starts them.
+//!
+//! Every test owns a [`RunGuard`]: when it is dropped (also on a failed assertion) it kills the
+//! launcher and every process listed in the run's `pids.json` by PID, and removes the run's
+//! shared memory.
+
+use cadence::channels::{clean_run, resource_files};
+use cadence::config::Scenario;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const LAUNCHER: &str = env!("CARGO_BIN_EXE_cadence");
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn config() -> PathBuf {
+    repo().join("config/double-integrator.toml")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cadence-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn alive(pid: i32) -> bool {
+    // A zombie still answers kill(0); read its state to tell.
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(s) => !s
+            .split(") ")
+            .nth(1)
+            .is_some_and(|rest| rest.starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+/// Cleans up a run by PID and run id, whatever happened in the test.
+struct RunGuard {
+    dir: PathBuf,
+    launcher: Option<Child>,
+}
+
+impl RunGuard {
+    fn new(dir: &Path) -> Self {
+        RunGuard {
+            dir: dir.to_path_buf(),
+            launcher: None,
+        }
+    }
+
+    fn pids(&self) -> Option<Value> {
+        serde_json::from_str(&std::fs::read_to_string(self.dir.join("pids.json")).ok()?).ok()
+    }
+
+    fn run_id(&self) -> Option<u64> {
+        u64::from_str_radix(self.pids()?["run_id"].as_str()?, 16).ok()
+    }
+
+    fn process_pids(&self) -> Vec<(String, i32)> {
+        let Some(p) = self.pids() else { return vec![] };
+        ["plant", "fast", "slow", "logger"]
+            .iter()
+            .filter_map(|r| Some((r.to_string(), p[*r].as_i64()? as i32)))
+            .collect()
+    }
+}
+
+impl Drop for RunGuard {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.launcher {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        for (_, pid) in self.process_pids() {
+            if alive(pid) {
+                // SAFETY: kill(2) on a pid this test's run started.
+                unsafe { libc::kill(pid, libc::SIGKILL) };
+            }
+        }
+        if let Some(id) = self.run_id() {
+            std::thread::sleep(Duration::from_millis(50));
+            clean_run(id);
+        }
+    }
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(LAUNCHER)
+        .args(args)
+        .output()
+        .expect("launcher runs")
+}
+
+fn report(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json written");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+fn assert_all_gone(guard: &RunGuard) {
+    let pids = guard.process_pids();
+    assert_eq!(pids.len(), 4, "pids.json lists the four processes");
+    for (role, pid) in pids {
+        assert!(!alive(pid), "{role} (pid {pid}) is still alive");
+    }
+    let id = guard.run_id().expect("run id in pids.json");
+    let left = resource_files(Some(id));
+    assert!(left.is_empty(), "shared memory left behind: {left:?}");
+}
+
+#[test]
+fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
+    let dir = out_dir("lockstep");
+    let guard = RunGuard::new(&dir);
+    let cfg = config();
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "lockstep",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "launcher failed: {stderr}");
+    let r = report(&dir);
+    assert_eq!(r["complete"], true);
+    assert_eq!(r["clock"], "lockstep");
+    for role in ["plant", "fast", "slow", "logger"] {
+        assert_eq!(
+            r["processes"][role]["exit"], "exited with status 0",
+            "{role}"
+        );
+    }
+    assert_eq!(r["loops"]["plant"]["cycles"], 5001);
+    assert_eq!(r["loops"]["fast"]["cycles"], 5001);
+    assert_eq!(r["loops"]["slow"]["cycles"], 251);
+    // The double integrator follows its quintic to micro-radians and ends at the goal.
+    let goal = [
+        std::f64::consts::FRAC_PI_4,
+        std::f64::consts::FRAC_PI_3,
+        std::f64::consts::FRAC_PI_2,
+    ];
+    for j in 0..3 {
+        let rms = r["tracking"]["rms_error"][j].as_f64().unwrap();
+        assert!(rms < 1e-5, "joint {j} rms {rms}");
+        let q = r["plant"]["final_q"][j].as_f64().unwrap();
+        assert!((q - goal[j]).abs() < 1e-9, "joint {j} final {q}");
+    }
+    // The logger saw every state, command and plan, or counted what it lost.
+    for (ch, n) in [
+        ("state", 5001),
+        ("command", 5001),
+        ("telemetry", 5001),
+        ("plan", 251),
+    ] {
+        let c = &r["logger"]["channels"][ch];
+        let seen = c["received"].as_u64().unwrap() + c["lost"].as_u64().unwrap();
+        assert_eq!(seen, n, "{ch}: {c}");
+    }
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
+    let dir = out_dir("bitexact");
+    let _guard = RunGuard::new(&dir);
+    let cfg = config();
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "lockstep",
+        "--duration",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = report(&dir);
+    let mut s = Scenario::load(&cfg).unwrap();
+    s.scenario.duration_s = 2.0;
+    let sim = cadence::sim::simulate(&s);
+    assert_eq!(
+        r["plant"]["trajectory_hash"],
+        format!("{:016x}", sim.trajectory_hash)
+    );
+    for j in 0..3 {
+        assert_eq!(
+            r["plant"]["final_q"][j].as_f64().unwrap().to_bits(),
+            sim.final_q[j].to_bits()
+        );
+        assert_eq!(
+            r["plant"]["final_qd"][j].as_f64().unwrap().to_bits(),
+            sim.final_qd[j].to_bits()
+        );
+        assert_eq!(
+            r["tracking"]["rms_error"][j].as_f64().unwrap().to_bits(),
+            sim.tracking.rms_error[j].to_bits()
+        );
+    }
+    assert_eq!(r["tracking"]["samples"], sim.tracking.samples);
+}
+
+fn check_percentiles(v: &Value, what: &str) {
+    for k in ["p50", "p90", "p99", "p999", "max"] {
+        assert!(v[k].as_f64().is_some(), "{what}.{k} missing in {v}");
+    }
+    let (p50, p99, max) = (
+        v["p50"].as_f64().unwrap(),
+        v["p99"].as_f64().unwrap(),
+        v["max"].as_f64().unwrap(),
+    );
+    assert!(
+        p50 <= p99 && p99 <= max,
+        "{what}: percentiles out of order {v}"
+    );
+}
+
+#[test]
+fn a_short_realtime_run_writes_a_complete_report() {
+    let dir = out_dir("realtime");
+    let guard = RunGuard::new(&dir);
+    let cfg = config();
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "realtime",
+        "--duration",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = report(&dir);
+    for k in [
+        "schema",
+        "scenario",
+        "clock",
+        "duration_s",
+        "machine",
+        "loops",
+        "ipc",
+        "tracking",
+    ] {
+        assert!(!r[k].is_null(), "report lacks {k}");
+    }
+    assert_eq!(r["clock"], "realtime");
+    assert_eq!(r["duration_s"], 2.0);
+    for k in [
+        "kernel",
+        "cpus",
+        "sched_fifo",
+        "mlockall",
+        "cpu_dma_latency",
+    ] {
+        assert!(!r["machine"][k].is_null(), "machine lacks {k}");
+    }
+    for role in ["plant", "fast", "slow", "logger"] {
+        let l = &r["loops"][role];
+        for k in [
+            "period_us",
+            "core",
+            "policy",
+            "cycles",
+            "deadline_misses",
+            "overruns",
+        ] {
+            assert!(l.get(k).is_some(), "loops.{role} lacks {k}");
+        }
+        for h in [
+            "wakeup_latency_us",
+            "compute_us",
+            "response_us",
+            "input_age_us",
+        ] {
+            check_percentiles(&l[h], &format!("loops.{role}.{h}"));
+            let file = dir
+                .join("hgrm")
+                .join(format!("{role}_{}.hgrm", h.trim_end_matches("_us")));
+            let text = std::fs::read_to_string(&file)
+                .unwrap_or_else(|_| panic!("{} missing", file.display()));
+            assert!(
+                text.contains("Value") && text.contains("#[Mean"),
+                "{} is not an hgrm file",
+                file.display()
+            );
+        }
+    }
+    // Every release of the plant was either run or skipped after an overrun, never lost.
+    let plant = &r["loops"]["plant"];
+    let cycles = plant["cycles"].as_u64().unwrap();
+    let skipped = plant["skipped_releases"].as_u64().unwrap();
+    assert_eq!(cycles + skipped, 2001, "{plant}");
+    let slow = &r["loops"]["slow"];
+    assert_eq!(
+        slow["cycles"].as_u64().unwrap() + slow["skipped_releases"].as_u64().unwrap(),
+        101
+    );
+    check_percentiles(&r["ipc"]["sense_to_actuate_us"], "ipc.sense_to_actuate_us");
+    assert_eq!(r["tracking"]["rms_error"].as_array().unwrap().len(), 3);
+    assert!(dir.join("config.toml").exists());
+    assert_all_gone(&guard);
+}
+
+fn start(dir: &Path, duration: &str) -> (RunGuard, Instant) {
+    let mut guard = RunGuard::new(dir);
+    let cfg = config();
+    let child = Command::new(LAUNCHER)
+        .args([
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--clock",
+            "realtime",
+            "--duration",
+            duration,
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launcher starts");
+    guard.launcher = Some(child);
+    // Wait until the processes run: their loop statistics begin once the start barrier passed.
+    let t0 = Instant::now();
+    while guard.process_pids().len() < 4 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "no pids.json after 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    (guard, Instant::now())
+}
+
+fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::ExitStatus, String) {
+    let mut child = guard.launcher.take().expect("launcher");
+    let t0 = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                use std::io::Read;
+                let _ = e.read_to_string(&mut err);
+            }
+            return (status, err);
+        }
+        if t0.elapsed() > limit {
+            guard.launcher = Some(child);
+            panic!("launcher still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn killing_one_process_stops_the_others_and_names_it() {
+    let dir = out_dir("kill");
+    let (mut guard, _) = start(&dir, "30");
+    let fast = guard
+        .process_pids()
+        .into_iter()
+        .find(|(r, _)| r == "fast")
+        .unwrap()
+        .1;
+    // SAFETY: kill(2) on the fast-loop process this test started.
+    unsafe { libc::kill(fast, libc::SIGKILL) };
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(20));
+    assert!(
+        !status.success(),
+        "launcher must fail when a process dies: {stderr}"
+    );
+    assert!(
+        stderr.contains("fast") && stderr.contains("SIGKILL"),
+        "stderr must name the process and signal: {stderr}"
+    );
+    let r = report(&dir);
+    assert_eq!(r["complete"], false);
+    assert!(
+        r["problems"].to_string().contains("fast"),
+        "{}",
+        r["problems"]
+    );
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn sigterm_to_the_launcher_stops_everything_and_marks_the_report_incomplete() {
+    let dir = out_dir("sigterm");
+    let (mut guard, _) = start(&dir, "30");
+    let launcher = guard.launcher.as_ref().unwrap().id() as i32;
+    // SAFETY: kill(2) on the launcher this test started.
+    unsafe { libc::kill(launcher, libc::SIGTERM) };
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(20));
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    let r = report(&dir);
+    assert_eq!(r["complete"], false);
+    // Each process wrote the statistics of what it ran before it stopped.
+    assert!(
+        r["loops"]["plant"]["cycles"].as_u64().unwrap() > 100,
+        "{}",
+        r["loops"]["plant"]
+    );
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn a_bad_config_stops_before_any_process_starts() {
+    let dir = out_dir("badcfg");
+    let text =
+        std::fs::read_to_string(config())
+            .unwrap()
+            .replacen("period_us = 1000", "period_us = 0", 1);
+    let bad = std::env::temp_dir().join(format!("cadence-bad-{}.toml", std::process::id()));
+    std::fs::write(&bad, text).unwrap();
+    let out = run(&[
+        "run",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("plant.period_us") && stderr.contains('0'),
+        "{stderr}"
+    );
+    assert!(
+        !dir.exists(),
+        "nothing may be started or written for a bad config"
+    );
+    let out = run(&[
+        "run",
+        "--config",
+        config().to_str().unwrap(),
+        "--duration",
+        "-3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--duration") && stderr.contains("-3"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_file(bad);
+}
+
+#[test]
+fn scripts_run_runs_the_scenario_and_explains_itself() {
+    let bin_dir = Path::new(LAUNCHER).parent().unwrap();
+    let help = Command::new(repo().join("scripts/run"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(help.status.success());
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--clock realtime|lockstep"));
+    let dir = out_dir("script");
+    let guard = RunGuard::new(&dir);
+    let out = Command::new(repo().join("scripts/run"))
+        .args([
+            "--clock",
+            "lockstep",
+            "--duration",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .env("CADENCE_BIN_DIR", bin_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(report(&dir)["scenario"], "double-integrator");
+    assert_all_gone(&guard);
+}

@@ -167,17 +167,77 @@ fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
 
 #[test]
 fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
-    let dir = out_dir("bitexact");
-    let _guard = RunGuard::new(&dir);
-    let cfg = config();
+    // The double integrator; the PUMA with perturbed constants, friction and the seeded η
+    // disturbance; and the serial-chain PUMA with a payload.
+    for name in [
+        "double-integrator.toml",
+        "default.toml",
+        "puma560-chain.toml",
+    ] {
+        let dir = out_dir(&format!("bitexact-{name}"));
+        let _guard = RunGuard::new(&dir);
+        let cfg = repo().join("config").join(name);
+        let out = run(&[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--clock",
+            "lockstep",
+            "--duration",
+            "2",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r = report(&dir);
+        let mut s = Scenario::load(&cfg).unwrap();
+        s.scenario.duration_s = 2.0;
+        let sim = cadence::sim::simulate(&s).expect("in-process run");
+        assert_eq!(
+            r["plant"]["trajectory_hash"],
+            format!("{:016x}", sim.trajectory_hash),
+            "{name}"
+        );
+        for j in 0..3 {
+            assert_eq!(
+                r["plant"]["final_q"][j].as_f64().unwrap().to_bits(),
+                sim.final_q[j].to_bits(),
+                "{name}"
+            );
+            assert_eq!(
+                r["plant"]["final_qd"][j].as_f64().unwrap().to_bits(),
+                sim.final_qd[j].to_bits(),
+                "{name}"
+            );
+            assert_eq!(
+                r["tracking"]["rms_error"][j].as_f64().unwrap().to_bits(),
+                sim.tracking.rms_error[j].to_bits(),
+                "{name}"
+            );
+        }
+        assert_eq!(r["tracking"]["samples"], sim.tracking.samples, "{name}");
+        assert_eq!(
+            r["plant"]["counters"]["saturations"], sim.plant.saturations,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn the_default_puma_scenario_reports_its_plant_counters() {
+    let dir = out_dir("puma");
+    let guard = RunGuard::new(&dir);
+    let cfg = repo().join("config/default.toml");
     let out = run(&[
         "run",
         "--config",
         cfg.to_str().unwrap(),
         "--clock",
         "lockstep",
-        "--duration",
-        "2",
         "--out",
         dir.to_str().unwrap(),
     ]);
@@ -187,28 +247,27 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
         String::from_utf8_lossy(&out.stderr)
     );
     let r = report(&dir);
-    let mut s = Scenario::load(&cfg).unwrap();
-    s.scenario.duration_s = 2.0;
-    let sim = cadence::sim::simulate(&s);
-    assert_eq!(
-        r["plant"]["trajectory_hash"],
-        format!("{:016x}", sim.trajectory_hash)
-    );
-    for j in 0..3 {
-        assert_eq!(
-            r["plant"]["final_q"][j].as_f64().unwrap().to_bits(),
-            sim.final_q[j].to_bits()
-        );
-        assert_eq!(
-            r["plant"]["final_qd"][j].as_f64().unwrap().to_bits(),
-            sim.final_qd[j].to_bits()
-        );
-        assert_eq!(
-            r["tracking"]["rms_error"][j].as_f64().unwrap().to_bits(),
-            sim.tracking.rms_error[j].to_bits()
+    for k in [
+        "saturations",
+        "watchdog_periods",
+        "watchdog_engagements",
+        "limit_periods",
+        "limit_entries",
+    ] {
+        assert!(
+            r["plant"]["counters"][k].is_u64(),
+            "plant.counters.{k} missing: {}",
+            r["plant"]
         );
     }
-    assert_eq!(r["tracking"]["samples"], sim.tracking.samples);
+    // Commands arrive every tick in lockstep: the watchdog never engages.
+    assert_eq!(r["plant"]["counters"]["watchdog_periods"], 0);
+    // PD alone against the seed-000 disturbance: tracking is visibly hurt, but bounded.
+    for j in 0..3 {
+        let rms = r["tracking"]["rms_error"][j].as_f64().unwrap();
+        assert!(rms > 1e-3 && rms < 0.2, "joint {j} rms {rms}");
+    }
+    assert_all_gone(&guard);
 }
 
 fn check_percentiles(v: &Value, what: &str) {
@@ -494,6 +553,10 @@ fn scripts_run_runs_the_scenario_and_explains_itself() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(report(&dir)["scenario"], "double-integrator");
+    assert_eq!(
+        report(&dir)["scenario"],
+        "puma560-pd",
+        "scripts/run defaults to config/default.toml"
+    );
     assert_all_gone(&guard);
 }

@@ -8,6 +8,8 @@
 //! See `ARCHITECTURE.md` at the repository root for the processes, channels and rates.
 
 #![warn(missing_docs)]
+// Numeric kernels index joints, rows and columns by number, as the equations do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod channels;
 pub mod config;
@@ -17,6 +19,7 @@ pub mod metrics;
 pub mod model;
 pub mod process;
 pub mod report;
+pub mod rng;
 pub mod rt;
 pub mod sim;
 pub mod tasks;

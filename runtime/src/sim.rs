@@ -5,13 +5,13 @@
 //! loop at the same tick), then by the fast loop, whose torque the plant holds over
 //! [t_k, t_{k+1}]. States 0..=K are produced, K = duration / plant period.
 
-use crate::config::Scenario;
+use crate::config::{ConfigError, Scenario};
 use crate::control::TrackingSummary;
-use crate::tasks::{FastTask, PlantTask, SlowTask};
-use serde::{Deserialize, Serialize};
+use crate::tasks::{Diverged, FastTask, PlantCounters, PlantTask, SlowTask};
+use serde::Serialize;
 
 /// What a closed-loop run produced: enough to compare two runs bit for bit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimOutcome {
     /// Last tick integrated.
     pub ticks: u64,
@@ -27,12 +27,25 @@ pub struct SimOutcome {
     pub fallback_cycles: u64,
     /// Plans produced by the slow loop.
     pub plans: u64,
+    /// The plant's counters.
+    pub plant: PlantCounters,
+}
+
+/// Why an in-process run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The scenario's models could not be built.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The plant diverged.
+    #[error(transparent)]
+    Diverged(#[from] Diverged),
 }
 
 /// Run a validated scenario in-process.
-pub fn simulate(s: &Scenario) -> SimOutcome {
-    let mut plant = PlantTask::from_scenario(s);
-    let mut fast = FastTask::from_scenario(s);
+pub fn simulate(s: &Scenario) -> Result<SimOutcome, SimError> {
+    let mut plant = PlantTask::from_scenario(s)?;
+    let mut fast = FastTask::from_scenario(s)?;
     let mut slow = SlowTask::from_scenario(s);
     let ticks = s.ticks();
     let ratio = s.slow_ratio();
@@ -44,10 +57,10 @@ pub fn simulate(s: &Scenario) -> SimOutcome {
         }
         let out = fast.step(&state);
         if k < ticks {
-            plant.advance(Some(&out.command.tau), 1);
+            plant.advance(Some(&out.command), 1)?;
         }
     }
-    SimOutcome {
+    Ok(SimOutcome {
         ticks,
         final_q: plant.q().to_vec(),
         final_qd: plant.qd().to_vec(),
@@ -55,7 +68,8 @@ pub fn simulate(s: &Scenario) -> SimOutcome {
         tracking: fast.tracking.summary(),
         fallback_cycles: fast.fallback_cycles,
         plans: slow.plans,
-    }
+        plant: plant.counters,
+    })
 }
 
 #[cfg(test)]
@@ -73,7 +87,7 @@ mod tests {
     #[test]
     fn the_double_integrator_tracks_its_quintic_and_settles_at_the_goal() {
         let s = scenario();
-        let out = simulate(&s);
+        let out = simulate(&s).unwrap();
         let goal = &s.slow.quintic.as_ref().unwrap().goal;
         for (i, g) in goal.iter().enumerate() {
             assert!(
@@ -93,9 +107,12 @@ mod tests {
     #[test]
     fn the_run_is_deterministic_and_sensitive_to_its_inputs() {
         let s = scenario();
-        assert_eq!(simulate(&s), simulate(&s));
+        assert_eq!(simulate(&s).unwrap(), simulate(&s).unwrap());
         let mut t = s.clone();
         t.fast.pd.as_mut().unwrap().kp[0] += 1.0;
-        assert_ne!(simulate(&s).trajectory_hash, simulate(&t).trajectory_hash);
+        assert_ne!(
+            simulate(&s).unwrap().trajectory_hash,
+            simulate(&t).unwrap().trajectory_hash
+        );
     }
 }

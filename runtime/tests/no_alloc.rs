@@ -52,11 +52,10 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (u64, R) {
     (COUNT.with(|c| c.get()), r)
 }
 
-fn scenario() -> Scenario {
-    Scenario::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../config/double-integrator.toml"
-    )))
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name),
+    )
     .unwrap()
 }
 
@@ -69,22 +68,32 @@ fn the_counter_sees_an_allocation() {
 
 #[test]
 fn plant_fast_and_slow_steps_allocate_nothing() {
-    let s = scenario();
-    let mut plant = PlantTask::from_scenario(&s);
-    let mut fast = FastTask::from_scenario(&s);
-    let mut slow = SlowTask::from_scenario(&s);
-    let (n, _) = allocations(|| {
-        for k in 0..200u64 {
-            let state = plant.state();
-            if k % 20 == 0 {
-                let plan = slow.step(&state);
-                fast.on_plan(&plan);
+    // The double integrator, and the PUMA with perturbation, friction and disturbance, plus a
+    // serial-chain plant (RNEA/CRBA).
+    for name in [
+        "double-integrator.toml",
+        "default.toml",
+        "puma560-chain.toml",
+    ] {
+        let s = scenario(name);
+        let mut plant = PlantTask::from_scenario(&s).unwrap();
+        let mut fast = FastTask::from_scenario(&s).unwrap();
+        let mut slow = SlowTask::from_scenario(&s);
+        let (n, _) = allocations(|| {
+            for k in 0..200u64 {
+                let state = plant.state();
+                if k % 20 == 0 {
+                    let plan = slow.step(&state);
+                    fast.on_plan(&plan);
+                }
+                let out = fast.step(&state);
+                plant.advance(Some(&out.command), 1).unwrap();
             }
-            let out = fast.step(&state);
-            plant.advance(Some(&out.command.tau), 1);
-        }
-    });
-    assert_eq!(n, 0, "closed-loop steps allocated {n} times");
+            // The watchdog's safe torque too.
+            plant.advance(None, 10).unwrap();
+        });
+        assert_eq!(n, 0, "{name}: closed-loop steps allocated {n} times");
+    }
 }
 
 #[test]

@@ -5,7 +5,7 @@ mod plan_follower;
 mod quintic;
 mod tracking;
 
-pub use pd::PdFeedforward;
+pub use pd::{inverse_dynamics_torque, ComputedTorquePd};
 pub use plan_follower::{PlanFollower, ReferencePoint};
 pub use quintic::QuinticTrajectory;
 pub use tracking::{TrackingStats, TrackingSummary};

@@ -1,45 +1,55 @@
 use super::ReferencePoint;
+use crate::model::linalg::{mat_vec, JointMat, JointVec, ZERO_MAT, ZERO_VEC};
+use crate::model::{AnyModel, Manipulator};
 use crate::wire::MAX_DOF;
 
-/// PD on a reference with its acceleration as feedforward, through a nominal inertia:
-/// `τ_i = m̂_i (u_i + k_p,i (q_ref,i − q_i) + k_d,i (q̇_ref,i − q̇_i))`.
-/// On a double integrator with exact m̂ the error obeys `ë + k_d ė + k_p e = 0`.
+/// Computed-torque PD with the reference acceleration as feedforward, through the nominal model:
+/// `v = u + K_p (q_ref − q) + K_d (q̇_ref − q̇)`, `τ = M̂(q) v + n̂(q, q̇)`.
+/// With an exact model the error obeys `ë + K_d ė + K_p e = 0` on every joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PdFeedforward {
+pub struct ComputedTorquePd {
     dof: usize,
     kp: [f64; MAX_DOF],
     kd: [f64; MAX_DOF],
-    inertia: [f64; MAX_DOF],
 }
 
-impl PdFeedforward {
-    /// Gains and nominal inertia per joint (equal lengths, at most [`MAX_DOF`]).
-    pub fn new(kp: &[f64], kd: &[f64], inertia: &[f64]) -> Self {
-        let dof = kp.len().min(kd.len()).min(inertia.len()).min(MAX_DOF);
-        let mut s = PdFeedforward {
+impl ComputedTorquePd {
+    /// Gains per joint (equal lengths, at most [`MAX_DOF`]).
+    pub fn new(kp: &[f64], kd: &[f64]) -> Self {
+        let dof = kp.len().min(kd.len()).min(MAX_DOF);
+        let mut s = ComputedTorquePd {
             dof,
             kp: [0.0; MAX_DOF],
             kd: [0.0; MAX_DOF],
-            inertia: [1.0; MAX_DOF],
         };
         s.kp[..dof].copy_from_slice(&kp[..dof]);
         s.kd[..dof].copy_from_slice(&kd[..dof]);
-        s.inertia[..dof].copy_from_slice(&inertia[..dof]);
         s
     }
 
-    /// Commanded acceleration v and torque τ for state (q, q̇).
-    pub fn control(
-        &self,
-        r: &ReferencePoint,
-        q: &[f64],
-        qd: &[f64],
-        v: &mut [f64],
-        tau: &mut [f64],
-    ) {
+    /// Outer-loop acceleration v for state (q, q̇).
+    pub fn acceleration(&self, r: &ReferencePoint, q: &JointVec, qd: &JointVec, v: &mut JointVec) {
         for i in 0..self.dof {
             v[i] = r.u[i] + self.kp[i] * (r.q[i] - q[i]) + self.kd[i] * (r.qd[i] - qd[i]);
-            tau[i] = self.inertia[i] * v[i];
         }
+    }
+}
+
+/// Inverse dynamics with the nominal model: `τ = M̂(q) v + n̂(q, q̇)`.
+pub fn inverse_dynamics_torque(
+    model: &AnyModel,
+    q: &JointVec,
+    qd: &JointVec,
+    v: &JointVec,
+    tau: &mut JointVec,
+) {
+    let n = model.dof();
+    let mut m: JointMat = ZERO_MAT;
+    let mut bias = ZERO_VEC;
+    model.mass_matrix(q, &mut m);
+    model.bias(q, qd, &mut bias);
+    mat_vec(n, &m, v, tau);
+    for i in 0..n {
+        tau[i] += bias[i];
     }
 }

@@ -1,4 +1,5 @@
-use super::ForwardDynamics;
+use super::linalg::{JointMat, JointVec};
+use super::Manipulator;
 use crate::wire::MAX_DOF;
 
 /// n decoupled double integrators `m_i q̈_i = τ_i`: what inverse dynamics turns an ideal arm
@@ -22,22 +23,32 @@ impl DoubleIntegrator {
     pub fn inertia(&self, i: usize) -> f64 {
         self.inertia[i]
     }
-
-    /// Kinetic energy ½ Σ m_i q̇_i².
-    pub fn kinetic_energy(&self, qd: &[f64]) -> f64 {
-        (0..self.dof)
-            .map(|i| 0.5 * self.inertia[i] * qd[i] * qd[i])
-            .sum()
-    }
 }
 
-impl ForwardDynamics for DoubleIntegrator {
+impl Manipulator for DoubleIntegrator {
     fn dof(&self) -> usize {
         self.dof
     }
-    fn forward_dynamics(&self, _q: &[f64], _qd: &[f64], tau: &[f64], qdd: &mut [f64]) {
+    fn mass_matrix(&self, _q: &JointVec, m: &mut JointMat) {
         for i in 0..self.dof {
-            qdd[i] = tau[i] / self.inertia[i];
+            for j in 0..self.dof {
+                m[i][j] = if i == j { self.inertia[i] } else { 0.0 };
+            }
         }
+    }
+    fn coriolis_matrix(&self, _q: &JointVec, _qd: &JointVec, c: &mut JointMat) {
+        for row in c.iter_mut().take(self.dof) {
+            for x in row.iter_mut().take(self.dof) {
+                *x = 0.0;
+            }
+        }
+    }
+    fn gravity(&self, _q: &JointVec, g: &mut JointVec) {
+        for x in g.iter_mut().take(self.dof) {
+            *x = 0.0;
+        }
+    }
+    fn potential_energy(&self, _q: &JointVec) -> f64 {
+        0.0
     }
 }

@@ -1,8 +1,14 @@
-use super::ForwardDynamics;
+use super::linalg::JointVec;
 use crate::wire::MAX_DOF;
 
-/// A joint-space vector on the stack.
-pub type JointVec = [f64; MAX_DOF];
+/// Forward dynamics `q̈ = f(q, q̇, τ)` of whatever is integrated (a model plus friction and
+/// disturbances in the plant). Must not allocate.
+pub trait ForwardDynamics {
+    /// Joints.
+    fn dof(&self) -> usize;
+    /// Joint accelerations for state (q, q̇) under torque τ, written to `qdd`.
+    fn accel(&self, q: &JointVec, qd: &JointVec, tau: &JointVec, qdd: &mut JointVec);
+}
 
 /// One classical Runge–Kutta step of length `dt` with τ held constant (zero-order hold).
 /// Allocation-free: all stages live on the stack.
@@ -27,7 +33,7 @@ pub fn rk4_step<M: ForwardDynamics + ?Sized>(
             }
         }
         v[stage] = vs;
-        model.forward_dynamics(&qs, &vs, tau, &mut a[stage]);
+        model.accel(&qs, &vs, tau, &mut a[stage]);
     }
     for i in 0..n {
         q[i] += dt / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
@@ -38,7 +44,17 @@ pub fn rk4_step<M: ForwardDynamics + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::DoubleIntegrator;
+    use crate::model::{DoubleIntegrator, Manipulator};
+
+    struct Free(DoubleIntegrator);
+    impl ForwardDynamics for Free {
+        fn dof(&self) -> usize {
+            Manipulator::dof(&self.0)
+        }
+        fn accel(&self, q: &JointVec, qd: &JointVec, tau: &JointVec, qdd: &mut JointVec) {
+            self.0.forward_dynamics(q, qd, tau, qdd).unwrap();
+        }
+    }
 
     /// A harmonic oscillator q̈ = −ω² q: RK4 must be 4th order.
     struct Oscillator(f64);
@@ -46,7 +62,7 @@ mod tests {
         fn dof(&self) -> usize {
             1
         }
-        fn forward_dynamics(&self, q: &[f64], _qd: &[f64], _tau: &[f64], qdd: &mut [f64]) {
+        fn accel(&self, q: &JointVec, _qd: &JointVec, _tau: &JointVec, qdd: &mut JointVec) {
             qdd[0] = -self.0 * self.0 * q[0];
         }
     }
@@ -70,7 +86,7 @@ mod tests {
 
     #[test]
     fn constant_torque_on_a_double_integrator_is_exact() {
-        let m = DoubleIntegrator::new(&[2.0]);
+        let m = Free(DoubleIntegrator::new(&[2.0]));
         let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         let mut tau = [0.0; MAX_DOF];
         tau[0] = 4.0; // q̈ = 2

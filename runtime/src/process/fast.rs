@@ -76,7 +76,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let timing = s.scenario.fast.timing;
     let open = || -> Result<Fast, ProcessError> {
         Ok(Fast {
-            task: FastTask::from_scenario(&s.scenario),
+            task: FastTask::from_scenario(&s.scenario)?,
             state_in: s.reader(ReaderDepth::Control)?,
             plan_in: s.reader(ReaderDepth::Control)?,
             command_out: s.writer()?,

@@ -76,6 +76,9 @@ pub enum ProcessError {
         /// OS reason.
         reason: String,
     },
+    /// The plant's state diverged.
+    #[error("plant: {0}")]
+    Diverged(#[from] crate::tasks::Diverged),
     /// A stop was requested (signal or launcher) before the run ended.
     #[error("{role}: stopped on request before the end of the run")]
     Stopped {

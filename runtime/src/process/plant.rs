@@ -35,7 +35,8 @@ impl Plant {
     }
 
     fn publish_state(&mut self) -> Result<(), ProcessError> {
-        let sent = self.state_out.publish(self.task.state())?;
+        let state = self.task.state();
+        let sent = self.state_out.publish(state)?;
         self.sent[(sent.seq % SENT_RING as u64) as usize] = (sent.seq, sent.publish_ns);
         Ok(())
     }
@@ -50,8 +51,8 @@ impl Plant {
             "trajectory_hash",
             format!("{:016x}", self.task.trajectory_hash()),
         );
-        st.put("saturations", self.task.saturations);
-        st.put("periods_without_command", self.task.periods_without_command);
+        st.put("counters", self.task.counters);
+        st.put("watchdog_active_at_end", self.task.watchdog_active());
         st.put("commands_applied", self.commands_applied);
         st.put("sense_to_actuate_us", self.sense_to_actuate.summary_us());
         st.histograms
@@ -64,7 +65,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let timing = s.scenario.plant.timing;
     let open = || -> Result<Plant, ProcessError> {
         Ok(Plant {
-            task: PlantTask::from_scenario(&s.scenario),
+            task: PlantTask::from_scenario(&s.scenario)?,
             state_out: s.writer()?,
             command_in: s.reader(ReaderDepth::Control)?,
             held: None,
@@ -128,7 +129,7 @@ fn realtime_cycles(
         // After an overrun the plant integrates every period that passed: physics does not skip.
         let behind = release.k.min(ticks) - p.task.tick();
         if behind > 0 {
-            p.task.advance(p.held.as_ref().map(|c| &c.tau), behind);
+            p.task.advance(p.held.as_ref(), behind)?;
         }
         p.publish_state()?;
         if let Some(c) = &p.held {
@@ -160,7 +161,7 @@ fn lockstep(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
         }
         let start = monotonic_ns();
         if k > 0 {
-            p.task.advance(p.held.as_ref().map(|c| &c.tau), 1);
+            p.task.advance(p.held.as_ref(), 1)?;
         }
         p.publish_state()?;
         let end = monotonic_ns();

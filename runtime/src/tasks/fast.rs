@@ -1,5 +1,9 @@
-use crate::config::{FastLaw, Scenario};
-use crate::control::{PdFeedforward, PlanFollower, ReferencePoint, TrackingStats};
+use crate::config::{ConfigError, FastLaw, Scenario};
+use crate::control::{
+    inverse_dynamics_torque, ComputedTorquePd, PlanFollower, ReferencePoint, TrackingStats,
+};
+use crate::model::build::build_model;
+use crate::model::AnyModel;
 use crate::wire::{command_flags, Header, JointCommand, JointState, Plan, Telemetry, MAX_DOF};
 
 /// What one fast-loop step produces.
@@ -18,7 +22,8 @@ pub struct FastOutput {
 #[derive(Debug, Clone)]
 pub struct FastTask {
     dof: usize,
-    law: PdFeedforward,
+    law: ComputedTorquePd,
+    nominal: AnyModel,
     follower: PlanFollower,
     hold: Option<ReferencePoint>,
     /// Tracking error statistics against the reference used.
@@ -31,7 +36,7 @@ pub struct FastTask {
 
 impl FastTask {
     /// The fast loop of a (validated) scenario.
-    pub fn from_scenario(s: &Scenario) -> Self {
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
         let dof = s.robot.dof;
         let law = match s.fast.law {
             FastLaw::Pd => {
@@ -41,18 +46,19 @@ impl FastTask {
                     .as_ref()
                     .map(|g| (g.kp.clone(), g.kd.clone()))
                     .unwrap_or_else(|| (vec![0.0; dof], vec![0.0; dof]));
-                PdFeedforward::new(&kp, &kd, &s.robot.inertia)
+                ComputedTorquePd::new(&kp, &kd)
             }
         };
-        FastTask {
+        Ok(FastTask {
             dof,
             law,
+            nominal: build_model(s.nominal_model(), "nominal")?,
             follower: PlanFollower::default(),
             hold: None,
             tracking: TrackingStats::new(dof),
             fallback_cycles: 0,
             plans_adopted: 0,
-        }
+        })
     }
 
     /// Adopt a validated plan.
@@ -86,7 +92,8 @@ impl FastTask {
         let mut v = [0.0; MAX_DOF];
         let mut tau = [0.0; MAX_DOF];
         self.law
-            .control(&reference, &state.q, &state.qd, &mut v, &mut tau);
+            .acceleration(&reference, &state.q, &state.qd, &mut v);
+        inverse_dynamics_torque(&self.nominal, &state.q, &state.qd, &v, &mut tau);
         self.tracking
             .record(&state.q[..self.dof], &reference.q[..self.dof]);
         let header = Header {

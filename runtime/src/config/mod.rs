@@ -12,7 +12,11 @@
 //! assert!(err.to_string().contains("plant.period_us"));
 //! ```
 
-use crate::wire::{MAX_DOF, MAX_PLAN_STEPS};
+mod robot;
+
+pub use robot::*;
+
+use crate::wire::MAX_PLAN_STEPS;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -53,6 +57,10 @@ pub struct Scenario {
     pub scenario: ScenarioSection,
     /// The robot (plant model and its initial state).
     pub robot: RobotSection,
+    /// The controller's nominal model (default: the robot's model with nominal parameters,
+    /// without friction, disturbance or payload).
+    #[serde(default)]
+    pub nominal: Option<ModelSpec>,
     /// The plant loop.
     pub plant: PlantSection,
     /// The fast loop.
@@ -91,34 +99,6 @@ pub struct ScenarioSection {
 
 fn default_clock() -> ClockMode {
     ClockMode::Lockstep
-}
-
-/// Robot models the plant can simulate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RobotModel {
-    /// n decoupled double integrators `m_i q̈_i = τ_i`.
-    DoubleIntegrator,
-}
-
-/// `[robot]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotSection {
-    /// Which model.
-    pub model: RobotModel,
-    /// Joints.
-    pub dof: usize,
-    /// Inertia per joint (double integrator), kg·m².
-    #[serde(default)]
-    pub inertia: Vec<f64>,
-    /// Initial positions.
-    pub q0: Vec<f64>,
-    /// Initial velocities (zeros if absent).
-    #[serde(default)]
-    pub qd0: Vec<f64>,
-    /// Torque limit per joint; commands are saturated to ±tau_max.
-    pub tau_max: Vec<f64>,
 }
 
 /// Placement and timing shared by every loop section.
@@ -166,6 +146,16 @@ pub struct PlantSection {
     /// RK4 sub-steps per period.
     #[serde(default = "default_substeps")]
     pub substeps: u32,
+    /// No fresh command for this long → safe torque (nominal gravity compensation + damping).
+    #[serde(default = "default_watchdog_ms")]
+    pub watchdog_ms: f64,
+    /// Joint damping of the safe torque, N·m·s/rad (default 10 per joint).
+    #[serde(default)]
+    pub safe_damping: Vec<f64>,
+}
+
+fn default_watchdog_ms() -> f64 {
+    5.0
 }
 
 fn default_substeps() -> u32 {
@@ -378,13 +368,22 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Read, parse and validate a file.
+    /// Read, parse and validate a file. A `chain_file` is read relative to the scenario file
+    /// and inlined, so the resolved scenario is self-contained.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        Scenario::from_toml(&text)
+        let mut s: Scenario =
+            toml::from_str(&text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        s.robot.model.inline_chain_file(base, "robot")?;
+        if let Some(n) = &mut s.nominal {
+            n.inline_chain_file(base, "nominal")?;
+        }
+        s.validate()?;
+        Ok(s)
     }
 
     /// The resolved scenario as TOML (what a run directory records).
@@ -400,6 +399,20 @@ impl Scenario {
     /// Plant ticks per slow-loop period.
     pub fn slow_ratio(&self) -> u64 {
         self.slow.timing.period_us / self.plant.timing.period_us
+    }
+
+    /// The controller's nominal model spec: `[nominal]` or the robot's own model.
+    pub fn nominal_model(&self) -> &ModelSpec {
+        self.nominal.as_ref().unwrap_or(&self.robot.model)
+    }
+
+    /// Joint damping of the plant's safe torque.
+    pub fn safe_damping(&self) -> Vec<f64> {
+        if self.plant.safe_damping.is_empty() {
+            vec![10.0; self.robot.dof]
+        } else {
+            self.plant.safe_damping.clone()
+        }
     }
 
     /// Initial velocities, with zeros where absent.
@@ -425,30 +438,27 @@ impl Scenario {
             ));
         }
 
-        let r = &self.robot;
-        if r.dof == 0 || r.dof > MAX_DOF {
-            return Err(invalid(
-                "robot.dof",
-                r.dof,
-                format!("must be in 1..={MAX_DOF}"),
-            ));
+        let n = self.robot.validate()?;
+        if let Some(nominal) = &self.nominal {
+            nominal.validate("nominal", n)?;
         }
-        let n = r.dof;
-        check_vec("robot.q0", &r.q0, n, |_| true, "finite")?;
-        if !r.qd0.is_empty() {
-            check_vec("robot.qd0", &r.qd0, n, |_| true, "finite")?;
-        }
-        check_vec("robot.tau_max", &r.tau_max, n, |v| v > 0.0, "> 0")?;
-        match r.model {
-            RobotModel::DoubleIntegrator => {
-                check_vec("robot.inertia", &r.inertia, n, |v| v > 0.0, "> 0")?;
-            }
-        }
-
         check_timing("plant", &self.plant.timing)?;
         check_timing("fast", &self.fast.timing)?;
         check_timing("slow", &self.slow.timing)?;
         check_timing("logger", &self.logger.timing)?;
+        let w = self.plant.watchdog_ms;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(invalid("plant.watchdog_ms", w, "must be > 0"));
+        }
+        if !self.plant.safe_damping.is_empty() {
+            check_vec(
+                "plant.safe_damping",
+                &self.plant.safe_damping,
+                n,
+                |v| v >= 0.0,
+                ">= 0",
+            )?;
+        }
         if self.plant.substeps == 0 || self.plant.substeps > 1000 {
             return Err(invalid(
                 "plant.substeps",
@@ -555,7 +565,7 @@ impl Scenario {
     }
 }
 
-fn check_vec(
+pub(crate) fn check_vec(
     field: &str,
     v: &[f64],
     n: usize,

@@ -1,0 +1,156 @@
+//! The plant's physics beyond its rigid-body model: joint friction and matched disturbances.
+
+use super::integrate::ForwardDynamics;
+use super::linalg::{JointVec, ZERO_VEC};
+use super::{AnyModel, Manipulator};
+use crate::config::{DisturbanceSpec, FrictionSpec};
+use crate::rng::SplitMix64;
+use crate::wire::MAX_DOF;
+
+/// Viscous + Coulomb friction with a smooth sign: `τ_f = F_v q̇ + F_c tanh(q̇/ε)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    viscous: JointVec,
+    coulomb: JointVec,
+    smoothing: f64,
+}
+
+impl Friction {
+    /// From config.
+    pub fn new(spec: &FrictionSpec) -> Self {
+        let mut f = Friction {
+            viscous: ZERO_VEC,
+            coulomb: ZERO_VEC,
+            smoothing: spec.smoothing,
+        };
+        for (i, (v, c)) in spec
+            .viscous
+            .iter()
+            .zip(&spec.coulomb)
+            .enumerate()
+            .take(MAX_DOF)
+        {
+            f.viscous[i] = *v;
+            f.coulomb[i] = *c;
+        }
+        f
+    }
+
+    /// Friction torque of joint `i` at velocity `qd` (opposes motion when subtracted).
+    #[inline]
+    pub fn torque(&self, i: usize, qd: f64) -> f64 {
+        self.viscous[i] * qd + self.coulomb[i] * (qd / self.smoothing).tanh()
+    }
+}
+
+/// Matched disturbances on q̈: the seed-000 η, a sinusoid and a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    eta: JointVec,
+    sine: JointVec,
+    sine_omega: f64,
+    step: JointVec,
+    step_at: f64,
+    /// The η noise w_i, held over one plant period.
+    w: JointVec,
+    rng: SplitMix64,
+}
+
+impl Disturbance {
+    /// From config (zero where a spec is absent).
+    pub fn new(spec: Option<&DisturbanceSpec>, seed: u64, stream: u64) -> Self {
+        let mut d = Disturbance {
+            eta: ZERO_VEC,
+            sine: ZERO_VEC,
+            sine_omega: 0.0,
+            step: ZERO_VEC,
+            step_at: 0.0,
+            w: ZERO_VEC,
+            rng: SplitMix64::new(seed, stream),
+        };
+        if let Some(s) = spec {
+            for (dst, src) in [
+                (&mut d.eta, &s.eta_amplitude),
+                (&mut d.sine, &s.sine_amplitude),
+                (&mut d.step, &s.step_amplitude),
+            ] {
+                for (a, b) in dst.iter_mut().zip(src.iter()) {
+                    *a = *b;
+                }
+            }
+            d.sine_omega = core::f64::consts::TAU * s.sine_frequency_hz;
+            d.step_at = s.step_at_s;
+        }
+        d
+    }
+
+    /// Draw the η noise for the next period (w uniform in [−1, 1] per joint).
+    pub fn resample(&mut self, dof: usize) {
+        for i in 0..dof {
+            self.w[i] = self.rng.symmetric();
+        }
+    }
+
+    /// Add a step of `amplitude` on joint `i` from now on (fault injection).
+    pub fn add_step(&mut self, i: usize, amplitude: f64) {
+        self.step[i] += amplitude;
+        self.step_at = 0.0;
+    }
+
+    /// The disturbance of joint `i` at time `t` (s), state (q, q̇), rad/s².
+    #[inline]
+    pub fn accel(&self, i: usize, t: f64, q: f64, qd: f64) -> f64 {
+        let a = self.eta[i];
+        let eta = if a != 0.0 {
+            0.5 * a * q.sin() + 0.2 * a * qd.clamp(-1.0, 1.0) + 0.3 * a * self.w[i]
+        } else {
+            0.0
+        };
+        let sine = if self.sine[i] != 0.0 {
+            self.sine[i] * (self.sine_omega * t).sin()
+        } else {
+            0.0
+        };
+        let step = if t >= self.step_at { self.step[i] } else { 0.0 };
+        eta + sine + step
+    }
+}
+
+/// What the plant integrates: `q̈ = M⁻¹(τ − n − τ_f) + d(t, q, q̇)`.
+#[derive(Debug, Clone)]
+pub struct PlantPhysics {
+    /// The (perturbed) rigid-body model.
+    pub model: AnyModel,
+    /// Joint friction, if any.
+    pub friction: Option<Friction>,
+    /// Matched disturbances.
+    pub disturbance: Disturbance,
+    /// Time at the start of the current sub-step, s (the disturbance is evaluated at it).
+    pub t: f64,
+}
+
+impl ForwardDynamics for PlantPhysics {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn accel(&self, q: &JointVec, qd: &JointVec, tau: &JointVec, qdd: &mut JointVec) {
+        let n = self.model.dof();
+        let mut t_net = *tau;
+        if let Some(f) = &self.friction {
+            for i in 0..n {
+                t_net[i] -= f.torque(i, qd[i]);
+            }
+        }
+        if self.model.forward_dynamics(q, qd, &t_net, qdd).is_err() {
+            // M not positive definite: the state is meaningless; the plant reports divergence.
+            for x in qdd.iter_mut().take(n) {
+                *x = f64::NAN;
+            }
+            return;
+        }
+        for i in 0..n {
+            qdd[i] += self.disturbance.accel(i, self.t, q[i], qd[i]);
+        }
+    }
+}

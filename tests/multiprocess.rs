@@ -560,3 +560,78 @@ fn scripts_run_runs_the_scenario_and_explains_itself() {
     );
     assert_all_gone(&guard);
 }
+
+#[test]
+fn the_model_command_prints_the_check_values_and_rejects_bad_input() {
+    let cfg = repo().join("config/default.toml");
+    let out = run(&[
+        "model",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--q",
+        "0.3,-0.5,0.8",
+        "--qd",
+        "0.5,-0.4,0.3",
+        "--qdd",
+        "1,-2,0.5",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    let close = |a: &Value, b: f64| (a.as_f64().unwrap() - b).abs() < 1e-6;
+    assert!(close(&v["M"][0][0], 3.851959724), "{}", v["M"]);
+    assert!(close(&v["M"][1][2], 0.592192692), "{}", v["M"]);
+    assert!(close(&v["g"][1], -35.391397110), "{}", v["g"]);
+    assert!(close(&v["C_qd"][0], -0.193770200), "{}", v["C_qd"]);
+    for (i, t) in [4.469486460, -50.475755846, -3.129720142]
+        .iter()
+        .enumerate()
+    {
+        assert!(close(&v["tau"][i], *t), "{}", v["tau"]);
+    }
+    // The plant's model differs (perturbed constants): same shape, other numbers.
+    let out = run(&[
+        "model",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--which",
+        "plant",
+        "--q",
+        "0.3,-0.5,0.8",
+    ]);
+    let p: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_ne!(p["M"][0][0], v["M"][0][0]);
+    // The chain model of the same arm through the same command.
+    let chain = repo().join("config/puma560-chain.toml");
+    let out = run(&[
+        "model",
+        "--config",
+        chain.to_str().unwrap(),
+        "--which",
+        "plant",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Bad input: wrong length, not a number.
+    let out = run(&["model", "--config", cfg.to_str().unwrap(), "--q", "0.1,0.2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--q has 2 values"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run(&[
+        "model",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--q",
+        "0.1,x,0.3",
+    ]);
+    assert!(!out.status.success());
+}

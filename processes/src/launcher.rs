@@ -542,6 +542,13 @@ fn print_summary(r: &serde_json::Value) {
             );
         }
     }
+    let c = &r["plant"]["counters"];
+    if c.is_object() {
+        eprintln!(
+            "cadence:   plant: {} saturated periods, watchdog {} periods ({} engagements), outside joint limits {} periods",
+            c["saturations"], c["watchdog_periods"], c["watchdog_engagements"], c["limit_periods"]
+        );
+    }
     if let Some(rms) = r["tracking"]["rms_error"].as_array() {
         let v: Vec<String> = rms.iter().map(|x| format!("{:.3e}", f(x))).collect();
         eprintln!(

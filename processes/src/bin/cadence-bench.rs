@@ -4,12 +4,15 @@
 
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::metrics::LatencyHistogram;
+use cadence::model::{JointVec, Manipulator};
 use cadence::rt::{self, RtRequest};
+use cadence::tasks::PlantTask;
 use cadence::time::monotonic_ns;
 use cadence::wire::{JointCommand, JointState, Role};
 use clap::Parser;
 use serde_json::{json, Map, Value};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::hint::black_box;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -49,13 +52,118 @@ struct Cli {
     /// Samples per benchmark.
     #[arg(long, default_value_t = 20_000)]
     samples: u64,
+    /// Directory of the scenario files (the model benchmarks use `default.toml` and
+    /// `puma560-chain.toml` from it).
+    #[arg(long, default_value = "config")]
+    config_dir: PathBuf,
     /// Internal: run as the echo peer of `ipc_one_way` for this run id.
     #[arg(long, hide = true)]
     echo: Option<String>,
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 1] = ["ipc_one_way"];
+const BENCHES: [&str; 6] = [
+    "ipc_one_way",
+    "plant_period",
+    "mass_matrix",
+    "inverse_dynamics",
+    "chain_mass_matrix",
+    "chain_inverse_dynamics",
+];
+
+/// Time `f` in batches of `batch` calls; each sample is the mean time of one call in a batch
+/// (a single call is too short for the clock to resolve). Allocations are counted over all
+/// timed calls.
+fn time_batched(samples: u64, batch: u64, mut f: impl FnMut(u64)) -> Value {
+    for i in 0..batch * 10 {
+        f(i);
+    }
+    let mut hist = LatencyHistogram::new();
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut i = 0;
+    for _ in 0..samples {
+        let t0 = monotonic_ns();
+        for _ in 0..batch {
+            f(i);
+            i += 1;
+        }
+        let t1 = monotonic_ns();
+        hist.record((t1 - t0) / batch);
+    }
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    summary(&hist, allocations)
+}
+
+fn load(dir: &std::path::Path, name: &str) -> Result<cadence::config::Scenario, String> {
+    cadence::config::Scenario::load(&dir.join(name)).map_err(|e| e.to_string())
+}
+
+/// States to evaluate models at: fixed, varied, so no call is answered from a cache.
+fn states() -> Vec<(JointVec, JointVec, JointVec)> {
+    let mut rng = cadence::rng::SplitMix64::new(42, 0);
+    (0..64)
+        .map(|_| {
+            let mut q = [0.0; cadence::wire::MAX_DOF];
+            let mut qd = q;
+            let mut qdd = q;
+            for i in 0..3 {
+                q[i] = 3.0 * rng.symmetric();
+                qd[i] = 2.0 * rng.symmetric();
+                qdd[i] = 5.0 * rng.symmetric();
+            }
+            (q, qd, qdd)
+        })
+        .collect()
+}
+
+/// One plant period of the default scenario: RK4 with its sub-steps (10), perturbed PUMA,
+/// friction and the seed-000 disturbance.
+fn plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "default.toml")?;
+    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut cmd = JointCommand {
+        dof: 3,
+        ..Default::default()
+    };
+    cmd.tau[1] = -37.0;
+    let mut failure = None;
+    let v = time_batched(samples, 1, |_| {
+        cmd.header.tick = plant.tick();
+        if let Err(e) = plant.advance(Some(black_box(&cmd)), 1) {
+            failure = Some(e.to_string());
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(v),
+    }
+}
+
+fn model_bench(
+    dir: &std::path::Path,
+    file: &str,
+    what: &str,
+    samples: u64,
+) -> Result<Value, String> {
+    let s = load(dir, file)?;
+    let model =
+        cadence::model::build::plant_model(&s.robot, s.scenario.seed).map_err(|e| e.to_string())?;
+    let st = states();
+    let mut m = [[0.0; cadence::wire::MAX_DOF]; cadence::wire::MAX_DOF];
+    let mut tau = [0.0; cadence::wire::MAX_DOF];
+    Ok(match what {
+        "mass_matrix" => time_batched(samples, 100, |i| {
+            let (q, _, _) = &st[(i % 64) as usize];
+            model.mass_matrix(black_box(q), &mut m);
+            black_box(&m);
+        }),
+        _ => time_batched(samples, 100, |i| {
+            let (q, qd, qdd) = &st[(i % 64) as usize];
+            model.inverse_dynamics(black_box(q), black_box(qd), black_box(qdd), &mut tau);
+            black_box(&tau);
+        }),
+    })
+}
 
 fn summary(h: &LatencyHistogram, allocations: u64) -> Value {
     let s = h.summary_us();
@@ -240,12 +348,28 @@ fn main() -> ExitCode {
         }
         let r = match name {
             "ipc_one_way" => ipc_one_way(cli.samples),
+            "plant_period" => plant_period(&cli.config_dir, cli.samples),
+            "mass_matrix" | "inverse_dynamics" => {
+                model_bench(&cli.config_dir, "default.toml", name, cli.samples)
+            }
+            "chain_mass_matrix" => model_bench(
+                &cli.config_dir,
+                "puma560-chain.toml",
+                "mass_matrix",
+                cli.samples,
+            ),
+            "chain_inverse_dynamics" => model_bench(
+                &cli.config_dir,
+                "puma560-chain.toml",
+                "inverse_dynamics",
+                cli.samples,
+            ),
             _ => Err(format!("no runner for {name}")),
         };
         match r {
             Ok(v) => {
                 eprintln!(
-                    "{name:<16} mean {:>8.2} µs  p50 {:>8.2}  p99 {:>8.2}  p99.9 {:>8.2}  max {:>9.2}  samples {}  allocations {}",
+                    "{name:<24} mean {:>8.3} µs  p50 {:>8.2}  p99 {:>8.2}  p99.9 {:>8.2}  max {:>9.2}  samples {}  allocations {}",
                     v["mean"].as_f64().unwrap_or(0.0),
                     v["p50"].as_f64().unwrap_or(0.0),
                     v["p99"].as_f64().unwrap_or(0.0),

@@ -40,6 +40,55 @@ enum Cmd {
     },
     /// Remove shared memory left by dead runs.
     Clean,
+    /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
+    Model {
+        /// Scenario file.
+        #[arg(long)]
+        config: PathBuf,
+        /// Which model: the controller's `nominal` one, or the `plant` as simulated (perturbed,
+        /// with payload; friction and disturbances are not part of the rigid-body model).
+        #[arg(long, default_value = "nominal", value_parser = ["nominal", "plant"])]
+        which: String,
+        /// Positions, comma-separated (default zeros).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        q: Vec<f64>,
+        /// Velocities, comma-separated (default zeros).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        qd: Vec<f64>,
+        /// Accelerations, comma-separated (default zeros).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        qdd: Vec<f64>,
+    },
+}
+
+fn model_command(
+    config: &std::path::Path,
+    which: &str,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Result<String, String> {
+    use cadence::model::build::{build_model, evaluate, plant_model};
+    let s = cadence::config::Scenario::load(config).map_err(|e| e.to_string())?;
+    let n = s.robot.dof;
+    for (flag, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+        if !v.is_empty() && v.len() != n {
+            return Err(format!(
+                "--{flag} has {} values, the robot has {n} joints",
+                v.len()
+            ));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!("--{flag} contains {x}, which is not finite"));
+        }
+    }
+    let model = match which {
+        "plant" => plant_model(&s.robot, s.scenario.seed),
+        _ => build_model(s.nominal_model(), "nominal"),
+    }
+    .map_err(|e| e.to_string())?;
+    let e = evaluate(&model, q, qd, qdd);
+    serde_json::to_string_pretty(&e).map_err(|e| e.to_string())
 }
 
 fn default_out(name: &str) -> PathBuf {
@@ -57,6 +106,22 @@ fn main() -> ExitCode {
         Cmd::Validate { config } => match cadence::config::Scenario::load(&config) {
             Ok(s) => {
                 print!("{}", s.to_toml());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("cadence: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Model {
+            config,
+            which,
+            q,
+            qd,
+            qdd,
+        } => match model_command(&config, &which, &q, &qd, &qdd) {
+            Ok(json) => {
+                println!("{json}");
                 ExitCode::SUCCESS
             }
             Err(e) => {

@@ -168,7 +168,7 @@ fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
 #[test]
 fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
     // The double integrator; the PUMA with perturbed constants, friction and the seeded η
-    // disturbance; and the serial-chain PUMA with a payload.
+    // disturbance; the serial-chain PUMA with a payload; and seed 000 (ISM + MPC with Clarabel).
     for name in [
         "double-integrator.toml",
         "default.toml",
@@ -228,10 +228,10 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
 }
 
 #[test]
-fn the_default_puma_scenario_reports_its_plant_counters() {
+fn the_puma_pd_scenario_reports_its_plant_counters() {
     let dir = out_dir("puma");
     let guard = RunGuard::new(&dir);
-    let cfg = repo().join("config/default.toml");
+    let cfg = repo().join("config/puma560-pd.toml");
     let out = run(&[
         "run",
         "--config",
@@ -634,4 +634,64 @@ fn the_model_command_prints_the_check_values_and_rejects_bad_input() {
         "0.1,x,0.3",
     ]);
     assert!(!out.status.success());
+}
+
+#[test]
+fn compare_runs_both_strategies_and_writes_the_tables() {
+    let dir = out_dir("compare");
+    let _guards = (
+        RunGuard::new(&dir.join("mpc_ism")),
+        RunGuard::new(&dir.join("mpc_only")),
+    );
+    let out = run(&[
+        "compare",
+        "--clock",
+        "lockstep",
+        "--config-dir",
+        repo().join("config").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    for key in ["mpc_ism", "mpc_only"] {
+        for k in ["rms_error", "control_effort"] {
+            assert_eq!(
+                c[key][k].as_array().map(|a| a.len()),
+                Some(3),
+                "{key}.{k}: {}",
+                c[key]
+            );
+        }
+        for k in ["q", "qd", "v"] {
+            assert_eq!(
+                c[key]["violations"][k].as_array().map(|a| a.len()),
+                Some(3),
+                "{key}.violations.{k}"
+            );
+        }
+        for t in ["mpc_solve_us", "ism_step_us"] {
+            for s in ["mean", "min", "max", "std", "p99"] {
+                assert!(c[key][t][s].is_number(), "{key}.{t}.{s}: {}", c[key][t]);
+            }
+        }
+    }
+    assert_eq!(c["paper"]["mpc_ism"]["rms_error"][2], 0.0152);
+    for j in 0..3 {
+        assert!(
+            c["rms_ratio"][j].as_f64().unwrap() >= 10.0,
+            "{}",
+            c["rms_ratio"]
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
+    assert!(
+        md.contains("MPC/ISM (paper)") && md.contains("MPC solve"),
+        "{md}"
+    );
 }

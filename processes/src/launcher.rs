@@ -27,6 +27,8 @@ pub struct RunRequest {
     pub out: PathBuf,
     /// Directory holding the process binaries.
     pub bin_dir: PathBuf,
+    /// Config overrides `dotted.key=value`.
+    pub overrides: Vec<String>,
 }
 
 /// How a run ended.
@@ -88,7 +90,7 @@ fn io_err(path: &Path, e: std::io::Error) -> LaunchError {
 
 /// Load the scenario and apply the command-line overrides; validates everything.
 pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
-    let mut s = Scenario::load(&req.config)?;
+    let mut s = Scenario::load_with(&req.config, &req.overrides)?;
     if let Some(d) = req.duration_s {
         if !(d.is_finite() && d > 0.0) {
             return Err(LaunchError::Override {
@@ -101,6 +103,8 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
         s.validate()?;
     }
     let clock = req.clock.unwrap_or(s.scenario.clock);
+    // The resolved scenario records the clock it runs on.
+    s.scenario.clock = clock;
     Ok((s, clock))
 }
 

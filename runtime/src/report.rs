@@ -133,6 +133,20 @@ fn percentiles(v: &Value) -> Value {
     Value::Object(m)
 }
 
+fn mpc_section(m: &Value) -> Value {
+    if m.is_null() {
+        return Value::Null;
+    }
+    json!({
+        "solve_us": m["solve_us"],
+        "iterations": m["iterations"],
+        "status": m["status"],
+        "fallback_plans": m["fallback_plans"],
+        "solves": m["solves"],
+        "terminal_level": m["terminal_level"],
+    })
+}
+
 /// Build `report.json` for the run in `dir`.
 pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
     let s = info.scenario;
@@ -211,6 +225,12 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
             "sense_to_actuate_us": plant.map(|p| percentiles(&p["extra"]["sense_to_actuate_us"])).unwrap_or(Value::Null),
         },
         "tracking": tracking,
+        "constraints": fast.map(|f| f["extra"]["constraints"].clone()).unwrap_or(Value::Null),
+        "mpc": by_role(Role::Slow).map(|p| mpc_section(&p["extra"]["mpc"])).unwrap_or(Value::Null),
+        "ism": fast.map(|f| json!({
+            "step_us": f["extra"]["law_step_us"],
+            "sigma_abs_max": f["extra"]["sigma_abs_max"],
+        })).unwrap_or(Value::Null),
         "plant": plant.map(|p| p["extra"].clone()).unwrap_or(Value::Null),
         "fast": fast.map(|p| p["extra"].clone()).unwrap_or(Value::Null),
         "slow": by_role(Role::Slow).map(|p| p["extra"].clone()).unwrap_or(Value::Null),

@@ -7,7 +7,9 @@
 
 use crate::config::{ConfigError, Scenario};
 use crate::control::TrackingSummary;
-use crate::tasks::{Diverged, FastTask, PlantCounters, PlantTask, SlowTask};
+use crate::tasks::{
+    Diverged, FastTask, MpcCounters, PlantCounters, PlantTask, SlowTask, Violations,
+};
 use serde::Serialize;
 
 /// What a closed-loop run produced: enough to compare two runs bit for bit.
@@ -29,6 +31,12 @@ pub struct SimOutcome {
     pub plans: u64,
     /// The plant's counters.
     pub plant: PlantCounters,
+    /// Control effort E_c per joint (RMS of v).
+    pub control_effort: Vec<f64>,
+    /// Constraint violations.
+    pub violations: Violations,
+    /// The MPC's counters, if the slow loop runs one.
+    pub mpc: Option<MpcCounters>,
 }
 
 /// Why an in-process run stopped.
@@ -44,9 +52,13 @@ pub enum SimError {
 
 /// Run a validated scenario in-process.
 pub fn simulate(s: &Scenario) -> Result<SimOutcome, SimError> {
+    // Simulated time: solver time bounds do not apply (the result must not depend on speed).
+    let mut s = s.clone();
+    s.scenario.clock = crate::config::ClockMode::Lockstep;
+    let s = &s;
     let mut plant = PlantTask::from_scenario(s)?;
     let mut fast = FastTask::from_scenario(s)?;
-    let mut slow = SlowTask::from_scenario(s);
+    let mut slow = SlowTask::from_scenario(s)?;
     let ticks = s.ticks();
     let ratio = s.slow_ratio();
     for k in 0..=ticks {
@@ -69,6 +81,9 @@ pub fn simulate(s: &Scenario) -> Result<SimOutcome, SimError> {
         fallback_cycles: fast.fallback_cycles,
         plans: slow.plans,
         plant: plant.counters,
+        control_effort: fast.control_effort(),
+        violations: fast.violations(),
+        mpc: slow.mpc_counters(),
     })
 }
 

@@ -72,13 +72,13 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
     // serial-chain plant (RNEA/CRBA).
     for name in [
         "double-integrator.toml",
-        "default.toml",
+        "puma560-pd.toml",
         "puma560-chain.toml",
     ] {
         let s = scenario(name);
         let mut plant = PlantTask::from_scenario(&s).unwrap();
         let mut fast = FastTask::from_scenario(&s).unwrap();
-        let mut slow = SlowTask::from_scenario(&s);
+        let mut slow = SlowTask::from_scenario(&s).unwrap();
         let (n, _) = allocations(|| {
             for k in 0..200u64 {
                 let state = plant.state();
@@ -94,6 +94,43 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
         });
         assert_eq!(n, 0, "{name}: closed-loop steps allocated {n} times");
     }
+}
+
+#[test]
+fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer_table() {
+    let s = scenario("default.toml");
+    let mut plant = PlantTask::from_scenario(&s).unwrap();
+    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    // Setup and the first solves (Clarabel sizes its work space) are not the hot path.
+    let st = plant.state();
+    fast.on_plan(&slow.step(&st));
+    let mut fast_allocs = 0;
+    let mut slow_allocs = 0;
+    let mut solves = 0;
+    for k in 0..400u64 {
+        let st = plant.state();
+        if k % 20 == 0 {
+            let (n, plan) = allocations(|| slow.step(&st));
+            slow_allocs += n;
+            solves += 3;
+            fast.on_plan(&plan);
+        }
+        let (n, out) = allocations(|| fast.step(&st));
+        fast_allocs += n;
+        plant.advance(Some(&out.command), 1).unwrap();
+    }
+    assert_eq!(
+        fast_allocs, 0,
+        "ISM + inverse dynamics allocated {fast_allocs} times"
+    );
+    // Clarabel 0.11.1 rebuilds one nested hash table of its internal timers per solve
+    // (timers.rs: InnerTimer::reset clears the parent map, dropping the children's tables).
+    // Everything else of a solve allocates nothing; the count is pinned exactly.
+    assert_eq!(
+        slow_allocs, solves,
+        "MPC: {slow_allocs} allocations for {solves} joint solves"
+    );
 }
 
 #[test]

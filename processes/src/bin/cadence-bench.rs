@@ -62,14 +62,182 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 6] = [
+const BENCHES: [&str; 9] = [
     "ipc_one_way",
     "plant_period",
     "mass_matrix",
     "inverse_dynamics",
     "chain_mass_matrix",
     "chain_inverse_dynamics",
+    "mpc_solve_3joints",
+    "ism_step",
+    "mpc_settings",
 ];
+
+/// The states of the default scenario's closed loop (lockstep rule, in-process), every tick.
+fn closed_loop_states(s: &cadence::config::Scenario) -> Result<Vec<JointState>, String> {
+    let mut s = s.clone();
+    s.scenario.clock = cadence::config::ClockMode::Lockstep;
+    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let ratio = s.slow_ratio();
+    let mut states = Vec::new();
+    for k in 0..=s.ticks() {
+        let st = plant.state();
+        states.push(st);
+        if k % ratio == 0 {
+            let plan = slow.step(&st);
+            fast.on_plan(&plan);
+        }
+        let out = fast.step(&st);
+        plant
+            .advance(Some(&out.command), 1)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(states)
+}
+
+/// One MPC cycle of the default scenario (3 joints, persistent solvers), on the states the
+/// closed loop visits at the MPC's instants, cycled.
+fn mpc_solve(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "default.toml")?;
+    let states = closed_loop_states(&s)?;
+    let ratio = s.slow_ratio() as usize;
+    let at: Vec<JointState> = states.iter().step_by(ratio).copied().collect();
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    Ok(time_batched(samples.min(5000), 1, |i| {
+        let p = slow.step(black_box(&at[i as usize % at.len()]));
+        black_box(&p);
+    }))
+}
+
+/// One fast-loop step of the default scenario: plan sampling, ISM on 3 joints, inverse dynamics
+/// with the nominal model.
+fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "default.toml")?;
+    let states = closed_loop_states(&s)?;
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let plan = slow.step(&states[0]);
+    fast.on_plan(&plan);
+    // States inside the first plan's horizon, so the law (not the fallback) is timed.
+    let window = (plan.horizon_ns() / (s.plant.timing.period_ns())) as usize;
+    Ok(time_batched(samples, 100, |i| {
+        let st = &states[i as usize % window];
+        let out = fast.step(black_box(st));
+        black_box(&out);
+    }))
+}
+
+/// Clarabel settings against speed and accuracy of the first move u₀ (what the fast loop
+/// applies), on the default scenario's MPC instants. The reference u₀ is a tight solve
+/// (tolerance 1e-10, equilibration and iterative refinement on).
+fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
+    use cadence::control::mpc::MpcSolverSettings;
+    let s = load(dir, "default.toml")?;
+    let states = closed_loop_states(&s)?;
+    let ratio = s.slow_ratio() as usize;
+    let at: Vec<JointState> = states.iter().step_by(ratio).copied().collect();
+    let with = |st: MpcSolverSettings| -> Result<cadence::tasks::SlowTask, String> {
+        let mut sc = s.clone();
+        sc.scenario.clock = cadence::config::ClockMode::Lockstep;
+        if let Some(m) = sc.slow.mpc.as_mut() {
+            m.solver = st;
+        }
+        cadence::tasks::SlowTask::from_scenario(&sc).map_err(|e| e.to_string())
+    };
+    let tight = MpcSolverSettings {
+        tolerance: 1e-10,
+        max_iter: 200,
+        time_limit_ms: f64::INFINITY,
+        equilibrate: true,
+        iterative_refinement: true,
+    };
+    let mut reference = with(tight)?;
+    let u0_ref: Vec<[f64; 3]> = at
+        .iter()
+        .map(|st| {
+            let p = reference.step(st);
+            [p.u[0][0], p.u[0][1], p.u[0][2]]
+        })
+        .collect();
+    let mut rows = Map::new();
+    for (name, st) in [
+        (
+            "tol1e-5",
+            MpcSolverSettings {
+                tolerance: 1e-5,
+                ..Default::default()
+            },
+        ),
+        ("tol1e-6 (chosen)", MpcSolverSettings::default()),
+        (
+            "tol1e-7",
+            MpcSolverSettings {
+                tolerance: 1e-7,
+                ..Default::default()
+            },
+        ),
+        (
+            "tol1e-8",
+            MpcSolverSettings {
+                tolerance: 1e-8,
+                ..Default::default()
+            },
+        ),
+        (
+            "tol1e-6 equilibrate",
+            MpcSolverSettings {
+                equilibrate: true,
+                ..Default::default()
+            },
+        ),
+        (
+            "tol1e-6 refinement",
+            MpcSolverSettings {
+                iterative_refinement: true,
+                ..Default::default()
+            },
+        ),
+        (
+            "clarabel defaults (tol 1e-8, both on)",
+            MpcSolverSettings {
+                tolerance: 1e-8,
+                equilibrate: true,
+                iterative_refinement: true,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let mut task = with(st)?;
+        let mut hist = LatencyHistogram::new();
+        let mut worst: f64 = 0.0;
+        for _ in 0..4 {
+            for (k, state) in at.iter().enumerate() {
+                let t0 = monotonic_ns();
+                let p = task.step(state);
+                hist.record(monotonic_ns() - t0);
+                for j in 0..3 {
+                    worst = worst.max((p.u[0][j] - u0_ref[k][j]).abs());
+                }
+            }
+        }
+        let c = task
+            .mpc_counters()
+            .map(|c| {
+                (
+                    c.iterations_total as f64 / c.solves.max(1) as f64,
+                    c.fallback_plans,
+                )
+            })
+            .unwrap_or((0.0, 0));
+        let sm = hist.summary_us();
+        eprintln!("  mpc_settings {name:<40} mean {:>7.1} µs  p99 {:>7.1} µs  max |Δu0| {worst:.2e} rad/s²  iterations {:.1}  fallback plans {}", sm.mean, sm.p99, c.0, c.1);
+        rows.insert(name.into(), json!({"mean_us": sm.mean, "p99_us": sm.p99, "max_u0_error": worst, "iterations_mean": c.0, "fallback_plans": c.1}));
+    }
+    Ok(Value::Object(rows))
+}
 
 /// Time `f` in batches of `batch` calls; each sample is the mean time of one call in a batch
 /// (a single call is too short for the clock to resolve). Allocations are counted over all
@@ -364,9 +532,15 @@ fn main() -> ExitCode {
                 "inverse_dynamics",
                 cli.samples,
             ),
+            "mpc_solve_3joints" => mpc_solve(&cli.config_dir, cli.samples),
+            "ism_step" => ism_step(&cli.config_dir, cli.samples),
+            "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };
         match r {
+            Ok(v) if name == "mpc_settings" => {
+                results.insert(name.into(), v);
+            }
             Ok(v) => {
                 eprintln!(
                     "{name:<24} mean {:>8.3} µs  p50 {:>8.2}  p99 {:>8.2}  p99.9 {:>8.2}  max {:>9.2}  samples {}  allocations {}",

@@ -31,6 +31,9 @@ enum Cmd {
         /// Run directory (default: runs/<scenario>-<time>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Override a config value: --set dotted.key=VALUE (TOML syntax), repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
     },
     /// Validate a scenario file and print the resolved configuration.
     Validate {
@@ -40,6 +43,21 @@ enum Cmd {
     },
     /// Remove shared memory left by dead runs.
     Clean,
+    /// Seed 000's experiment: MPC/ISM and MPC alone on the same plant, with the paper's tables.
+    Compare {
+        /// lockstep (default) or realtime.
+        #[arg(long, value_parser = cadence_processes::parse_clock)]
+        clock: Option<cadence::config::ClockMode>,
+        /// Output directory (default: runs/compare-<time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory with default.toml and mpc-only.toml.
+        #[arg(long, default_value = "config")]
+        config_dir: PathBuf,
+        /// Override a config value in both runs: --set dotted.key=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
     Model {
         /// Scenario file.
@@ -99,6 +117,14 @@ fn default_out(name: &str) -> PathBuf {
     PathBuf::from("runs").join(format!("{name}-{secs}-{}", std::process::id()))
 }
 
+/// Directory of this binary: the process binaries sit beside it.
+fn bin_dir() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
 fn main() -> ExitCode {
     cadence_processes::init_logging();
     let cli = Cli::parse();
@@ -129,6 +155,29 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::Compare {
+            clock,
+            out,
+            config_dir,
+            overrides,
+        } => {
+            let out = out.unwrap_or_else(cadence_processes::compare::default_out);
+            let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
+            match cadence_processes::compare::run(&config_dir, &bin_dir(), clock, &out, &overrides)
+            {
+                Ok(_) => {
+                    eprintln!(
+                        "cadence: wrote {}/compare.md and compare.json",
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("cadence: compare failed: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Clean => {
             let lines = launcher::clean_stale_runs();
             if lines.is_empty() {
@@ -144,11 +193,9 @@ fn main() -> ExitCode {
             clock,
             duration,
             out,
+            overrides,
         } => {
-            let bin_dir = std::env::current_exe()
-                .ok()
-                .and_then(|p| p.parent().map(|d| d.to_path_buf()))
-                .unwrap_or_else(|| PathBuf::from("."));
+            let bin_dir = bin_dir();
             let name = cadence::config::Scenario::load(&config)
                 .map(|s| s.scenario.name)
                 .unwrap_or_else(|_| "run".into());
@@ -158,6 +205,7 @@ fn main() -> ExitCode {
                 duration_s: duration,
                 out: out.unwrap_or_else(|| default_out(&name)),
                 bin_dir,
+                overrides,
             };
             match launcher::run(&req) {
                 Ok((RunOutcome::Completed, path)) => {

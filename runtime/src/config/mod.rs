@@ -70,6 +70,9 @@ pub struct Scenario {
     /// The logger loop.
     #[serde(default)]
     pub logger: LoggerSection,
+    /// Operating constraints the controllers keep and the report counts violations of.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<ConstraintsSection>,
     /// Real-time requests (used in the realtime clock only).
     #[serde(default)]
     pub realtime: RealtimeSection,
@@ -162,12 +165,49 @@ fn default_substeps() -> u32 {
     10
 }
 
+/// `[constraints]`: per joint, |q| ≤ q_max, |q̇| ≤ qd_max, |v| ≤ v_max (v the commanded
+/// acceleration of the decoupled double integrators).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintsSection {
+    /// Position bound, rad.
+    pub q_max: Vec<f64>,
+    /// Velocity bound, rad/s.
+    pub qd_max: Vec<f64>,
+    /// Acceleration-input bound, rad/s².
+    pub v_max: Vec<f64>,
+}
+
 /// Fast-loop control laws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FastLaw {
-    /// PD on the plan's reference with its acceleration as feedforward.
+    /// Computed-torque PD on the plan with its acceleration as feedforward.
     Pd,
+    /// Inverse dynamics with the nominal model, v = u_MPC + u_ISM (seed 000).
+    IsmMpc,
+}
+
+/// `[fast.ism]`: the integral sliding mode of seed 000.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsmSection {
+    /// false: v = u_MPC alone (the comparison's "MPC alone").
+    #[serde(default = "yes_ism")]
+    pub enabled: bool,
+    /// Surface slope c per joint, 1/s.
+    pub c: Vec<f64>,
+    /// Switching gain U_max per joint, rad/s².
+    pub gain: Vec<f64>,
+    /// Equivalent-control filter time constant μ per joint, s.
+    pub mu: Vec<f64>,
+    /// Boundary layer ε per joint (0 or absent: pure sign, the seed's law).
+    #[serde(default)]
+    pub boundary_layer: Vec<f64>,
+}
+
+fn yes_ism() -> bool {
+    true
 }
 
 /// `[fast.pd]`
@@ -192,6 +232,9 @@ pub struct FastSection {
     /// Gains of the PD law.
     #[serde(default)]
     pub pd: Option<PdGains>,
+    /// The sliding mode of the ISM/MPC law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ism: Option<IsmSection>,
 }
 
 /// Slow-loop planners.
@@ -200,6 +243,21 @@ pub struct FastSection {
 pub enum SlowPlanner {
     /// Quintic point-to-point move from `robot.q0` to `goal`, then hold.
     Quintic,
+    /// Per-joint constrained MPC tracking the quintic reference (seed 000).
+    Mpc,
+}
+
+/// `[slow.mpc]`: weights and solver settings of the per-joint MPC.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MpcSection {
+    /// Q = diag(q_weight[0], q_weight[1]) on the position and velocity error.
+    pub q_weight: [f64; 2],
+    /// R on (u − u_ref).
+    pub r_weight: f64,
+    /// Clarabel settings.
+    #[serde(default)]
+    pub solver: crate::control::mpc::MpcSolverSettings,
 }
 
 /// `[slow.quintic]`
@@ -229,9 +287,12 @@ pub struct SlowSection {
     pub plan_steps: usize,
     /// Length of one plan step, µs.
     pub plan_step_us: u64,
-    /// Quintic planner settings.
+    /// Quintic planner settings (for `mpc`: the reference it tracks).
     #[serde(default)]
     pub quintic: Option<QuinticMove>,
+    /// MPC settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpc: Option<MpcSection>,
 }
 
 fn default_plan_steps() -> usize {
@@ -371,12 +432,25 @@ impl Scenario {
     /// Read, parse and validate a file. A `chain_file` is read relative to the scenario file
     /// and inlined, so the resolved scenario is self-contained.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        Scenario::load_with(path, &[])
+    }
+
+    /// [`Scenario::load`] with overrides `dotted.key=value` (value in TOML syntax, e.g.
+    /// `fast.ism.boundary_layer=[0.05, 0.05, 0.05]` or `scenario.seed=7`), applied before
+    /// validation, so an override is checked like the file.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        let mut s: Scenario =
+        let mut table: toml::Table =
             toml::from_str(&text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let mut s: Scenario = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         s.robot.model.inline_chain_file(base, "robot")?;
         if let Some(n) = &mut s.nominal {
@@ -413,6 +487,26 @@ impl Scenario {
         } else {
             self.plant.safe_damping.clone()
         }
+    }
+
+    /// The ISM's switching gain U_max of joint `i` (0 without ISM settings).
+    pub fn ism_gain(&self, i: usize) -> f64 {
+        self.fast
+            .ism
+            .as_ref()
+            .and_then(|m| m.gain.get(i).copied())
+            .unwrap_or(0.0)
+    }
+
+    /// The MPC's input bound of joint `i`: v_max − U_max, the ISM keeps the rest. The same
+    /// bound with ISM switched off, so the comparison changes one thing only.
+    pub fn mpc_input_bound(&self, i: usize) -> f64 {
+        let v = self
+            .constraints
+            .as_ref()
+            .and_then(|c| c.v_max.get(i).copied())
+            .unwrap_or(f64::INFINITY);
+        v - self.ism_gain(i)
     }
 
     /// Initial velocities, with zeros where absent.
@@ -499,6 +593,11 @@ impl Scenario {
             ));
         }
 
+        if let Some(c) = &self.constraints {
+            check_vec("constraints.q_max", &c.q_max, n, |v| v > 0.0, "> 0")?;
+            check_vec("constraints.qd_max", &c.qd_max, n, |v| v > 0.0, "> 0")?;
+            check_vec("constraints.v_max", &c.v_max, n, |v| v > 0.0, "> 0")?;
+        }
         match self.fast.law {
             FastLaw::Pd => {
                 let g = self.fast.pd.as_ref().ok_or_else(|| {
@@ -506,6 +605,34 @@ impl Scenario {
                 })?;
                 check_vec("fast.pd.kp", &g.kp, n, |v| v >= 0.0, ">= 0")?;
                 check_vec("fast.pd.kd", &g.kd, n, |v| v >= 0.0, ">= 0")?;
+            }
+            FastLaw::IsmMpc => {
+                let m = self.fast.ism.as_ref().ok_or_else(|| {
+                    invalid(
+                        "fast.ism",
+                        "missing",
+                        "law = \"ism_mpc\" needs a [fast.ism] table",
+                    )
+                })?;
+                check_vec("fast.ism.c", &m.c, n, |v| v > 0.0, "> 0")?;
+                check_vec("fast.ism.gain", &m.gain, n, |v| v >= 0.0, ">= 0")?;
+                check_vec("fast.ism.mu", &m.mu, n, |v| v > 0.0, "> 0")?;
+                if !m.boundary_layer.is_empty() {
+                    check_vec(
+                        "fast.ism.boundary_layer",
+                        &m.boundary_layer,
+                        n,
+                        |v| v >= 0.0,
+                        ">= 0",
+                    )?;
+                }
+                if self.slow.planner != SlowPlanner::Mpc {
+                    return Err(invalid(
+                        "fast.law",
+                        "ism_mpc",
+                        "needs slow.planner = \"mpc\"",
+                    ));
+                }
             }
         }
 
@@ -531,15 +658,15 @@ impl Scenario {
                 ),
             ));
         }
-        match s.planner {
-            SlowPlanner::Quintic => {
-                let m = s.quintic.as_ref().ok_or_else(|| {
-                    invalid(
-                        "slow.quintic",
-                        "missing",
-                        "planner = \"quintic\" needs a [slow.quintic] table",
-                    )
-                })?;
+        {
+            let m = s.quintic.as_ref().ok_or_else(|| {
+                invalid(
+                    "slow.quintic",
+                    "missing",
+                    "the planner needs a [slow.quintic] table (the move, or the MPC's reference)",
+                )
+            })?;
+            {
                 check_vec("slow.quintic.goal", &m.goal, n, |_| true, "finite")?;
                 if !(m.move_s.is_finite() && m.move_s > 0.0) {
                     return Err(invalid("slow.quintic.move_s", m.move_s, "must be > 0"));
@@ -550,6 +677,82 @@ impl Scenario {
             }
         }
 
+        if s.planner == SlowPlanner::Mpc {
+            let m = s.mpc.as_ref().ok_or_else(|| {
+                invalid(
+                    "slow.mpc",
+                    "missing",
+                    "planner = \"mpc\" needs a [slow.mpc] table",
+                )
+            })?;
+            let c = self.constraints.as_ref().ok_or_else(|| {
+                invalid(
+                    "constraints",
+                    "missing",
+                    "planner = \"mpc\" needs [constraints] (q_max, qd_max, v_max)",
+                )
+            })?;
+            if s.quintic.is_none() {
+                return Err(invalid(
+                    "slow.quintic",
+                    "missing",
+                    "planner = \"mpc\" tracks a [slow.quintic] reference",
+                ));
+            }
+            if s.plan_step_us != s.timing.period_us {
+                return Err(invalid(
+                    "slow.plan_step_us",
+                    s.plan_step_us,
+                    format!(
+                        "the MPC's step T must equal slow.period_us ({})",
+                        s.timing.period_us
+                    ),
+                ));
+            }
+            if !(m.q_weight.iter().all(|w| w.is_finite() && *w >= 0.0)
+                && m.q_weight.iter().sum::<f64>() > 0.0)
+            {
+                return Err(invalid(
+                    "slow.mpc.q_weight",
+                    m.q_weight,
+                    "must be >= 0 and not both 0",
+                ));
+            }
+            if !(m.r_weight.is_finite() && m.r_weight > 0.0) {
+                return Err(invalid("slow.mpc.r_weight", m.r_weight, "must be > 0"));
+            }
+            let st = &m.solver;
+            if !(st.tolerance.is_finite() && st.tolerance > 0.0 && st.tolerance < 1e-2) {
+                return Err(invalid(
+                    "slow.mpc.solver.tolerance",
+                    st.tolerance,
+                    "must be in (0, 1e-2)",
+                ));
+            }
+            if st.max_iter == 0 {
+                return Err(invalid("slow.mpc.solver.max_iter", 0, "must be > 0"));
+            }
+            if st.time_limit_ms.is_nan() || st.time_limit_ms <= 0.0 {
+                return Err(invalid(
+                    "slow.mpc.solver.time_limit_ms",
+                    st.time_limit_ms,
+                    "must be > 0",
+                ));
+            }
+            for i in 0..n {
+                let bound = self.mpc_input_bound(i);
+                if bound <= 0.0 {
+                    return Err(invalid(
+                        format!("fast.ism.gain[{i}]"),
+                        self.ism_gain(i),
+                        format!(
+                            "leaves the MPC no input (constraints.v_max[{i}] = {})",
+                            c.v_max[i]
+                        ),
+                    ));
+                }
+            }
+        }
         let rt = &self.realtime;
         if rt.spin_us >= self.plant.timing.period_us {
             return Err(invalid(
@@ -563,6 +766,37 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// Set `dotted.key=value` in a TOML table, creating intermediate tables.
+fn apply_override(table: &mut toml::Table, o: &str) -> Result<(), ConfigError> {
+    let bad = |why: &str| ConfigError::Invalid {
+        field: "--set".into(),
+        value: format!("{o:?}"),
+        why: why.into(),
+    };
+    let (key, value) = o.split_once('=').ok_or_else(|| bad("expected KEY=VALUE"))?;
+    let key = key.trim();
+    let path: Vec<&str> = key.split('.').collect();
+    if path.iter().any(|p| p.is_empty()) {
+        return Err(bad("the key must be dotted names like fast.ism.gain"));
+    }
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", value.trim())) {
+        Ok(mut t) => t.remove("v").ok_or_else(|| bad("no value"))?,
+        // A bare word is a string (e.g. scenario.clock=lockstep).
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let mut t = table;
+    for part in &path[..path.len() - 1] {
+        let entry = t
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(&format!("'{part}' is not a table")))?;
+    }
+    t.insert(path[path.len() - 1].to_string(), value);
+    Ok(())
 }
 
 pub(crate) fn check_vec(
@@ -718,6 +952,39 @@ mod tests {
         assert!(msg.contains("dof"), "{msg}");
         let msg = err_of(&base().replace("law = \"pd\"", "law = \"lqr\""));
         assert!(msg.contains("lqr"), "{msg}");
+    }
+
+    #[test]
+    fn overrides_apply_before_validation_and_name_themselves_when_malformed() {
+        let dir = std::env::temp_dir().join(format!("cadence-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.toml");
+        std::fs::write(&path, base()).unwrap();
+        let s = Scenario::load_with(
+            &path,
+            &[
+                "scenario.seed=7".into(),
+                "fast.pd.kp=[1.0, 2.0, 3.0]".into(),
+                "scenario.clock=lockstep".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.scenario.seed, 7);
+        assert_eq!(s.fast.pd.as_ref().unwrap().kp, vec![1.0, 2.0, 3.0]);
+        assert_eq!(s.scenario.clock, ClockMode::Lockstep);
+        let e = Scenario::load_with(&path, &["plant.period_us=0".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("plant.period_us"), "{e}");
+        let e = Scenario::load_with(&path, &["nonsense".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--set") && e.contains("KEY=VALUE"), "{e}");
+        let e = Scenario::load_with(&path, &["scenario.name.x=1".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a table"), "{e}");
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]

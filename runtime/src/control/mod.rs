@@ -1,5 +1,8 @@
 //! Control laws and the reference they follow. Allocation-free after construction.
 
+pub mod ism;
+pub mod lqr;
+pub mod mpc;
 mod pd;
 mod plan_follower;
 mod quintic;

@@ -1,14 +1,35 @@
 use crate::wire::{Plan, MAX_DOF};
 
-/// The reference for one instant: position, velocity and the planned acceleration.
+/// The plan at one instant: the planned motion (q, q̇ under the held input u) and the reference
+/// it tracks (q_ref, q̇_ref under u_ref).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferencePoint {
-    /// Reference position per joint.
+    /// Planned position per joint.
     pub q: [f64; MAX_DOF],
-    /// Reference velocity per joint.
+    /// Planned velocity per joint.
     pub qd: [f64; MAX_DOF],
     /// Planned acceleration per joint (held over the step).
     pub u: [f64; MAX_DOF],
+    /// Reference position per joint.
+    pub q_ref: [f64; MAX_DOF],
+    /// Reference velocity per joint.
+    pub qd_ref: [f64; MAX_DOF],
+    /// Reference acceleration per joint.
+    pub u_ref: [f64; MAX_DOF],
+}
+
+impl ReferencePoint {
+    /// A point at rest at `q` (planned and reference alike).
+    pub fn at_rest(q: &[f64; MAX_DOF]) -> Self {
+        ReferencePoint {
+            q: *q,
+            qd: [0.0; MAX_DOF],
+            u: [0.0; MAX_DOF],
+            q_ref: *q,
+            qd_ref: [0.0; MAX_DOF],
+            u_ref: [0.0; MAX_DOF],
+        }
+    }
 }
 
 /// Holds the newest plan and picks the element for the current time. Within step j the reference
@@ -44,25 +65,24 @@ impl PlanFollower {
         let dt = t_ns - start;
         let j = (dt / p.step_ns) as usize;
         let tau = (dt - j as u64 * p.step_ns) as f64 * 1e-9;
-        let mut r = ReferencePoint {
-            q: [0.0; MAX_DOF],
-            qd: [0.0; MAX_DOF],
-            u: [0.0; MAX_DOF],
-        };
+        let mut r = ReferencePoint::at_rest(&[0.0; MAX_DOF]);
         for i in 0..p.dof as usize {
             let u = p.u[j][i];
             r.u[i] = u;
             r.qd[i] = p.qd[j][i] + u * tau;
             r.q[i] = p.q[j][i] + p.qd[j][i] * tau + 0.5 * u * tau * tau;
+            let ur = p.u_ref[j][i];
+            r.u_ref[i] = ur;
+            r.qd_ref[i] = p.qd_ref[j][i] + ur * tau;
+            r.q_ref[i] = p.q_ref[j][i] + p.qd_ref[j][i] * tau + 0.5 * ur * tau * tau;
         }
         Some(r)
     }
 
-    /// The plan's last boundary state (where the arm should come to rest if plans stop).
-    pub fn terminal_state(&self) -> Option<([f64; MAX_DOF], [f64; MAX_DOF])> {
+    /// The plan's last reference position (where the arm should come to rest if plans stop).
+    pub fn terminal_reference(&self) -> Option<[f64; MAX_DOF]> {
         let p = self.plan.as_ref()?;
-        let n = p.steps as usize;
-        Some((p.q[n], p.qd[n]))
+        Some(p.q_ref[p.steps as usize])
     }
 }
 
@@ -84,6 +104,9 @@ mod tests {
         p.qd[1][0] = 0.02;
         p.q[2][0] = p.q[1][0] + 0.02 * 0.01;
         p.qd[2][0] = 0.02;
+        p.q_ref = p.q;
+        p.qd_ref = p.qd;
+        p.u_ref[0][0] = 2.0;
         p
     }
 
@@ -95,6 +118,10 @@ mod tests {
         assert!(f.sample(999_999).is_none(), "before start");
         let r = f.sample(1_000_000 + 5_000_000).unwrap();
         assert!((r.qd[0] - 0.01).abs() < 1e-15);
+        assert_eq!(
+            (r.q_ref[0], r.qd_ref[0], r.u_ref[0]),
+            (r.q[0], r.qd[0], r.u[0])
+        );
         assert!((r.q[0] - 0.5 * 2.0 * 0.005f64.powi(2)).abs() < 1e-15);
         let r = f.sample(1_000_000 + 15_000_000).unwrap();
         assert_eq!(r.u[0], 0.0);

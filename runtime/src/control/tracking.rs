@@ -23,6 +23,11 @@ impl TrackingStats {
         }
     }
 
+    /// Joints.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
     /// Add one sample.
     #[inline]
     pub fn record(&mut self, q: &[f64], q_ref: &[f64]) {

@@ -16,6 +16,7 @@ struct Fast {
     command_out: Writer<JointCommand>,
     telemetry_out: Writer<Telemetry>,
     plan_age: LatencyHistogram,
+    step: LatencyHistogram,
     cycles_without_state: u64,
     in_fallback: bool,
     fallback_entries: u64,
@@ -31,7 +32,9 @@ impl Fast {
 
     /// Run the law on a state and publish; returns whether the fallback law ran.
     fn control(&mut self, s: &mut Session, state: &JointState) -> Result<(), ProcessError> {
+        let t0 = monotonic_ns();
         let out = self.task.step(state);
+        self.step.record(monotonic_ns() - t0);
         self.command_out.publish(out.command)?;
         self.telemetry_out.publish(out.telemetry)?;
         if out.fallback != self.in_fallback {
@@ -51,8 +54,18 @@ impl Fast {
         let mut st = ProcessStats::new(Role::Fast).with_loop(&self.metrics);
         st.add_rejects(self.state_in.rejects());
         st.add_rejects(self.plan_in.rejects());
-        st.put("tracking", self.task.tracking.summary());
+        let mut tracking = serde_json::to_value(self.task.tracking.summary()).unwrap_or_default();
+        tracking["control_effort"] = serde_json::json!(self.task.control_effort());
+        st.put("tracking", tracking);
+        st.put("constraints", self.task.violations());
+        st.put("law_step_us", self.step.summary_us());
+        st.put(
+            "sigma_abs_max",
+            &self.task.sigma_abs_max[..self.task.tracking.dof()],
+        );
+        st.histograms.push(("law_step".into(), self.step.clone()));
         st.put("fallback_cycles", self.task.fallback_cycles);
+        st.put("stale_plan_cycles", self.task.fallback_cycles);
         st.put("fallback_entries", self.fallback_entries);
         st.put("plans_adopted", self.task.plans_adopted);
         st.put("cycles_without_state", self.cycles_without_state);
@@ -82,6 +95,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             command_out: s.writer()?,
             telemetry_out: s.writer()?,
             plan_age: LatencyHistogram::new(),
+            step: LatencyHistogram::new(),
             cycles_without_state: 0,
             in_fallback: false,
             fallback_entries: 0,

@@ -2,6 +2,7 @@ use super::{LoopResult, ProcessError, ProcessStats, Session};
 use crate::channels::{Reader, ReaderDepth, Writer};
 use crate::config::ClockMode;
 use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
+use crate::metrics::LatencyHistogram;
 use crate::tasks::SlowTask;
 use crate::time::{monotonic_ns, Monotonic};
 use crate::wire::{JointState, Plan, Role};
@@ -10,6 +11,7 @@ const STATS_EVERY: u64 = 50;
 
 struct Slow {
     task: SlowTask,
+    solve: LatencyHistogram,
     state_in: Reader<JointState>,
     plan_out: Writer<Plan>,
     cycles_without_state: u64,
@@ -21,6 +23,21 @@ impl Slow {
         let mut st = ProcessStats::new(Role::Slow).with_loop(&self.metrics);
         st.add_rejects(self.state_in.rejects());
         st.put("plans_published", self.task.plans);
+        if let Some(m) = self.task.mpc_counters() {
+            let iterations_mean = m.iterations_total as f64 / m.solves.max(1) as f64;
+            st.put(
+                "mpc",
+                serde_json::json!({
+                    "solve_us": self.solve.summary_us(),
+                    "iterations": {"mean": iterations_mean, "max": m.iterations_max},
+                    "status": m.status,
+                    "fallback_plans": m.fallback_plans,
+                    "solves": m.solves,
+                    "terminal_level": m.terminal_level,
+                }),
+            );
+            st.histograms.push(("mpc_solve".into(), self.solve.clone()));
+        }
         st.put("cycles_without_state", self.cycles_without_state);
         st
     }
@@ -30,10 +47,11 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let timing = s.scenario.slow.timing;
     let open = || -> Result<Slow, ProcessError> {
         Ok(Slow {
-            task: SlowTask::from_scenario(&s.scenario),
+            task: SlowTask::from_scenario(&s.scenario)?,
             state_in: s.reader(ReaderDepth::Control)?,
             plan_out: s.writer()?,
             cycles_without_state: 0,
+            solve: LatencyHistogram::new(),
             metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
         })
     };
@@ -93,7 +111,9 @@ fn realtime_cycles(
                         .saturating_sub(epoch)
                         .saturating_sub(state.header.publish_ns),
                 );
+                let t0 = monotonic_ns();
                 let plan = w.task.step(&state);
+                w.solve.record(monotonic_ns() - t0);
                 w.plan_out.publish(plan)?;
             }
             // Stale state: no new plan (the fast loop keeps the last one while it is valid).
@@ -124,6 +144,7 @@ fn lockstep(
                 .saturating_sub(state.header.publish_ns),
         );
         let plan = w.task.step(&state);
+        w.solve.record(monotonic_ns() - start);
         w.plan_out.publish(plan)?;
         let end = monotonic_ns();
         w.metrics.record(&CycleTimes {

@@ -7,9 +7,9 @@ mod fast;
 mod plant;
 mod slow;
 
-pub use fast::{FastOutput, FastTask};
+pub use fast::{FastOutput, FastTask, Violations};
 pub use plant::{Diverged, PlantCounters, PlantTask};
-pub use slow::SlowTask;
+pub use slow::{MpcCounters, SlowTask};
 
 /// FNV-1a over 64-bit words: a cheap, allocation-free fingerprint of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,7 +1,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 /// Joints a message can carry.
 pub const MAX_DOF: usize = 16;
 /// Input steps a plan can carry (it carries one more predicted state than steps).
@@ -71,7 +71,7 @@ impl core::fmt::Display for Role {
 /// Common header of every payload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.Header.v1")]
+#[type_name("cadence.Header.v2")]
 pub struct Header {
     /// [`SCHEMA_VERSION`] of the writer.
     pub schema: u32,
@@ -197,7 +197,7 @@ pub mod plan_status {
 /// on `u`) and a late plan degrades gracefully instead of stopping the arm.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.Plan.v1")]
+#[type_name("cadence.Plan.v2")]
 pub struct Plan {
     /// Common header; `sample_time_ns` is the plan's start time, `tick` the state it used.
     pub header: Header,
@@ -217,6 +217,13 @@ pub struct Plan {
     pub q: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
     /// Planned velocities at the step boundaries (`steps + 1` used).
     pub qd: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
+    /// The reference the plan tracks, at the step boundaries (`steps + 1` used): what tracking
+    /// errors are measured against, and what the fast loop's terminal law holds.
+    pub q_ref: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
+    /// Reference velocities at the step boundaries.
+    pub qd_ref: [[f64; MAX_DOF]; MAX_PLAN_STEPS + 1],
+    /// Reference acceleration per step.
+    pub u_ref: [[f64; MAX_DOF]; MAX_PLAN_STEPS],
 }
 
 impl Default for Plan {
@@ -231,6 +238,9 @@ impl Default for Plan {
             u: [[0.0; MAX_DOF]; MAX_PLAN_STEPS],
             q: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
             qd: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
+            q_ref: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
+            qd_ref: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
+            u_ref: [[0.0; MAX_DOF]; MAX_PLAN_STEPS],
         }
     }
 }

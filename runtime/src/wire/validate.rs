@@ -267,10 +267,13 @@ impl Validate for Plan {
         let steps = self.steps as usize;
         for j in 0..steps {
             check_values("u", &self.u[j], n)?;
+            check_values("u_ref", &self.u_ref[j], n)?;
         }
         for j in 0..=steps {
             check_values("q", &self.q[j], n)?;
             check_values("qd", &self.qd[j], n)?;
+            check_values("q_ref", &self.q_ref[j], n)?;
+            check_values("qd_ref", &self.qd_ref[j], n)?;
         }
         Ok(())
     }

@@ -1,0 +1,214 @@
+//! `cadence compare`: seed 000's experiment — the same plant, seed and reference with MPC/ISM
+//! and with MPC alone — side by side with the seed's TABLE II and its timing table.
+
+use crate::launcher::{self, RunOutcome, RunRequest};
+use cadence::config::ClockMode;
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The seed's TABLE II and timing table (MATLAB).
+pub fn paper() -> Value {
+    json!({
+        "mpc_ism": {
+            "rms_error": [0.0070, 0.0102, 0.0152],
+            "control_effort": [8.0600, 13.4217, 34.8530],
+        },
+        "mpc_only": {
+            "rms_error": [0.2105, 0.3749, 1.0458],
+            "control_effort": [8.0303, 13.4839, 41.2172],
+        },
+        "mpc_solve_us": {"mean": 18000.0, "min": 17000.0, "max": 710000.0, "std": 11000.0},
+        "ism_step_us": {"mean": 29.0, "min": 27.0, "max": 8600.0, "std": 140.0},
+    })
+}
+
+fn timing(v: &Value) -> Value {
+    json!({"mean": v["mean"], "min": v["min"], "max": v["max"], "std": v["std"], "p99": v["p99"]})
+}
+
+/// The compare.json entry of one run's report.
+pub fn strategy(report: &Value) -> Value {
+    json!({
+        "rms_error": report["tracking"]["rms_error"],
+        "control_effort": report["tracking"]["control_effort"],
+        "violations": report["constraints"],
+        "mpc_solve_us": timing(&report["mpc"]["solve_us"]),
+        "ism_step_us": timing(&report["ism"]["step_us"]),
+        "fallback_plans": report["mpc"]["fallback_plans"],
+        "complete": report["complete"],
+    })
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn joints(v: &Value, digits: usize) -> String {
+    v.as_array()
+        .map(|a| {
+            a.iter()
+                .map(|x| format!("{:.*}", digits, f(x)))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        })
+        .unwrap_or_else(|| "–".into())
+}
+
+fn counts(v: &Value) -> String {
+    v.as_array()
+        .map(|a| {
+            a.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join("/")
+        })
+        .unwrap_or_else(|| "–".into())
+}
+
+/// The Markdown table a person reads.
+pub fn markdown(c: &Value, clock: ClockMode) -> String {
+    let p = &c["paper"];
+    let mut out = String::new();
+    let _ = writeln!(out, "# Seed 000: MPC/ISM against MPC alone\n");
+    let _ = writeln!(out, "Clock: {}. Same plant (perturbed PUMA 560, friction, η), seed and reference for both strategies. Per joint 1 / 2 / 3.\n", clock.name());
+    if let Some(o) = c["overrides"].as_array().filter(|o| !o.is_empty()) {
+        let _ = writeln!(
+            out,
+            "Overrides: {}\n",
+            o.iter()
+                .filter_map(|x| x.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| strategy | e_RMS (rad) | E_c = RMS(v) (rad/s²) | violations q / q̇ / v (samples) |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|");
+    for (name, key) in [
+        ("MPC/ISM (Cadence)", "mpc_ism"),
+        ("MPC alone (Cadence)", "mpc_only"),
+    ] {
+        let s = &c[key];
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {} | {} · {} · {} |",
+            joints(&s["rms_error"], 4),
+            joints(&s["control_effort"], 2),
+            counts(&s["violations"]["q"]),
+            counts(&s["violations"]["qd"]),
+            counts(&s["violations"]["v"])
+        );
+    }
+    for (name, key) in [
+        ("MPC/ISM (paper)", "mpc_ism"),
+        ("MPC alone (paper)", "mpc_only"),
+    ] {
+        let s = &p[key];
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {} | {} |",
+            joints(&s["rms_error"], 4),
+            joints(&s["control_effort"], 2),
+            if key == "mpc_ism" {
+                "none"
+            } else {
+                "reported, not counted"
+            }
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nRMS-error ratio MPC alone / MPC-ISM: {}\n",
+        joints(&c["rms_ratio"], 1)
+    );
+    let _ = writeln!(out, "| timing | mean | min | max | std | p99 |");
+    let _ = writeln!(out, "|---|---|---|---|---|---|");
+    let row = |out: &mut String, name: &str, v: &Value| {
+        let _ = writeln!(
+            out,
+            "| {name} | {:.1} µs | {:.1} µs | {:.1} µs | {:.1} µs | {} |",
+            f(&v["mean"]),
+            f(&v["min"]),
+            f(&v["max"]),
+            f(&v["std"]),
+            if v["p99"].is_null() {
+                "–".to_string()
+            } else {
+                format!("{:.1} µs", f(&v["p99"]))
+            }
+        );
+    };
+    row(
+        &mut out,
+        "MPC solve, 3 joints (Cadence, MPC/ISM run)",
+        &c["mpc_ism"]["mpc_solve_us"],
+    );
+    row(&mut out, "MPC solve (paper, MATLAB)", &p["mpc_solve_us"]);
+    row(
+        &mut out,
+        "ISM + inverse dynamics step (Cadence)",
+        &c["mpc_ism"]["ism_step_us"],
+    );
+    row(&mut out, "ISM step (paper, MATLAB)", &p["ism_step_us"]);
+    let _ = writeln!(out, "\nE_c is our reading of the seed's control-effort index: the RMS of the commanded acceleration v = u_MPC + u_ISM over the run. With ISM it is dominated by the switching term (|u_ISM| = U_max every cycle).");
+    out
+}
+
+/// Run both strategies and write `DIR/compare.json` and `DIR/compare.md`.
+pub fn run(
+    config_dir: &Path,
+    bin_dir: &Path,
+    clock: ClockMode,
+    out: &Path,
+    overrides: &[String],
+) -> Result<Value, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut reports = Vec::new();
+    for (file, key) in [("default.toml", "mpc_ism"), ("mpc-only.toml", "mpc_only")] {
+        let req = RunRequest {
+            config: config_dir.join(file),
+            clock: Some(clock),
+            duration_s: None,
+            out: out.join(key),
+            bin_dir: bin_dir.to_path_buf(),
+            overrides: overrides.to_vec(),
+        };
+        let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
+        match outcome {
+            RunOutcome::Completed => {}
+            RunOutcome::Failed(p) => return Err(format!("{key} run failed: {}", p.join("; "))),
+            RunOutcome::Interrupted => return Err(format!("{key} run interrupted")),
+        }
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let v: Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        reports.push(v);
+    }
+    let (a, b) = (strategy(&reports[0]), strategy(&reports[1]));
+    let ratio: Vec<f64> = (0..3)
+        .map(|j| f(&b["rms_error"][j]) / f(&a["rms_error"][j]))
+        .collect();
+    let c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
+    let md = markdown(&c, clock);
+    std::fs::write(
+        out.join("compare.json"),
+        serde_json::to_string_pretty(&c).unwrap_or_default(),
+    )
+    .map_err(|e| e.to_string())?;
+    std::fs::write(out.join("compare.md"), &md).map_err(|e| e.to_string())?;
+    println!("{md}");
+    Ok(c)
+}
+
+/// Default output directory.
+pub fn default_out() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from("runs").join(format!("compare-{secs}-{}", std::process::id()))
+}

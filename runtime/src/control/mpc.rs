@@ -1,0 +1,597 @@
+//! Constrained linear MPC for one joint of the decoupled double integrator, as a condensed QP
+//! with a second-order-cone terminal set, solved by a persistent Clarabel solver.
+//!
+//! Decision: the inputs `U = [u_0 … u_{N−1}]`. Prediction `X = S_x x_0 + S_u U`. Cost
+//! `Σ_{k=1}^{N−1} ‖e_k‖²_Q + ‖e_N‖²_Π + R Σ_{k=0}^{N−1} (u_k − u_ref,k)²`, `e = x − x_ref`
+//! (the cost on u is taken on its deviation from the reference acceleration: a reference that
+//! moves costs nothing to follow). Constraints: `|u_k| ≤ ū`, `|q_k| ≤ q̄`, `|q̇_k| ≤ q̄̇` for
+//! k = 1..N, and `‖Lᵀ e_N‖ ≤ √ρ` (Π = L Lᵀ) as a 3-dimensional second-order cone.
+//!
+//! P and A never change; each solve only rewrites q and b (`update_q` / `update_b`, presolve
+//! off), so setup (factorisation structure, allocations) happens once.
+
+use super::lqr::LqDesign;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// Most horizon steps.
+pub const MAX_HORIZON: usize = crate::wire::MAX_PLAN_STEPS;
+
+/// The solver settings chosen for the MPC (one plain struct; `Default` is what was measured,
+/// see docs/seed-000.md).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MpcSolverSettings {
+    /// Absolute and relative gap and feasibility tolerance.
+    #[serde(default = "default_tol")]
+    pub tolerance: f64,
+    /// Iteration bound.
+    #[serde(default = "default_max_iter")]
+    pub max_iter: u32,
+    /// Time bound per solve, ms (realtime clock only: lockstep runs bound iterations alone,
+    /// so their result never depends on the machine's speed).
+    #[serde(default = "default_time_limit_ms")]
+    pub time_limit_ms: f64,
+    /// Ruiz equilibration.
+    #[serde(default)]
+    pub equilibrate: bool,
+    /// Iterative refinement of the KKT solves.
+    #[serde(default)]
+    pub iterative_refinement: bool,
+}
+
+fn default_tol() -> f64 {
+    1e-6
+}
+fn default_max_iter() -> u32 {
+    50
+}
+fn default_time_limit_ms() -> f64 {
+    5.0
+}
+
+impl Default for MpcSolverSettings {
+    fn default() -> Self {
+        MpcSolverSettings {
+            tolerance: default_tol(),
+            max_iter: default_max_iter(),
+            time_limit_ms: default_time_limit_ms(),
+            equilibrate: false,
+            iterative_refinement: false,
+        }
+    }
+}
+
+/// Bounds of one joint's problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointBounds {
+    /// |u| ≤ this (the MPC's share of the acceleration budget), rad/s².
+    pub u_max: f64,
+    /// |q| ≤ this, rad.
+    pub q_max: f64,
+    /// |q̇| ≤ this, rad/s.
+    pub qd_max: f64,
+    /// Terminal level ρ.
+    pub rho: f64,
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MpcStatus {
+    /// Clarabel: Solved.
+    Solved,
+    /// Solved to reduced accuracy (treated as a failure: fallback).
+    AlmostSolved,
+    /// Infeasible (primal or dual, full or reduced accuracy).
+    Infeasible,
+    /// Iteration bound.
+    MaxIterations,
+    /// Time bound.
+    MaxTime,
+    /// Numerical trouble or no progress.
+    NumericalError,
+}
+
+impl MpcStatus {
+    /// Every status, for counters.
+    pub const ALL: [MpcStatus; 6] = [
+        MpcStatus::Solved,
+        MpcStatus::AlmostSolved,
+        MpcStatus::Infeasible,
+        MpcStatus::MaxIterations,
+        MpcStatus::MaxTime,
+        MpcStatus::NumericalError,
+    ];
+
+    /// Report name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MpcStatus::Solved => "solved",
+            MpcStatus::AlmostSolved => "almost_solved",
+            MpcStatus::Infeasible => "infeasible",
+            MpcStatus::MaxIterations => "max_iterations",
+            MpcStatus::MaxTime => "max_time",
+            MpcStatus::NumericalError => "numerical_error",
+        }
+    }
+
+    fn from_clarabel(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Solved => MpcStatus::Solved,
+            SolverStatus::AlmostSolved => MpcStatus::AlmostSolved,
+            SolverStatus::PrimalInfeasible
+            | SolverStatus::DualInfeasible
+            | SolverStatus::AlmostPrimalInfeasible
+            | SolverStatus::AlmostDualInfeasible => MpcStatus::Infeasible,
+            SolverStatus::MaxIterations => MpcStatus::MaxIterations,
+            SolverStatus::MaxTime => MpcStatus::MaxTime,
+            _ => MpcStatus::NumericalError,
+        }
+    }
+}
+
+/// Errors setting up a joint's MPC.
+#[derive(Debug, thiserror::Error)]
+pub enum MpcSetupError {
+    /// Horizon out of range.
+    #[error("MPC horizon {0} must be in 1..={MAX_HORIZON}")]
+    Horizon(usize),
+    /// A bound is not positive.
+    #[error("MPC bound {field} = {value} must be > 0")]
+    Bound {
+        /// Which.
+        field: &'static str,
+        /// Value.
+        value: f64,
+    },
+    /// Clarabel refused the problem.
+    #[error("Clarabel setup failed: {0}")]
+    Solver(String),
+}
+
+/// One solve's result: the planned inputs and predicted states (`steps + 1`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcSolution {
+    /// Planned inputs u_0..u_{N−1}.
+    pub u: [f64; MAX_HORIZON],
+    /// Predicted positions q_0..q_N.
+    pub q: [f64; MAX_HORIZON + 1],
+    /// Predicted velocities.
+    pub qd: [f64; MAX_HORIZON + 1],
+    /// How the solve ended.
+    pub status: MpcStatus,
+    /// The plan is the saturated terminal law, not the QP's solution.
+    pub fallback: bool,
+    /// Interior-point iterations.
+    pub iterations: u32,
+}
+
+/// The MPC of one joint with its persistent solver.
+pub struct JointMpc {
+    n: usize,
+    lq: LqDesign,
+    bounds: JointBounds,
+    r: f64,
+    /// Suᵀ W (N × 2N, row-major).
+    sutw: Vec<f64>,
+    /// Lᵀ (2×2).
+    lt: [[f64; 2]; 2],
+    q_buf: Vec<f64>,
+    b_buf: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+impl core::fmt::Debug for JointMpc {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("JointMpc")
+            .field("n", &self.n)
+            .field("bounds", &self.bounds)
+            .finish_non_exhaustive()
+    }
+}
+
+impl JointMpc {
+    /// Set up the problem for horizon `n`, weights (Q = diag(q_pos, q_vel), R) through `lq`,
+    /// bounds, and solver settings.
+    pub fn new(
+        n: usize,
+        lq: LqDesign,
+        r: f64,
+        bounds: JointBounds,
+        settings: &MpcSolverSettings,
+    ) -> Result<Self, MpcSetupError> {
+        if n == 0 || n > MAX_HORIZON {
+            return Err(MpcSetupError::Horizon(n));
+        }
+        for (field, value) in [
+            ("u_max", bounds.u_max),
+            ("q_max", bounds.q_max),
+            ("qd_max", bounds.qd_max),
+            ("rho", bounds.rho),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(MpcSetupError::Bound { field, value });
+            }
+        }
+        let t = lq.period;
+        // S_u rows: q_k = … + Σ_{j<k} T²(k−1−j+½) u_j,  q̇_k = … + Σ_{j<k} T u_j.
+        let mut su = vec![0.0; 2 * n * n];
+        for k in 1..=n {
+            for j in 0..k {
+                su[(2 * (k - 1)) * n + j] = t * t * ((k - 1 - j) as f64 + 0.5);
+                su[(2 * (k - 1) + 1) * n + j] = t;
+            }
+        }
+        // W = blockdiag(Q, …, Q, Π): Q = diag of the LQ design's weights is recovered from Π's
+        // equation; keep the weights explicit instead.
+        let q_diag = lq_weights(&lq, r);
+        let w = |row: usize, col: usize| -> f64 {
+            let k = row / 2;
+            if row / 2 != col / 2 {
+                return 0.0;
+            }
+            if k == n - 1 {
+                lq.pi[(row % 2, col % 2)]
+            } else if row == col {
+                q_diag[row % 2]
+            } else {
+                0.0
+            }
+        };
+        let mut sutw = vec![0.0; n * 2 * n];
+        for i in 0..n {
+            for c in 0..2 * n {
+                let mut s = 0.0;
+                for rrow in 0..2 * n {
+                    let wv = w(rrow, c);
+                    if wv != 0.0 {
+                        s += su[rrow * n + i] * wv;
+                    }
+                }
+                sutw[i * 2 * n + c] = s;
+            }
+        }
+        // P = 2 (Suᵀ W Su + R I), upper triangle in CSC.
+        let (mut pi_, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        for col in 0..n {
+            for row in 0..=col {
+                let mut s = 0.0;
+                for c in 0..2 * n {
+                    s += sutw[row * 2 * n + c] * su[c * n + col];
+                }
+                if row == col {
+                    s += r;
+                }
+                pi_.push(row);
+                pj.push(col);
+                pv.push(2.0 * s);
+            }
+        }
+        let p = CscMatrix::new_from_triplets(n, n, pi_, pj, pv);
+        // A: ±I for the inputs, ±S_u rows for the states, then the cone rows −Lᵀ S_u,N.
+        let l = lq.pi_cholesky();
+        let lt = [[l[(0, 0)], l[(1, 0)]], [l[(0, 1)], l[(1, 1)]]];
+        let m = 6 * n + 3;
+        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..n {
+            ai.push(k);
+            aj.push(k);
+            av.push(1.0);
+            ai.push(n + k);
+            aj.push(k);
+            av.push(-1.0);
+        }
+        for row in 0..2 * n {
+            for j in 0..n {
+                let v = su[row * n + j];
+                if v != 0.0 {
+                    ai.push(2 * n + row);
+                    aj.push(j);
+                    av.push(v);
+                    ai.push(4 * n + row);
+                    aj.push(j);
+                    av.push(-v);
+                }
+            }
+        }
+        for (cone_row, lrow) in lt.iter().enumerate() {
+            for j in 0..n {
+                let v = -(lrow[0] * su[(2 * (n - 1)) * n + j]
+                    + lrow[1] * su[(2 * (n - 1) + 1) * n + j]);
+                if v != 0.0 {
+                    ai.push(6 * n + 1 + cone_row);
+                    aj.push(j);
+                    av.push(v);
+                }
+            }
+        }
+        let a = CscMatrix::new_from_triplets(m, n, ai, aj, av);
+        let cones = [
+            SupportedConeT::NonnegativeConeT(6 * n),
+            SupportedConeT::SecondOrderConeT(3),
+        ];
+        let s = DefaultSettings::<f64> {
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            equilibrate_enable: settings.equilibrate,
+            iterative_refinement_enable: settings.iterative_refinement,
+            tol_gap_abs: settings.tolerance,
+            tol_gap_rel: settings.tolerance,
+            tol_feas: settings.tolerance,
+            max_iter: settings.max_iter,
+            time_limit: settings.time_limit_ms * 1e-3,
+            ..Default::default()
+        };
+        let q0 = vec![0.0; n];
+        let b0 = vec![0.0; m];
+        let solver = DefaultSolver::new(&p, &q0, &a, &b0, &cones, s)
+            .map_err(|e| MpcSetupError::Solver(e.to_string()))?;
+        Ok(JointMpc {
+            n,
+            lq,
+            bounds,
+            r,
+            sutw,
+            lt,
+            q_buf: q0,
+            b_buf: b0,
+            solver,
+        })
+    }
+
+    /// Horizon.
+    pub fn horizon(&self) -> usize {
+        self.n
+    }
+
+    /// Bounds.
+    pub fn bounds(&self) -> &JointBounds {
+        &self.bounds
+    }
+
+    /// The LQ design behind the terminal cost and law.
+    pub fn lq(&self) -> &LqDesign {
+        &self.lq
+    }
+
+    /// Solve from state (q0, q̇0) for the reference `q_ref[0..=N]`, `qd_ref[0..=N]`,
+    /// `u_ref[0..N]`. A failed solve (any status but Solved) returns the saturated terminal law's
+    /// plan, flagged. Allocation-free.
+    pub fn solve(
+        &mut self,
+        q0: f64,
+        qd0: f64,
+        q_ref: &[f64],
+        qd_ref: &[f64],
+        u_ref: &[f64],
+    ) -> MpcSolution {
+        let n = self.n;
+        let t = self.lq.period;
+        // Free response S_x x0 and the error it leaves, per step k = 1..N.
+        let free = |k: usize| (q0 + k as f64 * t * qd0, qd0);
+        for i in 0..n {
+            let mut s = 0.0;
+            for k in 1..=n {
+                let (fq, fqd) = free(k);
+                s += self.sutw[i * 2 * n + 2 * (k - 1)] * (fq - q_ref[k])
+                    + self.sutw[i * 2 * n + 2 * (k - 1) + 1] * (fqd - qd_ref[k]);
+            }
+            self.q_buf[i] = 2.0 * s - 2.0 * self.r * u_ref[i];
+        }
+        let bd = self.bounds;
+        for k in 0..n {
+            self.b_buf[k] = bd.u_max;
+            self.b_buf[n + k] = bd.u_max;
+        }
+        for k in 1..=n {
+            let (fq, fqd) = free(k);
+            let (rq, rqd) = (2 * (k - 1), 2 * (k - 1) + 1);
+            self.b_buf[2 * n + rq] = bd.q_max - fq;
+            self.b_buf[2 * n + rqd] = bd.qd_max - fqd;
+            self.b_buf[4 * n + rq] = bd.q_max + fq;
+            self.b_buf[4 * n + rqd] = bd.qd_max + fqd;
+        }
+        let (fq, fqd) = free(n);
+        let (eq, eqd) = (fq - q_ref[n], fqd - qd_ref[n]);
+        self.b_buf[6 * n] = bd.rho.sqrt();
+        self.b_buf[6 * n + 1] = self.lt[0][0] * eq + self.lt[0][1] * eqd;
+        self.b_buf[6 * n + 2] = self.lt[1][0] * eq + self.lt[1][1] * eqd;
+        let updated = self
+            .solver
+            .update_q(&self.q_buf)
+            .and_then(|_| self.solver.update_b(&self.b_buf));
+        let status = if updated.is_ok() {
+            self.solver.solve();
+            MpcStatus::from_clarabel(self.solver.solution.status)
+        } else {
+            MpcStatus::NumericalError
+        };
+        let iterations = self.solver.solution.iterations;
+        let finite = self.solver.solution.x.iter().all(|x| x.is_finite());
+        if status == MpcStatus::Solved && finite {
+            let mut sol = MpcSolution {
+                u: [0.0; MAX_HORIZON],
+                q: [0.0; MAX_HORIZON + 1],
+                qd: [0.0; MAX_HORIZON + 1],
+                status,
+                fallback: false,
+                iterations,
+            };
+            sol.u[..n].copy_from_slice(&self.solver.solution.x[..n]);
+            self.rollout(q0, qd0, &mut sol);
+            sol
+        } else {
+            let mut sol = self.terminal_law_plan(q0, qd0, q_ref, qd_ref, u_ref);
+            sol.status = status;
+            sol.iterations = iterations;
+            sol
+        }
+    }
+
+    fn rollout(&self, q0: f64, qd0: f64, sol: &mut MpcSolution) {
+        let t = self.lq.period;
+        sol.q[0] = q0;
+        sol.qd[0] = qd0;
+        for k in 0..self.n {
+            let u = sol.u[k];
+            sol.q[k + 1] = sol.q[k] + t * sol.qd[k] + 0.5 * t * t * u;
+            sol.qd[k + 1] = sol.qd[k] + t * u;
+        }
+    }
+
+    /// The saturated terminal law `u = sat(u_ref − K e)` rolled out over the horizon.
+    pub fn terminal_law_plan(
+        &self,
+        q0: f64,
+        qd0: f64,
+        q_ref: &[f64],
+        qd_ref: &[f64],
+        u_ref: &[f64],
+    ) -> MpcSolution {
+        let t = self.lq.period;
+        let mut sol = MpcSolution {
+            u: [0.0; MAX_HORIZON],
+            q: [0.0; MAX_HORIZON + 1],
+            qd: [0.0; MAX_HORIZON + 1],
+            status: MpcStatus::Solved,
+            fallback: true,
+            iterations: 0,
+        };
+        sol.q[0] = q0;
+        sol.qd[0] = qd0;
+        for k in 0..self.n {
+            let u = terminal_law(
+                &self.lq,
+                self.bounds.u_max,
+                sol.q[k] - q_ref[k],
+                sol.qd[k] - qd_ref[k],
+                u_ref[k],
+            );
+            sol.u[k] = u;
+            sol.q[k + 1] = sol.q[k] + t * sol.qd[k] + 0.5 * t * t * u;
+            sol.qd[k + 1] = sol.qd[k] + t * u;
+        }
+        sol
+    }
+}
+
+/// The saturated terminal law κ_f: `u = clamp(u_ref − K e, ±u_max)`.
+#[inline]
+pub fn terminal_law(lq: &LqDesign, u_max: f64, e_q: f64, e_qd: f64, u_ref: f64) -> f64 {
+    (u_ref - lq.k[0] * e_q - lq.k[1] * e_qd).clamp(-u_max, u_max)
+}
+
+/// The diagonal Q the design was made with, stored alongside it.
+fn lq_weights(lq: &LqDesign, _r: f64) -> [f64; 2] {
+    lq.q_diag
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mpc() -> JointMpc {
+        let lq = LqDesign::double_integrator(0.02, 100.0, 100.0, 0.1).unwrap();
+        let lvl = lq.terminal_level(125.0, 0.0, 1.83, 2.0);
+        JointMpc::new(
+            10,
+            lq,
+            0.1,
+            JointBounds {
+                u_max: 125.0,
+                q_max: 1.83,
+                qd_max: 2.0,
+                rho: lvl.rho,
+            },
+            &MpcSolverSettings {
+                time_limit_ms: f64::INFINITY,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn with_constraints_inactive_the_first_move_is_the_lq_law() {
+        let mut m = mpc();
+        let zeros = [0.0; 11];
+        for (q0, qd0) in [(0.01, 0.0), (-0.02, 0.05), (0.0, -0.1)] {
+            let sol = m.solve(q0, qd0, &zeros, &zeros, &zeros);
+            assert_eq!(
+                sol.status,
+                MpcStatus::Solved,
+                "{}",
+                m.solver.solution.solve_time
+            );
+            assert!(!sol.fallback);
+            let lq = m.lq();
+            let u_lq = -(lq.k[0] * q0 + lq.k[1] * qd0);
+            assert!(
+                (sol.u[0] - u_lq).abs() < 1e-4 * (1.0 + u_lq.abs()),
+                "u0 {} vs −K e0 {u_lq}",
+                sol.u[0]
+            );
+        }
+    }
+
+    #[test]
+    fn the_prediction_keeps_every_constraint_on_random_feasible_states() {
+        let mut m = mpc();
+        let mut rng = crate::rng::SplitMix64::new(5, 0);
+        let b = *m.bounds();
+        let mut solved = 0;
+        for _ in 0..200 {
+            // A reference at rest somewhere inside the bounds, the arm near it.
+            let r = 1.2 * rng.symmetric();
+            let q0 = (r + 0.3 * rng.symmetric()).clamp(-1.8, 1.8);
+            let qd0 = 1.5 * rng.symmetric();
+            let q_ref = [r; 11];
+            let zeros = [0.0; 11];
+            let sol = m.solve(q0, qd0, &q_ref, &zeros, &zeros);
+            for k in 0..10 {
+                assert!(sol.u[k].abs() <= b.u_max + 1e-6, "u[{k}] = {}", sol.u[k]);
+            }
+            if !sol.fallback {
+                solved += 1;
+                let lq = *m.lq();
+                for k in 1..=10 {
+                    assert!(
+                        sol.q[k].abs() <= b.q_max + 1e-6 && sol.qd[k].abs() <= b.qd_max + 1e-6,
+                        "state {k}: {} {}",
+                        sol.q[k],
+                        sol.qd[k]
+                    );
+                }
+                let e = nalgebra::Vector2::new(sol.q[10] - r, sol.qd[10]);
+                let level = (e.transpose() * lq.pi * e)[(0, 0)];
+                assert!(
+                    level <= b.rho * (1.0 + 1e-5) + 1e-9,
+                    "terminal level {level} > ρ {}",
+                    b.rho
+                );
+            }
+        }
+        assert!(solved > 150, "only {solved} of 200 solved");
+    }
+
+    #[test]
+    fn an_infeasible_problem_falls_back_to_the_saturated_terminal_law() {
+        let mut m = mpc();
+        let zeros = [0.0; 11];
+        // Beyond the position bound and racing outward: no input keeps the state bounds.
+        let sol = m.solve(1.82, 2.0, &zeros, &zeros, &zeros);
+        assert!(sol.fallback);
+        assert_ne!(sol.status, MpcStatus::Solved);
+        for k in 0..10 {
+            assert!(sol.u[k].abs() <= 125.0);
+        }
+        let lq = *m.lq();
+        assert_eq!(sol.u[0], terminal_law(&lq, 125.0, 1.82, 2.0, 0.0));
+        assert!(
+            sol.u[0] < -80.0,
+            "the law pushes back toward the reference: {}",
+            sol.u[0]
+        );
+    }
+}

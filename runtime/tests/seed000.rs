@@ -1,0 +1,157 @@
+//! Seed 000's control-quality targets on the default scenario, in lockstep (deterministic, not a
+//! timing test), plus the sliding-mode band and the NaN-plan fallback.
+
+use cadence::channels::{clean_run, Endpoint, ReaderDepth};
+use cadence::config::Scenario;
+use cadence::sim::simulate;
+use cadence::tasks::{FastTask, PlantTask};
+use cadence::wire::{Plan, Reject, Role};
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name),
+    )
+    .unwrap()
+}
+
+/// The paper's MPC/ISM row of TABLE II (rad).
+const PAPER_MPC_ISM_RMS: [f64; 3] = [0.0070, 0.0102, 0.0152];
+
+#[test]
+fn mpc_ism_meets_the_paper_row_and_mpc_alone_is_ten_times_worse() {
+    let ism = simulate(&scenario("default.toml")).unwrap();
+    let alone = simulate(&scenario("mpc-only.toml")).unwrap();
+    for j in 0..3 {
+        let (a, b) = (ism.tracking.rms_error[j], alone.tracking.rms_error[j]);
+        assert!(
+            a <= PAPER_MPC_ISM_RMS[j],
+            "joint {j}: MPC/ISM e_RMS {a} > paper {}",
+            PAPER_MPC_ISM_RMS[j]
+        );
+        assert!(
+            b >= 10.0 * a,
+            "joint {j}: MPC alone {b} is not 10× MPC/ISM {a}"
+        );
+    }
+    let v = &ism.violations;
+    assert!(
+        v.q.iter().chain(&v.qd).chain(&v.v).all(|n| *n == 0),
+        "MPC/ISM violated constraints: {v:?}"
+    );
+    let m = ism.mpc.as_ref().unwrap();
+    assert_eq!(m.fallback_plans, 0, "{m:?}");
+    assert_eq!(m.status["solved"], m.solves);
+    assert_eq!(ism.fallback_cycles, 0);
+}
+
+#[test]
+fn on_the_uncertainty_free_plant_sigma_stays_in_its_band() {
+    let mut s = scenario("default.toml");
+    s.robot.uncertainty = None;
+    s.robot.friction = None;
+    s.robot.disturbance = None;
+    s.scenario.duration_s = 3.0;
+    let out = simulate(&s).unwrap();
+    // Without uncertainty the only thing σ sees is the switching itself (plus the coupling of
+    // the switching through the exact model): a band of order U_max·T.
+    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let mut plant = PlantTask::from_scenario(&s).unwrap();
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).unwrap();
+    for k in 0..=3000u64 {
+        let st = plant.state();
+        if k % 20 == 0 {
+            fast.on_plan(&slow.step(&st));
+        }
+        let o = fast.step(&st);
+        plant.advance(Some(&o.command), 1).unwrap();
+    }
+    let gains = &s.fast.ism.as_ref().unwrap().gain;
+    for j in 0..3 {
+        let band = 2.0 * gains[j] * 1e-3;
+        assert!(
+            fast.sigma_abs_max[j] <= band,
+            "joint {j}: |σ| max {} > 2·U_max·T = {band}",
+            fast.sigma_abs_max[j]
+        );
+    }
+    // The seed's pure sign law on a plant without disturbance settles into a two-cycle whose
+    // mean σ is not zero: a velocity bias of up to U_max·T/2 that the MPC (no integral action)
+    // turns into a position offset ≈ (k2/k1)·bias. Bounded, and measured here.
+    for j in 0..3 {
+        let bias_bound = gains[j] * 1e-3 / 2.0 * 24.0 / 22.9;
+        assert!(
+            out.tracking.max_abs_error[j] <= 1.5 * bias_bound + 0.005,
+            "joint {j}: {:?}",
+            out.tracking
+        );
+    }
+}
+
+#[test]
+fn the_boundary_layer_removes_the_limit_cycle_offset() {
+    let mut s = scenario("default.toml");
+    s.robot.uncertainty = None;
+    s.robot.friction = None;
+    s.robot.disturbance = None;
+    s.fast.ism.as_mut().unwrap().boundary_layer = vec![0.05; 3];
+    let out = simulate(&s).unwrap();
+    for j in 0..3 {
+        assert!(out.tracking.rms_error[j] < 1e-4, "{:?}", out.tracking);
+    }
+    // And on the seed's uncertain plant it still meets the paper's row.
+    let mut s = scenario("default.toml");
+    s.fast.ism.as_mut().unwrap().boundary_layer = vec![0.05; 3];
+    let out = simulate(&s).unwrap();
+    for j in 0..3 {
+        assert!(
+            out.tracking.rms_error[j] <= PAPER_MPC_ISM_RMS[j],
+            "{:?}",
+            out.tracking
+        );
+    }
+}
+
+#[test]
+fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
+    let s = scenario("default.toml");
+    let id = 0x5EED_0000_0000_0000 | u64::from(std::process::id());
+    struct Cleanup(u64);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            clean_run(self.0);
+        }
+    }
+    let _c = Cleanup(id);
+    let slow_ep = Endpoint::create(Role::Slow, id).unwrap();
+    let fast_ep = Endpoint::create(Role::Fast, id).unwrap();
+    let mut out = slow_ep.writer::<Plan>().unwrap();
+    let mut inp = fast_ep.reader::<Plan>(ReaderDepth::Control, 3).unwrap();
+    let mut plant = PlantTask::from_scenario(&s).unwrap();
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).unwrap();
+    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let st = plant.state();
+    let mut plan = slow.step(&st);
+    plan.u[3][1] = f64::NAN;
+    out.publish(plan).unwrap();
+    assert!(
+        inp.drain_latest().unwrap().is_none(),
+        "a NaN plan must never be returned"
+    );
+    assert_eq!(
+        inp.rejects().by_kind[Reject::NonFinite {
+            field: "u",
+            index: 0,
+            value: 0.0
+        }
+        .code()],
+        1
+    );
+    let o = fast.step(&st);
+    assert!(o.fallback, "no valid plan: terminal law");
+    assert!(o.command.tau[..3].iter().all(|t| t.is_finite()));
+    // A valid plan afterwards is used.
+    let good = slow.step(&st);
+    out.publish(good).unwrap();
+    fast.on_plan(&inp.drain_latest().unwrap().unwrap());
+    assert!(!fast.step(&st).fallback);
+}

@@ -218,8 +218,8 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
                 let t0 = monotonic_ns();
                 let p = task.step(state);
                 hist.record(monotonic_ns() - t0);
-                for j in 0..3 {
-                    worst = worst.max((p.u[0][j] - u0_ref[k][j]).abs());
+                for (j, u_ref) in u0_ref[k].iter().enumerate() {
+                    worst = worst.max((p.u[0][j] - u_ref).abs());
                 }
             }
         }

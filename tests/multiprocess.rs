@@ -4,6 +4,9 @@
 //! launcher and every process listed in the run's `pids.json` by PID, and removes the run's
 //! shared memory.
 
+// Joint loops index several per-joint arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use cadence::channels::{clean_run, resource_files};
 use cadence::config::Scenario;
 use serde_json::Value;

@@ -2,6 +2,9 @@
 //! through iceoryx2; a publish allocates only iceoryx2's own per-sample block. A counting global allocator counts allocations made by
 //! the test's own thread while armed.
 
+// Joint loops index several per-joint arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::config::Scenario;
 use cadence::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};

@@ -1,6 +1,9 @@
 //! Seed 000's control-quality targets on the default scenario, in lockstep (deterministic, not a
 //! timing test), plus the sliding-mode band and the NaN-plan fallback.
 
+// Joint loops index several per-joint arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::config::Scenario;
 use cadence::sim::simulate;

@@ -558,7 +558,7 @@ fn scripts_run_runs_the_scenario_and_explains_itself() {
     );
     assert_eq!(
         report(&dir)["scenario"],
-        "puma560-pd",
+        "seed000-mpc-ism",
         "scripts/run defaults to config/default.toml"
     );
     assert_all_gone(&guard);

@@ -698,3 +698,102 @@ fn compare_runs_both_strategies_and_writes_the_tables() {
         "{md}"
     );
 }
+
+fn run_scenario(name: &str, clock: &str, duration: Option<&str>) -> (Value, RunGuard) {
+    let dir = out_dir(&format!("{name}-{clock}"));
+    let guard = RunGuard::new(&dir);
+    let cfg = repo().join("config").join(format!("{name}.toml"));
+    let mut args = vec![
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        clock,
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    if let Some(d) = duration {
+        args.extend(["--duration", d]);
+    }
+    let out = run(&args);
+    assert!(
+        out.status.success(),
+        "{name} ({clock}): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (report(&dir), guard)
+}
+
+#[test]
+fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
+    // Computed-torque PID on the sinusoids: joint 3 starts 0.3 rad off and converges.
+    let (r, g) = run_scenario("prrr-pid", "lockstep", None);
+    assert_all_gone(&g);
+    for j in 0..4 {
+        let fin = r["tracking"]["final_error"][j].as_f64().unwrap().abs();
+        assert!(fin < 1e-3, "prrr-pid joint {j} final error {fin}");
+    }
+    assert!(
+        r["tracking"]["max_abs_error"][2].as_f64().unwrap() >= 0.29,
+        "joint 3 started 0.3 rad away"
+    );
+    // The quintic planner's move, followed closely.
+    let (r, _g) = run_scenario("prrr-quintic", "lockstep", None);
+    for j in 0..4 {
+        assert!(
+            r["tracking"]["max_abs_error"][j].as_f64().unwrap() < 1e-4,
+            "{}",
+            r["tracking"]
+        );
+    }
+    assert!(
+        (r["plant"]["final_q"][3].as_f64().unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-4
+    );
+    // Open loop: the energy books close to integration accuracy, friction included.
+    let (r, _g) = run_scenario("prrr-open-loop", "lockstep", None);
+    let e = &r["plant"]["energy"];
+    assert_eq!(e["disturbance_active"], false);
+    assert!(e["friction_loss"].as_f64().unwrap() > 0.1, "{e}");
+    assert!(e["relative_residual"].as_f64().unwrap() < 1e-9, "{e}");
+    // ISM + MPC on this arm from config alone: accurate, every constraint kept, every solve solved.
+    let (r, _g) = run_scenario("prrr-mpc-ism", "lockstep", None);
+    for k in ["q", "qd", "v"] {
+        assert!(
+            r["constraints"][k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|n| n == 0),
+            "{}",
+            r["constraints"]
+        );
+    }
+    assert_eq!(r["mpc"]["fallback_plans"], 0);
+    for j in 0..4 {
+        assert!(
+            r["tracking"]["rms_error"][j].as_f64().unwrap() < 5e-3,
+            "{}",
+            r["tracking"]
+        );
+    }
+}
+
+#[test]
+fn the_seed_003_scenarios_run_in_realtime_with_complete_reports() {
+    for name in ["prrr-pid", "prrr-quintic", "prrr-open-loop", "prrr-mpc-ism"] {
+        let (r, g) = run_scenario(name, "realtime", Some("1"));
+        assert_eq!(r["complete"], true, "{name}");
+        assert_eq!(
+            r["tracking"]["rms_error"].as_array().map(|a| a.len()),
+            Some(4),
+            "{name}"
+        );
+        for role in ["plant", "fast", "slow", "logger"] {
+            assert!(
+                r["loops"][role]["cycles"].as_u64().unwrap() > 0,
+                "{name} {role}"
+            );
+        }
+        assert_all_gone(&g);
+    }
+}

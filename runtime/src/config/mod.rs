@@ -186,6 +186,8 @@ pub enum FastLaw {
     Pd,
     /// Inverse dynamics with the nominal model, v = u_MPC + u_ISM (seed 000).
     IsmMpc,
+    /// Open-loop torque sinusoids (`[fast.open_loop]`).
+    OpenLoop,
 }
 
 /// `[fast.ism]`: the integral sliding mode of seed 000.
@@ -218,6 +220,9 @@ pub struct PdGains {
     pub kp: Vec<f64>,
     /// Velocity gain per joint, 1/s.
     pub kd: Vec<f64>,
+    /// Integral gain per joint, 1/s³ (absent: PD).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ki: Vec<f64>,
 }
 
 /// `[fast]`
@@ -235,16 +240,64 @@ pub struct FastSection {
     /// The sliding mode of the ISM/MPC law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ism: Option<IsmSection>,
+    /// The open-loop torque.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub open_loop: Option<OpenLoopSection>,
 }
 
 /// Slow-loop planners.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SlowPlanner {
-    /// Quintic point-to-point move from `robot.q0` to `goal`, then hold.
+    /// Publish the reference itself (`reference` selects it).
+    Reference,
+    /// The same as `reference` with the quintic (kept for older scenario files).
     Quintic,
-    /// Per-joint constrained MPC tracking the quintic reference (seed 000).
+    /// Per-joint constrained MPC tracking the reference (seed 000).
     Mpc,
+}
+
+/// Which reference the slow loop tracks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceKind {
+    /// `[slow.quintic]`: a rest-to-rest move from `robot.q0` to `goal`, then hold.
+    #[default]
+    Quintic,
+    /// `[slow.sinusoid]`: `offset + amplitude sin(omega t + phase)` per joint.
+    Sinusoid,
+}
+
+/// `[slow.sinusoid]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidSection {
+    /// Amplitude per joint.
+    pub amplitude: Vec<f64>,
+    /// Angular frequency per joint, rad/s.
+    pub omega: Vec<f64>,
+    /// Phase per joint, rad.
+    #[serde(default)]
+    pub phase: Vec<f64>,
+    /// Offset per joint.
+    #[serde(default)]
+    pub offset: Vec<f64>,
+}
+
+/// `[fast.open_loop]`: τ = amplitude · sin(omega t + phase) (+ ĝ(q) with gravity compensation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopSection {
+    /// Torque amplitude per joint.
+    pub amplitude: Vec<f64>,
+    /// Angular frequency per joint, rad/s.
+    pub omega: Vec<f64>,
+    /// Phase per joint, rad.
+    #[serde(default)]
+    pub phase: Vec<f64>,
+    /// Add the nominal gravity torque (so a lift does not fall).
+    #[serde(default)]
+    pub gravity_compensation: bool,
 }
 
 /// `[slow.mpc]`: weights and solver settings of the per-joint MPC.
@@ -293,6 +346,12 @@ pub struct SlowSection {
     /// MPC settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mpc: Option<MpcSection>,
+    /// Which reference (default: the quintic).
+    #[serde(default)]
+    pub reference: ReferenceKind,
+    /// Sinusoid reference settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sinusoid: Option<SinusoidSection>,
 }
 
 fn default_plan_steps() -> usize {
@@ -605,6 +664,29 @@ impl Scenario {
                 })?;
                 check_vec("fast.pd.kp", &g.kp, n, |v| v >= 0.0, ">= 0")?;
                 check_vec("fast.pd.kd", &g.kd, n, |v| v >= 0.0, ">= 0")?;
+                if !g.ki.is_empty() {
+                    check_vec("fast.pd.ki", &g.ki, n, |v| v >= 0.0, ">= 0")?;
+                }
+            }
+            FastLaw::OpenLoop => {
+                let m = self.fast.open_loop.as_ref().ok_or_else(|| {
+                    invalid(
+                        "fast.open_loop",
+                        "missing",
+                        "law = \"open_loop\" needs a [fast.open_loop] table",
+                    )
+                })?;
+                check_vec(
+                    "fast.open_loop.amplitude",
+                    &m.amplitude,
+                    n,
+                    |_| true,
+                    "finite",
+                )?;
+                check_vec("fast.open_loop.omega", &m.omega, n, |v| v >= 0.0, ">= 0")?;
+                if !m.phase.is_empty() {
+                    check_vec("fast.open_loop.phase", &m.phase, n, |_| true, "finite")?;
+                }
             }
             FastLaw::IsmMpc => {
                 let m = self.fast.ism.as_ref().ok_or_else(|| {
@@ -658,21 +740,51 @@ impl Scenario {
                 ),
             ));
         }
-        {
-            let m = s.quintic.as_ref().ok_or_else(|| {
-                invalid(
-                    "slow.quintic",
-                    "missing",
-                    "the planner needs a [slow.quintic] table (the move, or the MPC's reference)",
-                )
-            })?;
-            {
+        if s.planner == SlowPlanner::Quintic && s.reference != ReferenceKind::Quintic {
+            return Err(invalid(
+                "slow.reference",
+                s.reference,
+                "planner = \"quintic\" publishes the quintic; use planner = \"reference\"",
+            ));
+        }
+        match s.reference {
+            ReferenceKind::Quintic => {
+                let m = s.quintic.as_ref().ok_or_else(|| {
+                    invalid(
+                        "slow.quintic",
+                        "missing",
+                        "the reference is the quintic: add a [slow.quintic] table",
+                    )
+                })?;
                 check_vec("slow.quintic.goal", &m.goal, n, |_| true, "finite")?;
                 if !(m.move_s.is_finite() && m.move_s > 0.0) {
                     return Err(invalid("slow.quintic.move_s", m.move_s, "must be > 0"));
                 }
                 if !(m.start_s.is_finite() && m.start_s >= 0.0) {
                     return Err(invalid("slow.quintic.start_s", m.start_s, "must be >= 0"));
+                }
+            }
+            ReferenceKind::Sinusoid => {
+                let m = s.sinusoid.as_ref().ok_or_else(|| {
+                    invalid(
+                        "slow.sinusoid",
+                        "missing",
+                        "reference = \"sinusoid\" needs a [slow.sinusoid] table",
+                    )
+                })?;
+                check_vec(
+                    "slow.sinusoid.amplitude",
+                    &m.amplitude,
+                    n,
+                    |_| true,
+                    "finite",
+                )?;
+                check_vec("slow.sinusoid.omega", &m.omega, n, |v| v >= 0.0, ">= 0")?;
+                if !m.phase.is_empty() {
+                    check_vec("slow.sinusoid.phase", &m.phase, n, |_| true, "finite")?;
+                }
+                if !m.offset.is_empty() {
+                    check_vec("slow.sinusoid.offset", &m.offset, n, |_| true, "finite")?;
                 }
             }
         }

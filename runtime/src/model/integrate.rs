@@ -41,6 +41,43 @@ pub fn rk4_step<M: ForwardDynamics + ?Sized>(
     }
 }
 
+/// [`rk4_step`] that also integrates a scalar pair `p(q, q̇)` (e.g. input power and friction
+/// power) with the same stages and weights, so work and energy agree to integration accuracy.
+/// Returns ∫p dt over the step. The state update is identical to [`rk4_step`].
+pub fn rk4_step_with_power<M: ForwardDynamics + ?Sized>(
+    model: &M,
+    q: &mut JointVec,
+    qd: &mut JointVec,
+    tau: &JointVec,
+    dt: f64,
+    power: impl Fn(&JointVec, &JointVec) -> [f64; 2],
+) -> [f64; 2] {
+    let n = model.dof();
+    let mut a = [[0.0; MAX_DOF]; 4];
+    let mut v = [[0.0; MAX_DOF]; 4];
+    let mut p = [[0.0; 2]; 4];
+    let mut qs = *q;
+    let mut vs = *qd;
+    for stage in 0..4 {
+        if stage > 0 {
+            let h = if stage == 3 { dt } else { 0.5 * dt };
+            for i in 0..n {
+                qs[i] = q[i] + h * v[stage - 1][i];
+                vs[i] = qd[i] + h * a[stage - 1][i];
+            }
+        }
+        v[stage] = vs;
+        p[stage] = power(&qs, &vs);
+        model.accel(&qs, &vs, tau, &mut a[stage]);
+    }
+    for i in 0..n {
+        q[i] += dt / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
+        qd[i] += dt / 6.0 * (a[0][i] + 2.0 * a[1][i] + 2.0 * a[2][i] + a[3][i]);
+    }
+    let w = |k: usize| dt / 6.0 * (p[0][k] + 2.0 * p[1][k] + 2.0 * p[2][k] + p[3][k]);
+    [w(0), w(1)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

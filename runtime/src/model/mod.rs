@@ -4,13 +4,14 @@
 pub mod build;
 mod double_integrator;
 mod integrate;
+pub mod kinematics;
 pub mod linalg;
 pub mod physics;
 mod puma560;
 pub mod serial_chain;
 
 pub use double_integrator::DoubleIntegrator;
-pub use integrate::{rk4_step, ForwardDynamics};
+pub use integrate::{rk4_step, rk4_step_with_power, ForwardDynamics};
 pub use linalg::{JointMat, JointVec, LinalgError};
 pub use puma560::{Puma560, Puma560Params, Uncertain, AKB_UNCERTAINTY};
 pub use serial_chain::SerialChain;

@@ -424,6 +424,17 @@ impl SerialChain {
         self.tool.into()
     }
 
+    /// Tool point in the last moving body's frame (what [`SerialChain::body_pose`] of the last
+    /// joint refers to).
+    pub fn tool_in_last_body(&self) -> [f64; 3] {
+        self.tool_in_body.into()
+    }
+
+    /// Kind of joint `i`.
+    pub fn joint_kind(&self, i: usize) -> JointKind {
+        self.links[i].joint
+    }
+
     fn joint_pose(&self, i: usize, q: f64) -> Pose {
         let l = &self.links[i];
         l.tree.then(&l.joint_pose_at(q))

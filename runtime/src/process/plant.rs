@@ -52,6 +52,7 @@ impl Plant {
             format!("{:016x}", self.task.trajectory_hash()),
         );
         st.put("counters", self.task.counters);
+        st.put("energy", self.task.energy_report());
         st.put("watchdog_active_at_end", self.task.watchdog_active());
         st.put("commands_applied", self.commands_applied);
         st.put("sense_to_actuate_us", self.sense_to_actuate.summary_us());

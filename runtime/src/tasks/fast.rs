@@ -3,11 +3,13 @@ use crate::control::ism::IntegralSlidingMode;
 use crate::control::lqr::LqDesign;
 use crate::control::mpc::terminal_law;
 use crate::control::{
-    inverse_dynamics_torque, ComputedTorquePd, PlanFollower, ReferencePoint, TrackingStats,
+    inverse_dynamics_torque, ComputedTorquePd, PlanFollower, ReferencePoint, Sinusoid,
+    TrackingStats,
 };
 use crate::model::build::build_model;
 use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
 use crate::model::AnyModel;
+use crate::model::Manipulator;
 use crate::wire::{command_flags, Header, JointCommand, JointState, Plan, Telemetry, MAX_DOF};
 use serde::Serialize;
 
@@ -39,6 +41,14 @@ struct IsmMpcLaw {
 enum Law {
     Pd(ComputedTorquePd),
     IsmMpc(IsmMpcLaw),
+    OpenLoop(OpenLoopTorque),
+}
+
+/// Torque sinusoids, optionally on top of the nominal gravity torque.
+#[derive(Debug, Clone, Copy)]
+struct OpenLoopTorque {
+    torque: Sinusoid,
+    gravity_compensation: bool,
 }
 
 /// Violation sample counts per joint: |q| > q_max, |q̇| > qd_max, |v| > v_max.
@@ -86,13 +96,28 @@ impl FastTask {
         let dof = s.robot.dof;
         let law = match s.fast.law {
             FastLaw::Pd => {
-                let (kp, kd) = s
+                let (kp, kd, ki) = s
                     .fast
                     .pd
                     .as_ref()
-                    .map(|g| (g.kp.clone(), g.kd.clone()))
-                    .unwrap_or_else(|| (vec![0.0; dof], vec![0.0; dof]));
-                Law::Pd(ComputedTorquePd::new(&kp, &kd))
+                    .map(|g| (g.kp.clone(), g.kd.clone(), g.ki.clone()))
+                    .unwrap_or_else(|| (vec![0.0; dof], vec![0.0; dof], vec![]));
+                Law::Pd(ComputedTorquePd::new(&kp, &kd, &ki))
+            }
+            FastLaw::OpenLoop => {
+                let m = s
+                    .fast
+                    .open_loop
+                    .as_ref()
+                    .ok_or_else(|| ConfigError::Invalid {
+                        field: "fast.open_loop".into(),
+                        value: "missing".into(),
+                        why: "law = \"open_loop\" needs it".into(),
+                    })?;
+                Law::OpenLoop(OpenLoopTorque {
+                    torque: Sinusoid::new(&m.amplitude, &m.omega, &m.phase, &[]),
+                    gravity_compensation: m.gravity_compensation,
+                })
             }
             FastLaw::IsmMpc => {
                 let m = s.fast.ism.as_ref().ok_or_else(|| ConfigError::Invalid {
@@ -202,7 +227,10 @@ impl FastTask {
         let mut sigma = ZERO_VEC;
         let mut u_ism = ZERO_VEC;
         match &mut self.law {
-            Law::Pd(l) => l.acceleration(&reference, q, qd, &mut v),
+            Law::Pd(l) => {
+                l.acceleration(&reference, q, qd, if fallback { 0.0 } else { dt }, &mut v)
+            }
+            Law::OpenLoop(_) => {}
             Law::IsmMpc(l) => {
                 for i in 0..self.dof {
                     let u = if fallback {
@@ -228,7 +256,18 @@ impl FastTask {
             }
         }
         let mut tau = ZERO_VEC;
-        inverse_dynamics_torque(&self.nominal, q, qd, &v, &mut tau);
+        match &self.law {
+            Law::OpenLoop(l) => {
+                if l.gravity_compensation {
+                    self.nominal.gravity(q, &mut tau);
+                }
+                let ts = t as f64 * 1e-9;
+                for i in 0..self.dof {
+                    tau[i] += l.torque.sample(i, ts).0;
+                }
+            }
+            _ => inverse_dynamics_torque(&self.nominal, q, qd, &v, &mut tau),
+        }
         self.tracking
             .record(&q[..self.dof], &reference.q_ref[..self.dof]);
         self.cycles += 1;

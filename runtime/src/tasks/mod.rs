@@ -8,7 +8,7 @@ mod plant;
 mod slow;
 
 pub use fast::{FastOutput, FastTask, Violations};
-pub use plant::{Diverged, PlantCounters, PlantTask};
+pub use plant::{Diverged, EnergyBalance, EnergyReport, PlantCounters, PlantTask};
 pub use slow::{MpcCounters, SlowTask};
 
 /// FNV-1a over 64-bit words: a cheap, allocation-free fingerprint of a trajectory.

@@ -3,7 +3,7 @@ use crate::config::{ConfigError, Scenario, SensorSpec};
 use crate::model::build::{build_model, plant_model, streams};
 use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
 use crate::model::physics::{Disturbance, Friction, PlantPhysics};
-use crate::model::{rk4_step, AnyModel, Manipulator};
+use crate::model::{rk4_step_with_power, AnyModel, Manipulator};
 use crate::rng::SplitMix64;
 use crate::wire::{state_flags, Header, JointCommand, JointState};
 use serde::Serialize;
@@ -59,7 +59,41 @@ pub struct PlantTask {
     flags: u32,
     /// Counters for the report.
     pub counters: PlantCounters,
+    /// Energy bookkeeping.
+    pub energy: EnergyBalance,
+    disturbed: bool,
     fingerprint: Fingerprint,
+}
+
+/// The plant's energy books: `E(t) − E(0)` against `∫τ·q̇ dt − ∫τ_f·q̇ dt`, both integrated by
+/// the same RK4 stages, so they agree to integration accuracy when no disturbance acts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct EnergyBalance {
+    /// Mechanical energy ½q̇ᵀMq̇ + V at the start, J.
+    pub initial: f64,
+    /// Work of the applied torques, J.
+    pub input_work: f64,
+    /// Energy dissipated by friction, J.
+    pub friction_loss: f64,
+}
+
+/// The energy books at a point in the run, as reported.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EnergyReport {
+    /// E(0), J.
+    pub initial: f64,
+    /// E(now), J.
+    pub current: f64,
+    /// ∫τ·q̇ dt, J.
+    pub input_work: f64,
+    /// ∫τ_f·q̇ dt, J.
+    pub friction_loss: f64,
+    /// (E(now) − E(0)) − (input_work − friction_loss), J.
+    pub residual: f64,
+    /// |residual| / max(|E(0)|, |E(now)|, input_work magnitude, 1 J).
+    pub relative_residual: f64,
+    /// A disturbance acts on the plant: its work is not booked, the balance does not close.
+    pub disturbance_active: bool,
 }
 
 impl PlantTask {
@@ -104,8 +138,17 @@ impl PlantTask {
             sensor_rng: SplitMix64::new(seed, streams::SENSOR),
             flags: 0,
             counters: PlantCounters::default(),
+            energy: EnergyBalance::default(),
+            disturbed: r.disturbance.as_ref().is_some_and(|d| {
+                d.eta_amplitude
+                    .iter()
+                    .chain(&d.sine_amplitude)
+                    .chain(&d.step_amplitude)
+                    .any(|a| *a != 0.0)
+            }),
             fingerprint: Fingerprint::default(),
         };
+        p.energy.initial = p.physics.model.energy(&p.q, &p.qd);
         p.check_limits();
         p.mix_state();
         Ok(p)
@@ -233,9 +276,31 @@ impl PlantTask {
             self.tau_applied = tau;
             self.physics.disturbance.resample(self.dof);
             let t0 = self.tick as f64 * self.period_ns as f64 * 1e-9;
+            let n = self.dof;
+            let friction = self.physics.friction;
             for s in 0..self.substeps {
                 self.physics.t = t0 + s as f64 * dt;
-                rk4_step(&self.physics, &mut self.q, &mut self.qd, &tau, dt);
+                // Input power τ·q̇ and friction power τ_f·q̇, integrated with the state.
+                let w = rk4_step_with_power(
+                    &self.physics,
+                    &mut self.q,
+                    &mut self.qd,
+                    &tau,
+                    dt,
+                    |_, v| {
+                        let mut p_in = 0.0;
+                        let mut p_f = 0.0;
+                        for i in 0..n {
+                            p_in += tau[i] * v[i];
+                            if let Some(f) = &friction {
+                                p_f += f.torque(i, v[i]) * v[i];
+                            }
+                        }
+                        [p_in, p_f]
+                    },
+                );
+                self.energy.input_work += w[0];
+                self.energy.friction_loss += w[1];
             }
             self.tick += 1;
             for i in 0..self.dof {
@@ -269,6 +334,28 @@ impl PlantTask {
     pub fn set_payload(&mut self, kg: f64) {
         if let AnyModel::SerialChain(c) = &mut self.physics.model {
             c.set_payload(kg);
+        }
+    }
+
+    /// The energy books now.
+    pub fn energy_report(&self) -> EnergyReport {
+        let current = self.physics.model.energy(&self.q, &self.qd);
+        let e = &self.energy;
+        let residual = (current - e.initial) - (e.input_work - e.friction_loss);
+        let scale = e
+            .initial
+            .abs()
+            .max(current.abs())
+            .max(e.input_work.abs())
+            .max(1.0);
+        EnergyReport {
+            initial: e.initial,
+            current,
+            input_work: e.input_work,
+            friction_loss: e.friction_loss,
+            residual,
+            relative_residual: residual.abs() / scale,
+            disturbance_active: self.disturbed,
         }
     }
 

@@ -1,7 +1,7 @@
-use crate::config::{ConfigError, Scenario, SlowPlanner};
+use crate::config::{ConfigError, ReferenceKind, Scenario, SlowPlanner};
 use crate::control::lqr::{LqDesign, TerminalLevel};
 use crate::control::mpc::{JointBounds, JointMpc, MpcStatus};
-use crate::control::QuinticTrajectory;
+use crate::control::{QuinticTrajectory, Reference, Sinusoid};
 use crate::wire::{plan_status, Header, JointState, Plan, MAX_PLAN_STEPS};
 use serde::Serialize;
 
@@ -42,7 +42,7 @@ pub struct SlowTask {
     dof: usize,
     steps: usize,
     step_ns: u64,
-    trajectory: QuinticTrajectory,
+    trajectory: Reference,
     planner: Planner,
     /// Plans produced.
     pub plans: u64,
@@ -69,16 +69,23 @@ fn mpc_err(field: &str, e: impl std::fmt::Display) -> ConfigError {
 impl SlowTask {
     /// The slow loop of a (validated) scenario.
     pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
-        let m = s.slow.quintic.as_ref();
-        let goal = m
-            .map(|m| m.goal.clone())
-            .unwrap_or_else(|| s.robot.q0.clone());
-        let (start, dur) = m.map(|m| (m.start_s, m.move_s)).unwrap_or((0.0, 1.0));
-        let trajectory = QuinticTrajectory::new(&s.robot.q0, &goal, start, dur);
+        let trajectory = match (s.slow.reference, &s.slow.sinusoid) {
+            (ReferenceKind::Sinusoid, Some(m)) => {
+                Reference::Sinusoid(Sinusoid::new(&m.amplitude, &m.omega, &m.phase, &m.offset))
+            }
+            _ => {
+                let m = s.slow.quintic.as_ref();
+                let goal = m
+                    .map(|m| m.goal.clone())
+                    .unwrap_or_else(|| s.robot.q0.clone());
+                let (start, dur) = m.map(|m| (m.start_s, m.move_s)).unwrap_or((0.0, 1.0));
+                Reference::Quintic(QuinticTrajectory::new(&s.robot.q0, &goal, start, dur))
+            }
+        };
         let dof = s.robot.dof;
         let step_ns = s.slow.plan_step_us * 1000;
         let planner = match s.slow.planner {
-            SlowPlanner::Quintic => Planner::Quintic,
+            SlowPlanner::Quintic | SlowPlanner::Reference => Planner::Quintic,
             SlowPlanner::Mpc => {
                 let mpc = s
                     .slow

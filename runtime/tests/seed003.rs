@@ -1,0 +1,127 @@
+//! Seed 003's printed dynamics against the PRRR chain built from its table (RNEA/CRBA), and the
+//! closed form we derived for the same lumped-mass arm: which entries the seed got right.
+//! docs/seed-003.md lists the outcome; these tests keep it true.
+
+// Joint loops index several per-joint arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
+use cadence::config::ChainSpec;
+use cadence::model::linalg::{vec_from, ZERO_MAT, ZERO_VEC};
+use cadence::model::{Manipulator, SerialChain};
+use cadence::rng::SplitMix64;
+
+fn prrr() -> SerialChain {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/prrr.toml");
+    let spec: ChainSpec = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    spec.build("robot").unwrap()
+}
+
+/// The seed's D(q) as printed (rows/columns d1, θ1, θ2, θ3; c2 = cos θ2, c3 = cos θ3,
+/// c23 = cos(θ2 + θ3)), its 5-column first row read as [1, 0, 0, 0].
+fn seed_d(t2: f64, t3: f64) -> [[f64; 4]; 4] {
+    let (c2, c3, c23) = (t2.cos(), t3.cos(), (t2 + t3).cos());
+    let d11 = 1.408 * c2 + 0.24 * c3 + 0.24 * c23 + 1.5735;
+    let d12 = 0.96 * c2 + 0.4 * c3 + 0.12 * c23 + 1.1255;
+    let d13 = 0.12 * c3 + 0.12 * c23 + 0.1125;
+    let d22 = 0.24 * c3 + 0.8695;
+    let d23 = 0.12 * c3 + 0.1125;
+    [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, d11, d12, d13],
+        [0.0, d12, d22, d23],
+        [0.0, d13, d23, 0.1125],
+    ]
+}
+
+/// Our derivation for the same arm (masses m1..m4 = 1, 1.2, 1, 0.6 kg; centres 0.4, 0.4,
+/// 0.25 m from each revolute joint; I = 0.256, 0.213, 0.05 kg·m² about the centres).
+fn derived_d(t2: f64, t3: f64) -> [[f64; 4]; 4] {
+    let (c2, c3, c23) = (t2.cos(), t3.cos(), (t2 + t3).cos());
+    let d11 = 2.3165 + 1.408 * c2 + 0.24 * c3 + 0.24 * c23;
+    let d12 = 0.8445 + 0.704 * c2 + 0.24 * c3 + 0.12 * c23;
+    let d13 = 0.0875 + 0.12 * c3 + 0.12 * c23;
+    let d22 = 0.8445 + 0.24 * c3;
+    let d23 = 0.0875 + 0.12 * c3;
+    [
+        [3.8, 0.0, 0.0, 0.0],
+        [0.0, d11, d12, d13],
+        [0.0, d12, d22, d23],
+        [0.0, d13, d23, 0.0875],
+    ]
+}
+
+#[test]
+fn the_chain_equals_our_derivation_exactly() {
+    let c = prrr();
+    let mut rng = SplitMix64::new(30, 0);
+    for _ in 0..200 {
+        let q = [
+            0.5 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+        ];
+        let mut m = ZERO_MAT;
+        c.mass_matrix(&vec_from(&q), &mut m);
+        let d = derived_d(q[2], q[3]);
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!(
+                    (m[i][j] - d[i][j]).abs() < 1e-12,
+                    "M[{i}][{j}] = {} vs derived {}",
+                    m[i][j],
+                    d[i][j]
+                );
+            }
+        }
+        let mut g = ZERO_VEC;
+        c.gravity(&vec_from(&q), &mut g);
+        assert!((g[0] - 3.8 * 9.81).abs() < 1e-12 && g[1..4].iter().all(|x| x.abs() < 1e-12));
+    }
+}
+
+/// Entry by entry: where the seed's D agrees with the chain and where it does not.
+#[test]
+fn the_seed_d_is_right_in_its_trigonometric_terms_of_d11_and_the_d13_c23_term_and_wrong_elsewhere()
+{
+    let c = prrr();
+    let mut rng = SplitMix64::new(31, 0);
+    let mut worst = [[0.0f64; 4]; 4];
+    for _ in 0..200 {
+        let q = [
+            0.0,
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+        ];
+        let mut m = ZERO_MAT;
+        c.mass_matrix(&vec_from(&q), &mut m);
+        let s = seed_d(q[2], q[3]);
+        for i in 0..4 {
+            for j in 0..4 {
+                worst[i][j] = worst[i][j].max((m[i][j] - s[i][j]).abs());
+            }
+        }
+    }
+    // D_{d1 d1}: the seed has m1 alone; the whole arm rides the lift, so it is Σm = 3.8.
+    assert!((worst[0][0] - 2.8).abs() < 1e-12);
+    // The lift does not couple to the planar joints: zeros agree.
+    for k in 1..4 {
+        assert!(worst[0][k] < 1e-12 && worst[k][0] < 1e-12);
+    }
+    // D11: right trigonometric terms, constant 1.5735 instead of 2.3165 (a constant offset).
+    assert!((worst[1][1] - 0.743).abs() < 1e-9, "{}", worst[1][1]);
+    // D22, D33 and D13, D23: constant offsets only (0.025 each; 0.1125 uses m3 where m4 sits).
+    for (i, j) in [(2, 2), (3, 3), (1, 3), (2, 3)] {
+        assert!(
+            (worst[i][j] - 0.025).abs() < 1e-9,
+            "D[{i}][{j}] {}",
+            worst[i][j]
+        );
+    }
+    // D12: wrong c2 and c3 coefficients and constant (0.96, 0.4, 1.1255 instead of 0.704, 0.24,
+    // 0.8445): an error that varies with the configuration, up to 0.281 + 0.256 + 0.16.
+    assert!(worst[1][2] > 0.5, "{}", worst[1][2]);
+    // The seed's D is not even the Hessian of its own kinetic energy: its C uses 0.704 sin θ2
+    // in the θ1 row, the coefficient of our D12, not its printed 0.96.
+}

@@ -797,3 +797,45 @@ fn the_seed_003_scenarios_run_in_realtime_with_complete_reports() {
         assert_all_gone(&g);
     }
 }
+
+#[test]
+fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
+    let cfg = repo().join("config/prrr-pid.toml");
+    let cfg = cfg.to_str().unwrap();
+    for elbow in ["up", "down"] {
+        let out = run(&[
+            "model",
+            "--config",
+            cfg,
+            "--ik",
+            "1.2,0.8,0.5,0.9",
+            "--elbow",
+            elbow,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let q: Vec<String> = v["q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+        let out = run(&["model", "--config", cfg, "--q", &q.join(",")]);
+        let m: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let t = &m["kinematics"]["tool_transform"];
+        for (k, want) in [(0, 1.2), (1, 0.8), (2, 0.5)] {
+            assert!(
+                (t[k][3].as_f64().unwrap() - want).abs() < 1e-9,
+                "{elbow}: {t}"
+            );
+        }
+        assert_eq!(m["kinematics"]["jacobian"].as_array().unwrap().len(), 6);
+    }
+    let out = run(&["model", "--config", cfg, "--ik", "3,0,0.5,0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("out of reach"));
+}

@@ -125,3 +125,59 @@ fn the_seed_d_is_right_in_its_trigonometric_terms_of_d11_and_the_d13_c23_term_an
     // The seed's D is not even the Hessian of its own kinetic energy: its C uses 0.704 sin θ2
     // in the θ1 row, the coefficient of our D12, not its printed 0.96.
 }
+
+/// Our Christoffel matrix C(q, q̇) of the arm's revolute block (rows/columns θ1..θ3; the lift
+/// couples to nothing). Indices as in the doc's table.
+fn derived_c(t2: f64, t3: f64, w: [f64; 3]) -> [[f64; 3]; 3] {
+    let (s2, s3, s23) = (t2.sin(), t3.sin(), (t2 + t3).sin());
+    let a = 0.704 * s2 + 0.12 * s23;
+    let b = 0.12 * s3 + 0.12 * s23;
+    let c = 0.12 * s3;
+    [
+        [
+            -a * w[1] - b * w[2],
+            -a * w[0] - a * w[1] - b * w[2],
+            -b * w[0] - b * w[1] - b * w[2],
+        ],
+        [
+            a * w[0] - c * w[2],
+            -c * w[2],
+            -c * w[0] - c * w[1] - c * w[2],
+        ],
+        [b * w[0] + c * w[1], c * w[0] + c * w[1], 0.0],
+    ]
+}
+
+#[test]
+fn our_christoffel_matrix_is_the_chains() {
+    let ch = prrr();
+    let mut rng = SplitMix64::new(32, 0);
+    for _ in 0..100 {
+        let q = [
+            0.3 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+            3.0 * rng.symmetric(),
+        ];
+        let qd = [
+            0.5 * rng.symmetric(),
+            2.0 * rng.symmetric(),
+            2.0 * rng.symmetric(),
+            2.0 * rng.symmetric(),
+        ];
+        let mut c = ZERO_MAT;
+        ch.coriolis_matrix(&vec_from(&q), &vec_from(&qd), &mut c);
+        let d = derived_c(q[2], q[3], [qd[1], qd[2], qd[3]]);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    (c[i + 1][j + 1] - d[i][j]).abs() < 1e-7,
+                    "C[{i}][{j}] chain {} vs derived {}",
+                    c[i + 1][j + 1],
+                    d[i][j]
+                );
+            }
+            assert!(c[0][i + 1].abs() < 1e-7 && c[i + 1][0].abs() < 1e-7);
+        }
+    }
+}

@@ -76,6 +76,12 @@ enum Cmd {
         /// Accelerations, comma-separated (default zeros).
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
         qdd: Vec<f64>,
+        /// Inverse kinematics instead: tool target x,y,z,phi (lift + planar 3R arms, seed 003).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        ik: Vec<f64>,
+        /// Elbow branch for --ik.
+        #[arg(long, default_value = "up", value_parser = ["up", "down"])]
+        elbow: String,
     },
 }
 
@@ -107,6 +113,37 @@ fn model_command(
     .map_err(|e| e.to_string())?;
     let e = evaluate(&model, q, qd, qdd);
     serde_json::to_string_pretty(&e).map_err(|e| e.to_string())
+}
+
+fn ik_command(config: &std::path::Path, target: &[f64], elbow: &str) -> Result<String, String> {
+    use cadence::model::kinematics::{Elbow, LiftPlanar3rIk};
+    let s = cadence::config::Scenario::load(config).map_err(|e| e.to_string())?;
+    if target.len() != 4 {
+        return Err(format!(
+            "--ik takes x,y,z,phi (4 values), got {}",
+            target.len()
+        ));
+    }
+    let ik = s
+        .robot
+        .model
+        .chain
+        .as_ref()
+        .and_then(LiftPlanar3rIk::from_chain)
+        .ok_or_else(|| {
+            "--ik needs a lift carrying a planar 3R arm (standard D-H, the seed-003 PRRR)"
+                .to_string()
+        })?;
+    let elbow = if elbow == "down" {
+        Elbow::Down
+    } else {
+        Elbow::Up
+    };
+    let q = ik
+        .solve(target[0], target[1], target[2], target[3], elbow)
+        .map_err(|e| e.to_string())?;
+    serde_json::to_string_pretty(&serde_json::json!({"target": target, "elbow": format!("{elbow:?}").to_lowercase(), "q": q}))
+        .map_err(|e| e.to_string())
 }
 
 fn default_out(name: &str) -> PathBuf {
@@ -145,7 +182,13 @@ fn main() -> ExitCode {
             q,
             qd,
             qdd,
-        } => match model_command(&config, &which, &q, &qd, &qdd) {
+            ik,
+            elbow,
+        } => match if ik.is_empty() {
+            model_command(&config, &which, &q, &qd, &qdd)
+        } else {
+            ik_command(&config, &ik, &elbow)
+        } {
             Ok(json) => {
                 println!("{json}");
                 ExitCode::SUCCESS

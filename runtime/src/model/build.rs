@@ -94,6 +94,9 @@ pub struct Evaluation {
     pub potential_energy: f64,
     /// Kinetic + potential energy.
     pub energy: f64,
+    /// Tool pose, Jacobian and manipulability (serial chains).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kinematics: Option<super::kinematics::KinematicsReport>,
 }
 
 /// Evaluate `model` at (q, q̇, q̈) (slices of its dof; missing entries are zero).
@@ -119,5 +122,9 @@ pub fn evaluate(model: &AnyModel, q: &[f64], qd: &[f64], qdd: &[f64]) -> Evaluat
         tau: tau[..n].to_vec(),
         potential_energy: model.potential_energy(&q),
         energy: model.energy(&q, &qd),
+        kinematics: match model {
+            AnyModel::SerialChain(c) => Some(super::kinematics::kinematics_report(c, &q)),
+            _ => None,
+        },
     }
 }

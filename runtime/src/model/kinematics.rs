@@ -60,6 +60,56 @@ pub fn manipulability(j: &Matrix6xX<f64>, rows: &[usize]) -> f64 {
     jj.determinant().max(0.0).sqrt()
 }
 
+/// Kinematics of a chain at one configuration, as `cadence model` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KinematicsReport {
+    /// The tool's 4×4 homogeneous transform in the base frame, row by row.
+    pub tool_transform: [[f64; 4]; 4],
+    /// The 6×n geometric Jacobian (linear; angular), row by row.
+    pub jacobian: Vec<Vec<f64>>,
+    /// √det(JᵀJ): zero at a singular configuration.
+    pub manipulability: f64,
+}
+
+/// Forward kinematics, Jacobian and manipulability at `q`.
+pub fn kinematics_report(chain: &SerialChain, q: &JointVec) -> KinematicsReport {
+    let pose = tool_pose(chain, q);
+    let mut t = [[0.0; 4]; 4];
+    for r in 0..3 {
+        t[r][..3].copy_from_slice(&pose.rotation[r]);
+        t[r][3] = pose.position[r];
+    }
+    t[3][3] = 1.0;
+    let j = geometric_jacobian(chain, q);
+    let jtj = j.transpose() * &j;
+    KinematicsReport {
+        tool_transform: t,
+        jacobian: (0..6)
+            .map(|r| (0..j.ncols()).map(|c| j[(r, c)]).collect())
+            .collect(),
+        manipulability: jtj.determinant().max(0.0).sqrt(),
+    }
+}
+
+impl LiftPlanar3rIk {
+    /// The IK of a chain spec if it is a lift (prismatic, α = 0) carrying three revolute joints
+    /// about parallel axes (α = 0), standard D-H; `None` otherwise.
+    pub fn from_chain(spec: &crate::config::ChainSpec) -> Option<Self> {
+        use super::serial_chain::DhConvention;
+        let l = &spec.links;
+        let moving: Vec<_> = l.iter().filter(|x| !x.locked).collect();
+        let shape = spec.convention == DhConvention::Standard
+            && moving.len() == 4
+            && moving[0].joint == JointKind::Prismatic
+            && moving.iter().all(|x| x.alpha == 0.0)
+            && moving[1..].iter().all(|x| x.joint == JointKind::Revolute)
+            && moving[0].a == 0.0;
+        shape.then(|| LiftPlanar3rIk {
+            l: [moving[1].a, moving[2].a, moving[3].a],
+        })
+    }
+}
+
 /// A target the arm cannot reach.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum IkError {

@@ -839,3 +839,111 @@ fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("out of reach"));
 }
+
+#[test]
+fn the_recording_holds_every_logged_message_and_exports_to_csv() {
+    let dir = out_dir("recording");
+    let guard = RunGuard::new(&dir);
+    let cfg = repo().join("config/default.toml");
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "lockstep",
+        "--duration",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = report(&dir);
+    let msgs = cadence::recording::read_messages(&dir.join("log.mcap")).expect("log.mcap readable");
+    let count = |t: &str| msgs.iter().filter(|m| m.topic == t).count() as u64;
+    for ch in [
+        "state",
+        "command",
+        "telemetry",
+        "plan",
+        "loop_stats",
+        "heartbeat",
+    ] {
+        let c = &r["logger"]["channels"][ch];
+        assert_eq!(
+            count(ch),
+            c["received"].as_u64().unwrap(),
+            "{ch}: recorded vs received"
+        );
+    }
+    // Against the loops' own cycle counts: every state and plan is in the log or counted lost.
+    let lost = |ch: &str| r["logger"]["channels"][ch]["lost"].as_u64().unwrap();
+    assert_eq!(
+        count("state") + lost("state"),
+        r["loops"]["plant"]["cycles"].as_u64().unwrap()
+    );
+    assert_eq!(
+        count("plan") + lost("plan"),
+        r["loops"]["slow"]["cycles"].as_u64().unwrap()
+    );
+    let first_state = msgs.iter().find(|m| m.topic == "state").unwrap();
+    assert_eq!(first_state.data["q"].as_array().unwrap().len(), 3);
+    let telemetry = msgs.iter().find(|m| m.topic == "telemetry").unwrap();
+    assert!(telemetry.data["sigma"].is_array() && telemetry.data["u_ism"].is_array());
+    // CSV: one file per channel, a header and one row per message.
+    let out = run(&["export-csv", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("csv/state.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head = lines.next().unwrap();
+    assert!(
+        head.starts_with("log_time_ns,") && head.contains("q[2]") && head.contains("header.tick"),
+        "{head}"
+    );
+    assert_eq!(lines.count() as u64, count("state"));
+    // The human report.
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for section in [
+        "# Run report: seed000-mpc-ism",
+        "## Tracking",
+        "## Loops",
+        "## MPC",
+        "## Plant",
+        "## Recording",
+    ] {
+        assert!(md.contains(section), "report.md lacks {section}");
+    }
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn a_killed_logger_leaves_a_readable_recording() {
+    let dir = out_dir("killlogger");
+    let (mut guard, _) = start(&dir, "30");
+    let logger = guard
+        .process_pids()
+        .into_iter()
+        .find(|(r, _)| r == "logger")
+        .unwrap()
+        .1;
+    // SAFETY: kill(2) on the logger process this test started.
+    unsafe { libc::kill(logger, libc::SIGKILL) };
+    let _ = wait_launcher(&mut guard, Duration::from_secs(20));
+    let msgs =
+        cadence::recording::read_messages(&dir.join("log.mcap")).expect("readable after SIGKILL");
+    let states = msgs.iter().filter(|m| m.topic == "state").count();
+    // 1.5 s of running at 1 kHz, chunks closed every 0.2 s: well over a second of states.
+    assert!(states > 800, "only {states} states in the recording");
+    assert!(
+        msgs.iter().all(|m| !m.data.is_null()),
+        "every record is valid JSON"
+    );
+    assert_all_gone(&guard);
+}

@@ -438,6 +438,8 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         serde_json::to_string_pretty(&report).unwrap_or_default(),
     )
     .map_err(|e| io_err(&report_path, e))?;
+    let md_path = dir.join("report.md");
+    std::fs::write(&md_path, report::markdown(&report)).map_err(|e| io_err(&md_path, e))?;
     print_summary(&report);
     let outcome = if interrupted {
         RunOutcome::Interrupted

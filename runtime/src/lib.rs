@@ -18,6 +18,7 @@ pub mod loops;
 pub mod metrics;
 pub mod model;
 pub mod process;
+pub mod recording;
 pub mod report;
 pub mod rng;
 pub mod rt;

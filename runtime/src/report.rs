@@ -238,3 +238,159 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
         "processes": processes,
     })
 }
+
+fn num(v: &Value, digits: usize) -> String {
+    if let Some(b) = v.as_bool() {
+        return b.to_string();
+    }
+    if let Some(i) = v.as_u64() {
+        return i.to_string();
+    }
+    match v.as_f64() {
+        Some(x) if x.abs() >= 1e4 || (x != 0.0 && x.abs() < 1e-3) => format!("{x:.3e}"),
+        Some(x) => format!("{x:.digits$}"),
+        None => v
+            .as_u64()
+            .map(|x| x.to_string())
+            .unwrap_or_else(|| "–".into()),
+    }
+}
+
+fn per_joint(v: &Value, digits: usize) -> String {
+    v.as_array()
+        .map(|a| {
+            a.iter()
+                .map(|x| num(x, digits))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        })
+        .unwrap_or_else(|| "–".into())
+}
+
+/// The tables a person reads, from `report.json`: scenario, machine and what was granted,
+/// tracking per joint, constraints, loops with percentiles and miss rates, MPC, plant.
+pub fn markdown(r: &Value) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "# Run report: {}\n",
+        r["scenario"].as_str().unwrap_or("?")
+    );
+    let _ = writeln!(o, "{}\n", r["description"].as_str().unwrap_or(""));
+    let _ = writeln!(o, "| run | |\n|---|---|");
+    for (k, v) in [
+        ("clock", &r["clock"]),
+        ("duration (s)", &r["duration_s"]),
+        ("wall time (s)", &r["wall_s"]),
+        ("run id", &r["run_id"]),
+        ("complete", &r["complete"]),
+    ] {
+        let _ = writeln!(
+            o,
+            "| {k} | {} |",
+            v.as_str().map(String::from).unwrap_or_else(|| num(v, 3))
+        );
+    }
+    if let Some(p) = r["problems"].as_array().filter(|p| !p.is_empty()) {
+        let _ = writeln!(
+            o,
+            "| problems | {} |",
+            p.iter()
+                .filter_map(|x| x.as_str())
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    let m = &r["machine"];
+    let _ = writeln!(
+        o,
+        "\n## Machine\n\n| | |\n|---|---|\n| kernel | {} |\n| CPUs | {} |",
+        m["kernel"].as_str().unwrap_or("?"),
+        m["cpus"]
+    );
+    for k in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
+        let st = m[k]["status"].as_str().unwrap_or("?");
+        let extra = if st == "refused" {
+            format!(" ({})", m[k]["refusals"])
+        } else {
+            String::new()
+        };
+        let _ = writeln!(o, "| {k} | {st}{extra} |");
+    }
+    let t = &r["tracking"];
+    if t.is_object() {
+        let _ = writeln!(
+            o,
+            "\n## Tracking (e = q − q_ref, per joint)\n\n| | |\n|---|---|"
+        );
+        let _ = writeln!(
+            o,
+            "| RMS error | {} |\n| max abs error | {} |\n| final error | {} |",
+            per_joint(&t["rms_error"], 5),
+            per_joint(&t["max_abs_error"], 5),
+            per_joint(&t["final_error"], 5)
+        );
+        if t["control_effort"].is_array() {
+            let _ = writeln!(
+                o,
+                "| E_c = RMS(v) | {} |",
+                per_joint(&t["control_effort"], 3)
+            );
+        }
+    }
+    let c = &r["constraints"];
+    if c.is_object() {
+        let _ = writeln!(o, "\n## Constraint violations (samples, per joint)\n\n| q | q̇ | v |\n|---|---|---|\n| {} | {} | {} |", per_joint(&c["q"], 0), per_joint(&c["qd"], 0), per_joint(&c["v"], 0));
+    }
+    let _ = writeln!(o, "\n## Loops (µs)\n\n| loop | period | core | policy | cycles | misses | miss rate | overruns | wake-up p50 / p99 / p99.9 / max | compute p50 / p99 / max | response p99 |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    if let Some(loops) = r["loops"].as_object() {
+        for (name, l) in loops {
+            let cycles = l["cycles"].as_f64().unwrap_or(0.0);
+            let misses = l["deadline_misses"].as_f64().unwrap_or(0.0);
+            let rate = if cycles > 0.0 {
+                format!("{:.2e}", misses / cycles)
+            } else {
+                "–".into()
+            };
+            let w = &l["wakeup_latency_us"];
+            let cm = &l["compute_us"];
+            let _ = writeln!(
+                o,
+                "| {name} | {} | {} | {} | {} | {} | {rate} | {} | {} / {} / {} / {} | {} / {} / {} | {} |",
+                num(&l["period_us"], 0), num(&l["core"], 0), l["policy"].as_str().unwrap_or("?"), l["cycles"], l["deadline_misses"], l["overruns"],
+                num(&w["p50"], 1), num(&w["p99"], 1), num(&w["p999"], 1), num(&w["max"], 1),
+                num(&cm["p50"], 1), num(&cm["p99"], 1), num(&cm["max"], 1), num(&l["response_us"]["p99"], 1)
+            );
+        }
+    }
+    let ipc = &r["ipc"]["sense_to_actuate_us"];
+    if ipc.is_object() {
+        let _ = writeln!(o, "\nSense to actuate (state k published → τ from it published): p50 {} µs, p99 {} µs, max {} µs.", num(&ipc["p50"], 1), num(&ipc["p99"], 1), num(&ipc["max"], 1));
+    }
+    let mpc = &r["mpc"];
+    if mpc.is_object() {
+        let s = &mpc["solve_us"];
+        let _ = writeln!(o, "\n## MPC\n\n| | |\n|---|---|\n| solve, all joints (µs) | mean {} · p50 {} · p99 {} · max {} |\n| iterations | mean {} · max {} |\n| status | {} |\n| fallback plans | {} |",
+            num(&s["mean"], 1), num(&s["p50"], 1), num(&s["p99"], 1), num(&s["max"], 1), num(&mpc["iterations"]["mean"], 2), mpc["iterations"]["max"], mpc["status"], mpc["fallback_plans"]);
+    }
+    let pc = &r["plant"]["counters"];
+    if pc.is_object() {
+        let _ = writeln!(o, "\n## Plant\n\n| saturated periods | watchdog periods (engagements) | periods outside joint limits (entries) |\n|---|---|---|\n| {} | {} ({}) | {} ({}) |",
+            pc["saturations"], pc["watchdog_periods"], pc["watchdog_engagements"], pc["limit_periods"], pc["limit_entries"]);
+    }
+    let lg = &r["logger"];
+    if lg.is_object() {
+        let _ = writeln!(o, "\n## Recording\n\n`log.mcap`: {} messages lost by the logger in all. Per channel (received / lost / rejected):\n", lg["lost_total"]);
+        if let Some(ch) = lg["channels"].as_object() {
+            for (k, v) in ch {
+                let _ = writeln!(
+                    o,
+                    "- {k}: {} / {} / {}",
+                    v["received"], v["lost"], v["rejected"]
+                );
+            }
+        }
+    }
+    o
+}

@@ -11,6 +11,17 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// CLOCK_REALTIME now, ns since the Unix epoch (for log time stamps only; never for control).
+pub fn wall_clock_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_REALTIME always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_REALTIME, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
 /// Sleep until the absolute CLOCK_MONOTONIC time `t_ns` with `clock_nanosleep(TIMER_ABSTIME)`,
 /// waking `spin_ns` early and busy-waiting the rest (a short spin trades CPU for a wake-up that
 /// does not depend on the idle state of the core). Returns the time of waking.

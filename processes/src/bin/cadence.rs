@@ -43,6 +43,11 @@ enum Cmd {
     },
     /// Remove shared memory left by dead runs.
     Clean,
+    /// Write one CSV per channel of a run's recording (RUN_DIR/log.mcap) into RUN_DIR/csv/.
+    ExportCsv {
+        /// The run directory.
+        run_dir: PathBuf,
+    },
     /// Seed 000's experiment: MPC/ISM and MPC alone on the same plant, with the paper's tables.
     Compare {
         /// lockstep (default) or realtime.
@@ -217,6 +222,21 @@ fn main() -> ExitCode {
                 }
                 Err(e) => {
                     eprintln!("cadence: compare failed: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::ExportCsv { run_dir } => {
+            let log = run_dir.join(cadence::recording::LOG_FILE);
+            match cadence::recording::export_csv(&log, &run_dir.join("csv")) {
+                Ok(rows) => {
+                    for (topic, n) in rows {
+                        eprintln!("cadence: {}/csv/{topic}.csv: {n} rows", run_dir.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("cadence: {e}");
                     ExitCode::FAILURE
                 }
             }

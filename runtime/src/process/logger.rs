@@ -1,7 +1,8 @@
 use super::{LoopResult, ProcessError, ProcessStats, Session};
 use crate::channels::{Reader, ReaderDepth, Topic};
 use crate::loops::{PeriodicLoop, ReleaseSchedule};
-use crate::time::{monotonic_ns, Monotonic};
+use crate::recording::{LogRecord, McapLog, LOG_FILE};
+use crate::time::{monotonic_ns, wall_clock_ns, Monotonic};
 use crate::wire::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -53,29 +54,38 @@ impl Taps {
     }
 
     /// Drain every queue; returns messages taken.
-    fn drain(&mut self) -> Result<u64, ProcessError> {
-        let mut n = 0;
-        while let Some(m) = self.state.next_valid()? {
-            self.newest_state_publish_ns = Some(m.header.publish_ns);
-            n += 1;
+    /// Drain every queue into the recording; returns messages taken.
+    fn drain(&mut self, log: &mut Option<McapLog>) -> Result<u64, ProcessError> {
+        fn pump<T: Topic + LogRecord>(
+            r: &mut Reader<T>,
+            log: &mut Option<McapLog>,
+            newest: &mut Option<u64>,
+        ) -> Result<u64, ProcessError> {
+            let mut n = 0;
+            while let Some(m) = r.next_valid()? {
+                *newest = Some(m.header().publish_ns);
+                if let Some(l) = log.as_mut() {
+                    l.write(&m).map_err(|e| ProcessError::Io {
+                        role: Role::Logger,
+                        path: LOG_FILE.into(),
+                        reason: e.to_string(),
+                    })?;
+                }
+                n += 1;
+            }
+            Ok(n)
         }
-        while self.command.next_valid()?.is_some() {
-            n += 1;
-        }
-        while self.telemetry.next_valid()?.is_some() {
-            n += 1;
-        }
-        while self.plan.next_valid()?.is_some() {
-            n += 1;
-        }
-        while self.loop_stats.next_valid()?.is_some() {
-            n += 1;
-        }
-        while self.heartbeat.next_valid()?.is_some() {
-            n += 1;
-        }
-        while self.fault.next_valid()?.is_some() {
-            n += 1;
+        let mut newest_state = None;
+        let mut other = None;
+        let mut n = pump(&mut self.state, log, &mut newest_state)?;
+        n += pump(&mut self.command, log, &mut other)?;
+        n += pump(&mut self.telemetry, log, &mut other)?;
+        n += pump(&mut self.plan, log, &mut other)?;
+        n += pump(&mut self.loop_stats, log, &mut other)?;
+        n += pump(&mut self.heartbeat, log, &mut other)?;
+        n += pump(&mut self.fault, log, &mut other)?;
+        if newest_state.is_some() {
+            self.newest_state_publish_ns = newest_state;
         }
         Ok(n)
     }
@@ -98,8 +108,19 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let mut taps = Taps::open(s).map_err(|e| (e, Box::new(ProcessStats::new(Role::Logger))))?;
     s.apply_realtime(&timing);
     let mut lp: Option<PeriodicLoop<Monotonic>> = None;
+    let mut log: Option<McapLog> = None;
     let result = (|| {
         let epoch = s.wait_for_start()?;
+        // Log times on the wall clock, so viewers show when the run happened.
+        let wall_epoch = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
+        let path = s.args.out.join(LOG_FILE);
+        log = Some(
+            McapLog::create(&path, wall_epoch).map_err(|e| ProcessError::Io {
+                role: Role::Logger,
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            })?,
+        );
         let schedule = ReleaseSchedule {
             epoch_ns: epoch,
             phase_ns: timing.phase_ns(),
@@ -117,7 +138,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             let release = l.wait_release();
             let stop = s.stop_requested();
             let start = l.now_ns();
-            taps.drain()?;
+            taps.drain(&mut log)?;
             if let Some(p) = taps.newest_state_publish_ns.take() {
                 l.metrics
                     .record_input_age(monotonic_ns().saturating_sub(epoch).saturating_sub(p));
@@ -128,7 +149,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
                 s.publish_loop_stats(&l.metrics, 0)?;
             }
             if stop {
-                taps.drain()?;
+                taps.drain(&mut log)?;
                 return Ok(());
             }
         }
@@ -137,6 +158,14 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     if let Some(l) = &lp {
         stats = stats.with_loop(&l.metrics);
     }
+    let mut recorded = BTreeMap::new();
+    if let Some(l) = log.take() {
+        recorded = l.written.clone();
+        if let Err(e) = l.finish() {
+            tracing::error!("logger: cannot finish {LOG_FILE}: {e}");
+        }
+    }
+    stats.put("recorded", recorded);
     let counts = taps.counts();
     stats.put("lost_total", counts.values().map(|c| c.lost).sum::<u64>());
     stats.put("channels", counts);

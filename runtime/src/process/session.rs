@@ -162,6 +162,8 @@ impl Session {
                             w.set_epoch_dyn(cmd.epoch_ns);
                         }
                         self.beat(process_state::RUNNING)?;
+                        // Both clocks start at the epoch, so every publish time is after it.
+                        crate::time::sleep_until(cmd.epoch_ns, 0);
                         return Ok(cmd.epoch_ns);
                     }
                     lifecycle_command::STOP => {

@@ -16,6 +16,18 @@ use std::time::{Duration, Instant};
 
 const LAUNCHER: &str = env!("CARGO_BIN_EXE_cadence");
 
+/// Tests that start runs share this lock; the crash test takes it alone, so no other test's
+/// launcher cleans the crashed run's shared memory before the test looks at it.
+static RUNS: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+fn shared() -> std::sync::RwLockReadGuard<'static, ()> {
+    RUNS.read().unwrap_or_else(|e| e.into_inner())
+}
+
+fn exclusive() -> std::sync::RwLockWriteGuard<'static, ()> {
+    RUNS.write().unwrap_or_else(|e| e.into_inner())
+}
+
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
@@ -116,6 +128,7 @@ fn assert_all_gone(guard: &RunGuard) {
 
 #[test]
 fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
+    let _lock = shared();
     let dir = out_dir("lockstep");
     let guard = RunGuard::new(&dir);
     let cfg = config();
@@ -170,6 +183,7 @@ fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
 
 #[test]
 fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
+    let _lock = shared();
     // The double integrator; the PUMA with perturbed constants, friction and the seeded η
     // disturbance; the serial-chain PUMA with a payload; and seed 000 (ISM + MPC with Clarabel).
     for name in [
@@ -232,6 +246,7 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
 
 #[test]
 fn the_puma_pd_scenario_reports_its_plant_counters() {
+    let _lock = shared();
     let dir = out_dir("puma");
     let guard = RunGuard::new(&dir);
     let cfg = repo().join("config/puma560-pd.toml");
@@ -290,6 +305,7 @@ fn check_percentiles(v: &Value, what: &str) {
 
 #[test]
 fn a_short_realtime_run_writes_a_complete_report() {
+    let _lock = shared();
     let dir = out_dir("realtime");
     let guard = RunGuard::new(&dir);
     let cfg = config();
@@ -435,6 +451,7 @@ fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::ExitSt
 
 #[test]
 fn killing_one_process_stops_the_others_and_names_it() {
+    let _lock = shared();
     let dir = out_dir("kill");
     let (mut guard, _) = start(&dir, "30");
     let fast = guard
@@ -466,6 +483,7 @@ fn killing_one_process_stops_the_others_and_names_it() {
 
 #[test]
 fn sigterm_to_the_launcher_stops_everything_and_marks_the_report_incomplete() {
+    let _lock = shared();
     let dir = out_dir("sigterm");
     let (mut guard, _) = start(&dir, "30");
     let launcher = guard.launcher.as_ref().unwrap().id() as i32;
@@ -530,6 +548,7 @@ fn a_bad_config_stops_before_any_process_starts() {
 
 #[test]
 fn scripts_run_runs_the_scenario_and_explains_itself() {
+    let _lock = shared();
     let bin_dir = Path::new(LAUNCHER).parent().unwrap();
     let help = Command::new(repo().join("scripts/run"))
         .arg("--help")
@@ -641,6 +660,7 @@ fn the_model_command_prints_the_check_values_and_rejects_bad_input() {
 
 #[test]
 fn compare_runs_both_strategies_and_writes_the_tables() {
+    let _lock = shared();
     let dir = out_dir("compare");
     let _guards = (
         RunGuard::new(&dir.join("mpc_ism")),
@@ -726,6 +746,7 @@ fn run_scenario(name: &str, clock: &str, duration: Option<&str>) -> (Value, RunG
 
 #[test]
 fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
+    let _lock = shared();
     // Computed-torque PID on the sinusoids: joint 3 starts 0.3 rad off and converges.
     let (r, g) = run_scenario("prrr-pid", "lockstep", None);
     assert_all_gone(&g);
@@ -780,6 +801,7 @@ fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
 
 #[test]
 fn the_seed_003_scenarios_run_in_realtime_with_complete_reports() {
+    let _lock = shared();
     for name in ["prrr-pid", "prrr-quintic", "prrr-open-loop", "prrr-mpc-ism"] {
         let (r, g) = run_scenario(name, "realtime", Some("1"));
         assert_eq!(r["complete"], true, "{name}");
@@ -842,6 +864,7 @@ fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
 
 #[test]
 fn the_recording_holds_every_logged_message_and_exports_to_csv() {
+    let _lock = shared();
     let dir = out_dir("recording");
     let guard = RunGuard::new(&dir);
     let cfg = repo().join("config/default.toml");
@@ -925,6 +948,7 @@ fn the_recording_holds_every_logged_message_and_exports_to_csv() {
 
 #[test]
 fn a_killed_logger_leaves_a_readable_recording() {
+    let _lock = shared();
     let dir = out_dir("killlogger");
     let (mut guard, _) = start(&dir, "30");
     let logger = guard
@@ -946,4 +970,119 @@ fn a_killed_logger_leaves_a_readable_recording() {
         "every record is valid JSON"
     );
     assert_all_gone(&guard);
+}
+
+#[test]
+fn a_run_starts_cleanly_over_the_shared_memory_of_a_crashed_one() {
+    let _lock = exclusive();
+    let dir = out_dir("crashed");
+    let (mut guard, _) = start(&dir, "30");
+    let id = guard.run_id().unwrap();
+    // Crash everything at once: launcher and every process, no clean-up of any kind.
+    let mut launcher = guard.launcher.take().unwrap();
+    let _ = launcher.kill();
+    let _ = launcher.wait();
+    for (_, pid) in guard.process_pids() {
+        // SAFETY: kill(2) on processes this test started.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+    }
+    let t0 = Instant::now();
+    while guard.process_pids().iter().any(|(_, p)| alive(*p))
+        && t0.elapsed() < Duration::from_secs(5)
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        !resource_files(Some(id)).is_empty(),
+        "a crashed run leaves its shared memory"
+    );
+    // The next run cleans it and runs.
+    let dir2 = out_dir("after-crash");
+    let guard2 = RunGuard::new(&dir2);
+    let cfg = config();
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "lockstep",
+        "--duration",
+        "1",
+        "--out",
+        dir2.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        resource_files(Some(id)).is_empty(),
+        "stale files of {id:016x} remain: {:?}",
+        resource_files(Some(id))
+    );
+    assert!(
+        stderr.contains(&format!("cleaned stale run {id:016x}")),
+        "{stderr}"
+    );
+    assert_all_gone(&guard2);
+}
+
+#[test]
+fn two_runs_at_once_do_not_see_each_other() {
+    let _lock = shared();
+    let (a, b) = (out_dir("twin-a"), out_dir("twin-b"));
+    let (_ga, _gb) = (RunGuard::new(&a), RunGuard::new(&b));
+    let cfg_a = repo().join("config/double-integrator.toml");
+    let cfg_b = repo().join("config/default.toml");
+    let spawn = |cfg: &Path, dir: &Path| {
+        Command::new(LAUNCHER)
+            .args([
+                "run",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--clock",
+                "lockstep",
+                "--duration",
+                "2",
+                "--out",
+                dir.to_str().unwrap(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (ca, cb) = (spawn(&cfg_a, &a), spawn(&cfg_b, &b));
+    let (oa, ob) = (
+        ca.wait_with_output().unwrap(),
+        cb.wait_with_output().unwrap(),
+    );
+    assert!(
+        oa.status.success(),
+        "{}",
+        String::from_utf8_lossy(&oa.stderr)
+    );
+    assert!(
+        ob.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ob.stderr)
+    );
+    let (ra, rb) = (report(&a), report(&b));
+    assert_ne!(ra["run_id"], rb["run_id"]);
+    // Each is exactly its own in-process run: nothing crossed over.
+    for (r, cfg) in [(&ra, &cfg_a), (&rb, &cfg_b)] {
+        let mut s = Scenario::load(cfg).unwrap();
+        s.scenario.duration_s = 2.0;
+        let sim = cadence::sim::simulate(&s).unwrap();
+        assert_eq!(
+            r["plant"]["trajectory_hash"],
+            format!("{:016x}", sim.trajectory_hash)
+        );
+        assert!(
+            r["loops"]["fast"]["rejects"]
+                .as_object()
+                .unwrap()
+                .is_empty(),
+            "{}",
+            r["loops"]["fast"]
+        );
+    }
 }

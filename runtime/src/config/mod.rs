@@ -1108,3 +1108,87 @@ mod tests {
         assert!(msg.contains("fast.pd"), "{msg}");
     }
 }
+
+#[cfg(test)]
+mod fuzz {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// Random edits of the shipped scenarios: the validator never panics, and whatever it
+    /// rejects it rejects with a message naming a field (or the TOML key that failed to parse).
+    #[test]
+    fn mutated_configs_never_panic_and_every_rejection_names_its_field() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/");
+        let values = [
+            "0",
+            "-1",
+            "1e308",
+            "-1e308",
+            "nan",
+            "inf",
+            "\"x\"",
+            "[]",
+            "[1.0]",
+            "true",
+            "1000000000",
+            "0.0",
+            "-0.5",
+        ];
+        let mut rng = SplitMix64::new(99, 0);
+        let (mut rejected, mut accepted) = (0, 0);
+        for file in [
+            "default.toml",
+            "double-integrator.toml",
+            "prrr-mpc-ism.toml",
+            "puma560-pd.toml",
+        ] {
+            let text = std::fs::read_to_string(format!("{dir}{file}")).unwrap();
+            let lines: Vec<&str> = text.lines().collect();
+            let assignments: Vec<usize> = (0..lines.len())
+                .filter(|&i| lines[i].contains(" = ") && !lines[i].trim_start().starts_with('#'))
+                .collect();
+            for _ in 0..150 {
+                let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+                for _ in 0..(1 + rng.next_u64() % 3) {
+                    let i = assignments[(rng.next_u64() % assignments.len() as u64) as usize];
+                    let key = edited[i].split(" = ").next().unwrap().to_string();
+                    let v = values[(rng.next_u64() % values.len() as u64) as usize];
+                    edited[i] = format!("{key} = {v}");
+                }
+                let mutated = edited.join("\n");
+                // Chain files are not inlined from text: only scenarios without chain_file.
+                if mutated.contains("chain_file") {
+                    continue;
+                }
+                match std::panic::catch_unwind(|| Scenario::from_toml(&mutated)) {
+                    Err(_) => panic!("validator panicked on:\n{mutated}"),
+                    Ok(Ok(_)) => accepted += 1,
+                    Ok(Err(e)) => {
+                        rejected += 1;
+                        let msg = e.to_string();
+                        let names_field = match &e {
+                            ConfigError::Invalid { field, .. } => {
+                                !field.is_empty() && msg.contains(field.as_str())
+                            }
+                            ConfigError::Parse(p) => {
+                                p.contains("line")
+                                    || p.contains("missing field")
+                                    || p.contains("unknown")
+                                    || p.contains("invalid")
+                            }
+                            ConfigError::Read { .. } => false,
+                        };
+                        assert!(
+                            names_field,
+                            "rejection does not name its field: {msg}\n--- config ---\n{mutated}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            rejected > 100,
+            "the mutations should mostly be invalid ({rejected} rejected, {accepted} accepted)"
+        );
+    }
+}

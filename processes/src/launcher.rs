@@ -109,16 +109,9 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
 }
 
 fn new_run_id() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: valid timespec; CLOCK_REALTIME exists.
-    unsafe { libc::clock_gettime(libc::CLOCK_REALTIME, &mut ts) };
-    let mut x = (ts.tv_sec as u64).wrapping_mul(1_000_000_007)
-        ^ (ts.tv_nsec as u64)
+    let mut x = cadence::time::wall_clock_ns()
         ^ ((std::process::id() as u64) << 40)
-        ^ monotonic_ns();
+        ^ monotonic_ns().rotate_left(17);
     // splitmix64 finaliser: spread the bits.
     x ^= x >> 30;
     x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);

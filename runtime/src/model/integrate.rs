@@ -19,26 +19,7 @@ pub fn rk4_step<M: ForwardDynamics + ?Sized>(
     tau: &JointVec,
     dt: f64,
 ) {
-    let n = model.dof();
-    let mut a = [[0.0; MAX_DOF]; 4];
-    let mut v = [[0.0; MAX_DOF]; 4];
-    let mut qs = *q;
-    let mut vs = *qd;
-    for stage in 0..4 {
-        if stage > 0 {
-            let h = if stage == 3 { dt } else { 0.5 * dt };
-            for i in 0..n {
-                qs[i] = q[i] + h * v[stage - 1][i];
-                vs[i] = qd[i] + h * a[stage - 1][i];
-            }
-        }
-        v[stage] = vs;
-        model.accel(&qs, &vs, tau, &mut a[stage]);
-    }
-    for i in 0..n {
-        q[i] += dt / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
-        qd[i] += dt / 6.0 * (a[0][i] + 2.0 * a[1][i] + 2.0 * a[2][i] + a[3][i]);
-    }
+    rk4_step_with_power(model, q, qd, tau, dt, |_, _| [0.0; 2]);
 }
 
 /// [`rk4_step`] that also integrates a scalar pair `p(q, q̇)` (e.g. input power and friction

@@ -384,12 +384,15 @@ fn a_short_realtime_run_writes_a_complete_report() {
     let plant = &r["loops"]["plant"];
     let cycles = plant["cycles"].as_u64().unwrap();
     let skipped = plant["skipped_releases"].as_u64().unwrap();
-    assert_eq!(cycles + skipped, 2001, "{plant}");
-    let slow = &r["loops"]["slow"];
+    // (An overrun of one of the last cycles may count releases past the end as skipped.)
+    assert!((2001..2001 + 50).contains(&(cycles + skipped)), "{plant}");
     assert_eq!(
-        slow["cycles"].as_u64().unwrap() + slow["skipped_releases"].as_u64().unwrap(),
-        101
+        r["plant"]["ticks"], 2000,
+        "the plant integrates to the end of the run"
     );
+    let slow = &r["loops"]["slow"];
+    let slow_total = slow["cycles"].as_u64().unwrap() + slow["skipped_releases"].as_u64().unwrap();
+    assert!((101..101 + 5).contains(&slow_total), "{slow}");
     check_percentiles(&r["ipc"]["sense_to_actuate_us"], "ipc.sense_to_actuate_us");
     assert_eq!(r["tracking"]["rms_error"].as_array().unwrap().len(), 3);
     assert!(dir.join("config.toml").exists());

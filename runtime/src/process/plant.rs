@@ -144,6 +144,13 @@ fn realtime_cycles(
             s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
         }
     }
+    // An overrun at the very end may skip the last releases: physics still reaches the end of
+    // the run, and the final state is published.
+    if p.task.tick() < ticks {
+        let behind = ticks - p.task.tick();
+        p.task.advance(p.held.as_ref(), behind)?;
+        p.publish_state()?;
+    }
     s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
     Ok(())
 }

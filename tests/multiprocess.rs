@@ -380,6 +380,23 @@ fn a_short_realtime_run_writes_a_complete_report() {
             );
         }
     }
+    // Time-resolved jitter: one interval log per loop and metric, tagged, 1 s intervals.
+    for role in ["plant", "fast", "slow", "logger"] {
+        for m in ["wakeup_latency", "response"] {
+            let file = dir.join("hgrm").join(format!("{role}_{m}.hlog"));
+            let text = std::fs::read_to_string(&file)
+                .unwrap_or_else(|_| panic!("{} missing", file.display()));
+            let intervals = text
+                .lines()
+                .filter(|l| l.contains(&format!("Tag={role}.{m}")))
+                .count();
+            assert!(
+                (2..=4).contains(&intervals),
+                "{}: {intervals} intervals\n{text}",
+                file.display()
+            );
+        }
+    }
     // Every release of the plant was either run or skipped after an overrun, never lost.
     let plant = &r["loops"]["plant"];
     let cycles = plant["cycles"].as_u64().unwrap();

@@ -236,3 +236,151 @@ mod tests {
         assert!(text.contains("Total count    =            4]"));
     }
 }
+
+/// A time-resolved series of latency histograms (one per interval), for HdrHistogram's interval
+/// log format (`.hlog`, readable by HistogramLogProcessor and HdrHistogram's plotters).
+/// All slots are allocated at construction: recording and rotating allocate nothing. Past the
+/// last slot, further intervals accumulate into it (its duration says so).
+#[derive(Debug, Clone)]
+pub struct IntervalSeries {
+    current: Histogram<u64>,
+    slots: Vec<Histogram<u64>>,
+    spans: Vec<(u64, u64)>,
+    used: usize,
+    interval_ns: u64,
+    origin_ns: Option<u64>,
+    interval_start_ns: u64,
+}
+
+/// Largest value an interval histogram holds: 10 s in ns (2 significant digits keep the slots
+/// small: about 27 KB each).
+const INTERVAL_MAX_NS: u64 = 10_000_000_000;
+
+fn interval_histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, INTERVAL_MAX_NS, 2)
+        .unwrap_or_else(|_| unreachable!("constant histogram bounds are valid"))
+}
+
+impl IntervalSeries {
+    /// A series of at most `max_intervals` intervals of `interval_ns` each.
+    pub fn new(interval_ns: u64, max_intervals: usize) -> Self {
+        let n = max_intervals.max(1);
+        IntervalSeries {
+            current: interval_histogram(),
+            slots: (0..n).map(|_| interval_histogram()).collect(),
+            spans: vec![(0, 0); n],
+            used: 0,
+            interval_ns: interval_ns.max(1),
+            origin_ns: None,
+            interval_start_ns: 0,
+        }
+    }
+
+    fn rotate(&mut self, end_ns: u64) {
+        if self.current.is_empty() {
+            self.interval_start_ns = end_ns;
+            return;
+        }
+        let i = self.used.min(self.slots.len() - 1);
+        if self.used < self.slots.len() {
+            self.slots[i].reset();
+            self.spans[i] = (self.interval_start_ns, end_ns);
+            self.used += 1;
+        } else {
+            self.spans[i].1 = end_ns;
+        }
+        // Same bounds on both sides: the addition neither fails nor allocates.
+        let _ = self.slots[i].add(&self.current);
+        self.current.reset();
+        self.interval_start_ns = end_ns;
+    }
+
+    /// Record `value_ns` observed at time `t_ns` (any monotonic clock).
+    #[inline]
+    pub fn record(&mut self, t_ns: u64, value_ns: u64) {
+        let origin = *self.origin_ns.get_or_insert(t_ns);
+        let t = t_ns.saturating_sub(origin);
+        if t >= self.interval_start_ns + self.interval_ns {
+            let boundary = t - (t - self.interval_start_ns) % self.interval_ns;
+            self.rotate(boundary);
+        }
+        self.current.saturating_record(value_ns.max(1));
+    }
+
+    /// Intervals completed (after [`IntervalSeries::to_hlog`] also the last partial one).
+    pub fn intervals(&self) -> usize {
+        self.used
+    }
+
+    /// The series in HdrHistogram's interval log format, values in ns, each interval tagged
+    /// `tag`; the last partial interval is closed first.
+    pub fn to_hlog(&mut self, tag: &str) -> String {
+        let end = self.interval_start_ns + self.interval_ns;
+        self.rotate(end);
+        let mut out = Vec::new();
+        let mut serializer = hdrhistogram::serialization::V2DeflateSerializer::new();
+        let tag = hdrhistogram::serialization::interval_log::Tag::new(tag);
+        if let Ok(mut w) =
+            hdrhistogram::serialization::interval_log::IntervalLogWriterBuilder::new()
+                .add_comment("Cadence loop latency, ns")
+                .with_max_value_divisor(1000.0)
+                .begin_log_with(&mut out, &mut serializer)
+        {
+            for i in 0..self.used {
+                let (a, b) = self.spans[i];
+                let _ = w.write_histogram(
+                    &self.slots[i],
+                    std::time::Duration::from_nanos(a),
+                    std::time::Duration::from_nanos(b.saturating_sub(a)),
+                    tag,
+                );
+            }
+        }
+        String::from_utf8(out).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod interval_tests {
+    use super::*;
+
+    #[test]
+    fn intervals_rotate_on_time_and_read_back_with_their_counts() {
+        let mut s = IntervalSeries::new(1_000_000, 8);
+        // 3 ms of samples every 100 µs: 10 per interval; then a gap of 2 ms (no empty intervals).
+        for k in 0..30u64 {
+            s.record(5_000_000 + k * 100_000, 1_000 + k);
+        }
+        s.record(5_000_000 + 5_000_000, 7_000);
+        let text = s.to_hlog("fast.wakeup");
+        assert_eq!(s.intervals(), 4);
+        let mut counts = Vec::new();
+        for item in
+            hdrhistogram::serialization::interval_log::IntervalLogIterator::new(text.as_bytes())
+        {
+            if let Ok(hdrhistogram::serialization::interval_log::LogEntry::Interval(h)) = item {
+                assert_eq!(h.tag().map(|t| t.as_str()), Some("fast.wakeup"));
+                let bytes = base64::Engine::decode(
+                    &base64::engine::general_purpose::STANDARD,
+                    h.encoded_histogram(),
+                )
+                .unwrap();
+                let hist: Histogram<u64> = hdrhistogram::serialization::Deserializer::new()
+                    .deserialize(&mut bytes.as_slice())
+                    .unwrap();
+                counts.push(hist.len());
+            }
+        }
+        assert_eq!(counts, vec![10, 10, 10, 1], "{text}");
+    }
+
+    #[test]
+    fn past_the_last_slot_intervals_accumulate() {
+        let mut s = IntervalSeries::new(1_000, 2);
+        for k in 0..10u64 {
+            s.record(k * 1_000, 5);
+        }
+        let _ = s.to_hlog("x");
+        assert_eq!(s.intervals(), 2);
+    }
+}

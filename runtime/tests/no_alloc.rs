@@ -139,6 +139,9 @@ fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer
 #[test]
 fn loop_accounting_allocates_nothing() {
     let mut m = LoopMetrics::new(1_000_000, 500_000);
+    // Interval logs too: 1000 cycles over 100 intervals of 10 µs rotate into 8 slots and then
+    // accumulate into the last.
+    m.enable_intervals(10_000, 8);
     let schedule = ReleaseSchedule {
         epoch_ns: monotonic_ns(),
         phase_ns: 0,

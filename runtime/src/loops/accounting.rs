@@ -1,4 +1,4 @@
-use crate::metrics::{LatencyHistogram, Percentiles};
+use crate::metrics::{IntervalSeries, LatencyHistogram, Percentiles};
 use serde::Serialize;
 
 /// The four instants of one cycle, ns on the loop's clock.
@@ -46,9 +46,20 @@ pub struct LoopMetrics {
     pub overruns: u64,
     /// Releases skipped after overruns.
     pub skipped_releases: u64,
+    /// Time-resolved wake-up latency and response time (interval log), when enabled.
+    pub intervals: Option<Box<[IntervalSeries; 2]>>,
 }
 
 impl LoopMetrics {
+    /// Also keep wake-up latency and response time per interval of `interval_ns`, for at most
+    /// `max_intervals` intervals (allocated now, so recording stays allocation-free).
+    pub fn enable_intervals(&mut self, interval_ns: u64, max_intervals: usize) {
+        self.intervals = Some(Box::new([
+            IntervalSeries::new(interval_ns, max_intervals),
+            IntervalSeries::new(interval_ns, max_intervals),
+        ]));
+    }
+
     /// Empty metrics for a loop with this period and deadline.
     pub fn new(period_ns: u64, deadline_ns: u64) -> Self {
         LoopMetrics {
@@ -62,6 +73,7 @@ impl LoopMetrics {
             deadline_misses: 0,
             overruns: 0,
             skipped_releases: 0,
+            intervals: None,
         }
     }
 
@@ -72,6 +84,10 @@ impl LoopMetrics {
         self.wakeup.record(t.wake_ns.saturating_sub(t.release_ns));
         self.compute.record(t.end_ns.saturating_sub(t.start_ns));
         self.response.record(response);
+        if let Some(iv) = self.intervals.as_mut() {
+            iv[0].record(t.release_ns, t.wake_ns.saturating_sub(t.release_ns));
+            iv[1].record(t.release_ns, response);
+        }
         self.cycles += 1;
         let verdict = CycleVerdict {
             deadline_miss: response > self.deadline_ns,

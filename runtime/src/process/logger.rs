@@ -131,6 +131,8 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             schedule,
             timing.deadline_ns(),
         ));
+        let (interval_ns, intervals) = s.interval_plan();
+        l.metrics.enable_intervals(interval_ns, intervals);
         // The logger runs until the launcher says stop (after the control processes ended),
         // then drains what is left. It paces itself on the wall clock in both clock modes.
         let mut stats_every = 0u64;

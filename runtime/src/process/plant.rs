@@ -106,6 +106,8 @@ fn realtime(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
         spin_ns: s.scenario.realtime.spin_us * 1000,
     };
     let mut lp = PeriodicLoop::new(clock, schedule, timing.deadline_ns());
+    let (interval_ns, intervals) = s.interval_plan();
+    lp.metrics.enable_intervals(interval_ns, intervals);
     let result = realtime_cycles(s, p, &mut lp, epoch, ticks);
     p.metrics = lp.metrics;
     result

@@ -95,6 +95,17 @@ impl Session {
         })
     }
 
+    /// Interval length and count for the loops' interval logs: 1 s intervals (longer for runs
+    /// beyond 120 s, so at most 120 intervals are kept), and a little slack.
+    pub fn interval_plan(&self) -> (u64, usize) {
+        let d = self.scenario.scenario.duration_s;
+        let interval_s = (d / 120.0).max(1.0);
+        (
+            ((interval_s * 1e9) as u64),
+            ((d / interval_s).ceil() as usize + 3).min(124),
+        )
+    }
+
     /// Joints of the scenario.
     pub fn dof(&self) -> usize {
         self.scenario.robot.dof
@@ -288,6 +299,10 @@ impl Session {
         for (name, h) in &stats.histograms {
             let path = hgrm_dir.join(format!("{}_{name}.hgrm", self.role));
             std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
+        }
+        for (name, text) in &stats.interval_logs {
+            let path = hgrm_dir.join(format!("{}_{name}.hlog", self.role));
+            std::fs::write(&path, text).map_err(|e| io(&path, e))?;
         }
         let path = dir.join(format!("{}.json", self.role));
         let text = serde_json::to_string_pretty(&stats)

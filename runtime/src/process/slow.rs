@@ -72,6 +72,8 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
                     spin_ns: s.scenario.realtime.spin_us * 1000,
                 };
                 let mut lp = PeriodicLoop::new(clock, schedule, timing.deadline_ns());
+                let (interval_ns, intervals) = s.interval_plan();
+                lp.metrics.enable_intervals(interval_ns, intervals);
                 let r = realtime_cycles(s, &mut w, &mut lp, epoch, last_cycle);
                 w.metrics = lp.metrics;
                 r

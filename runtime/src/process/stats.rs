@@ -37,6 +37,9 @@ pub struct ProcessStats {
     /// Histograms to write as `.hgrm` (not serialised inline).
     #[serde(skip)]
     pub histograms: Vec<(String, LatencyHistogram)>,
+    /// Interval logs to write as `.hlog` (name, text).
+    #[serde(skip)]
+    pub interval_logs: Vec<(String, String)>,
 }
 
 impl ProcessStats {
@@ -54,6 +57,7 @@ impl ProcessStats {
             rejects: BTreeMap::new(),
             extra: serde_json::Map::new(),
             histograms: Vec::new(),
+            interval_logs: Vec::new(),
         }
     }
 
@@ -67,6 +71,16 @@ impl ProcessStats {
             ("input_age", &m.input_age),
         ] {
             self.histograms.push((name.to_string(), h.clone()));
+        }
+        if let Some(iv) = &m.intervals {
+            let [mut wake, mut resp] = (**iv).clone();
+            let role = self.role.clone();
+            self.interval_logs.push((
+                "wakeup_latency".into(),
+                wake.to_hlog(&format!("{role}.wakeup_latency")),
+            ));
+            self.interval_logs
+                .push(("response".into(), resp.to_hlog(&format!("{role}.response"))));
         }
         self
     }

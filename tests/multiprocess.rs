@@ -115,6 +115,33 @@ fn report(dir: &Path) -> Value {
     serde_json::from_str(&text).expect("report.json is JSON")
 }
 
+/// Run `config/<config>.toml` to completion in its own directory (named by `tag`), asserting
+/// success; returns the report and the guard that cleans up.
+fn run_scenario(tag: &str, config: &str, clock: &str, duration: Option<&str>) -> (Value, RunGuard) {
+    let dir = out_dir(tag);
+    let guard = RunGuard::new(&dir);
+    let cfg = repo().join("config").join(format!("{config}.toml"));
+    let mut args = vec![
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        clock,
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    if let Some(d) = duration {
+        args.extend(["--duration", d]);
+    }
+    let out = run(&args);
+    assert!(
+        out.status.success(),
+        "{config} ({clock}): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (report(&dir), guard)
+}
+
 fn assert_all_gone(guard: &RunGuard) {
     let pids = guard.process_pids();
     assert_eq!(pids.len(), 4, "pids.json lists the four processes");
@@ -129,21 +156,7 @@ fn assert_all_gone(guard: &RunGuard) {
 #[test]
 fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
     let _lock = shared();
-    let dir = out_dir("lockstep");
-    let guard = RunGuard::new(&dir);
-    let cfg = config();
-    let out = run(&[
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--clock",
-        "lockstep",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "launcher failed: {stderr}");
-    let r = report(&dir);
+    let (r, guard) = run_scenario("lockstep", "double-integrator", "lockstep", None);
     assert_eq!(r["complete"], true);
     assert_eq!(r["clock"], "lockstep");
     for role in ["plant", "fast", "slow", "logger"] {
@@ -247,24 +260,7 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
 #[test]
 fn the_puma_pd_scenario_reports_its_plant_counters() {
     let _lock = shared();
-    let dir = out_dir("puma");
-    let guard = RunGuard::new(&dir);
-    let cfg = repo().join("config/puma560-pd.toml");
-    let out = run(&[
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--clock",
-        "lockstep",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r = report(&dir);
+    let (r, guard) = run_scenario("puma", "puma560-pd", "lockstep", None);
     for k in [
         "saturations",
         "watchdog_periods",
@@ -306,26 +302,8 @@ fn check_percentiles(v: &Value, what: &str) {
 #[test]
 fn a_short_realtime_run_writes_a_complete_report() {
     let _lock = shared();
-    let dir = out_dir("realtime");
-    let guard = RunGuard::new(&dir);
-    let cfg = config();
-    let out = run(&[
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--clock",
-        "realtime",
-        "--duration",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r = report(&dir);
+    let (r, guard) = run_scenario("realtime", "double-integrator", "realtime", Some("2"));
+    let dir = guard.dir.clone();
     for k in [
         "schema",
         "scenario",
@@ -739,36 +717,11 @@ fn compare_runs_both_strategies_and_writes_the_tables() {
     );
 }
 
-fn run_scenario(name: &str, clock: &str, duration: Option<&str>) -> (Value, RunGuard) {
-    let dir = out_dir(&format!("{name}-{clock}"));
-    let guard = RunGuard::new(&dir);
-    let cfg = repo().join("config").join(format!("{name}.toml"));
-    let mut args = vec![
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--clock",
-        clock,
-        "--out",
-        dir.to_str().unwrap(),
-    ];
-    if let Some(d) = duration {
-        args.extend(["--duration", d]);
-    }
-    let out = run(&args);
-    assert!(
-        out.status.success(),
-        "{name} ({clock}): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (report(&dir), guard)
-}
-
 #[test]
 fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
     let _lock = shared();
     // Computed-torque PID on the sinusoids: joint 3 starts 0.3 rad off and converges.
-    let (r, g) = run_scenario("prrr-pid", "lockstep", None);
+    let (r, g) = run_scenario("prrr-pid-lockstep", "prrr-pid", "lockstep", None);
     assert_all_gone(&g);
     for j in 0..4 {
         let fin = r["tracking"]["final_error"][j].as_f64().unwrap().abs();
@@ -779,7 +732,7 @@ fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
         "joint 3 started 0.3 rad away"
     );
     // The quintic planner's move, followed closely.
-    let (r, _g) = run_scenario("prrr-quintic", "lockstep", None);
+    let (r, _g) = run_scenario("prrr-quintic-lockstep", "prrr-quintic", "lockstep", None);
     for j in 0..4 {
         assert!(
             r["tracking"]["max_abs_error"][j].as_f64().unwrap() < 1e-4,
@@ -791,13 +744,18 @@ fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
         (r["plant"]["final_q"][3].as_f64().unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-4
     );
     // Open loop: the energy books close to integration accuracy, friction included.
-    let (r, _g) = run_scenario("prrr-open-loop", "lockstep", None);
+    let (r, _g) = run_scenario(
+        "prrr-open-loop-lockstep",
+        "prrr-open-loop",
+        "lockstep",
+        None,
+    );
     let e = &r["plant"]["energy"];
     assert_eq!(e["disturbance_active"], false);
     assert!(e["friction_loss"].as_f64().unwrap() > 0.1, "{e}");
     assert!(e["relative_residual"].as_f64().unwrap() < 1e-9, "{e}");
     // ISM + MPC on this arm from config alone: accurate, every constraint kept, every solve solved.
-    let (r, _g) = run_scenario("prrr-mpc-ism", "lockstep", None);
+    let (r, _g) = run_scenario("prrr-mpc-ism-lockstep", "prrr-mpc-ism", "lockstep", None);
     for k in ["q", "qd", "v"] {
         assert!(
             r["constraints"][k]
@@ -823,7 +781,7 @@ fn the_seed_003_scenarios_run_in_lockstep_and_do_what_the_seed_says() {
 fn the_seed_003_scenarios_run_in_realtime_with_complete_reports() {
     let _lock = shared();
     for name in ["prrr-pid", "prrr-quintic", "prrr-open-loop", "prrr-mpc-ism"] {
-        let (r, g) = run_scenario(name, "realtime", Some("1"));
+        let (r, g) = run_scenario(&format!("{name}-realtime"), name, "realtime", Some("1"));
         assert_eq!(r["complete"], true, "{name}");
         assert_eq!(
             r["tracking"]["rms_error"].as_array().map(|a| a.len()),
@@ -885,26 +843,8 @@ fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
 #[test]
 fn the_recording_holds_every_logged_message_and_exports_to_csv() {
     let _lock = shared();
-    let dir = out_dir("recording");
-    let guard = RunGuard::new(&dir);
-    let cfg = repo().join("config/default.toml");
-    let out = run(&[
-        "run",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--clock",
-        "lockstep",
-        "--duration",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r = report(&dir);
+    let (r, guard) = run_scenario("recording", "default", "lockstep", Some("2"));
+    let dir = guard.dir.clone();
     let msgs = cadence::recording::read_messages(&dir.join("log.mcap")).expect("log.mcap readable");
     let count = |t: &str| msgs.iter().filter(|m| m.topic == t).count() as u64;
     for ch in [

@@ -75,6 +75,18 @@ impl RunGuard {
         u64::from_str_radix(self.pids()?["run_id"].as_str()?, 16).ok()
     }
 
+    /// SIGKILL the process of `role` of this run.
+    fn kill(&self, role: &str) {
+        let pid = self
+            .process_pids()
+            .into_iter()
+            .find(|(r, _)| r == role)
+            .map(|(_, p)| p);
+        let pid = pid.unwrap_or_else(|| panic!("no {role} in pids.json"));
+        // SAFETY: kill(2) on a process this test's run started.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+    }
+
     fn process_pids(&self) -> Vec<(String, i32)> {
         let Some(p) = self.pids() else { return vec![] };
         ["plant", "fast", "slow", "logger"]
@@ -452,14 +464,7 @@ fn killing_one_process_stops_the_others_and_names_it() {
     let _lock = shared();
     let dir = out_dir("kill");
     let (mut guard, _) = start(&dir, "30");
-    let fast = guard
-        .process_pids()
-        .into_iter()
-        .find(|(r, _)| r == "fast")
-        .unwrap()
-        .1;
-    // SAFETY: kill(2) on the fast-loop process this test started.
-    unsafe { libc::kill(fast, libc::SIGKILL) };
+    guard.kill("fast");
     let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(20));
     assert!(
         !status.success(),
@@ -911,14 +916,7 @@ fn a_killed_logger_leaves_a_readable_recording() {
     let _lock = shared();
     let dir = out_dir("killlogger");
     let (mut guard, _) = start(&dir, "30");
-    let logger = guard
-        .process_pids()
-        .into_iter()
-        .find(|(r, _)| r == "logger")
-        .unwrap()
-        .1;
-    // SAFETY: kill(2) on the logger process this test started.
-    unsafe { libc::kill(logger, libc::SIGKILL) };
+    guard.kill("logger");
     let _ = wait_launcher(&mut guard, Duration::from_secs(20));
     let msgs =
         cadence::recording::read_messages(&dir.join("log.mcap")).expect("readable after SIGKILL");

@@ -175,6 +175,7 @@ pub fn run(
             out: out.join(key),
             bin_dir: bin_dir.to_path_buf(),
             overrides: overrides.to_vec(),
+            faults: Vec::new(),
         };
         let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
         match outcome {

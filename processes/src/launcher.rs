@@ -2,12 +2,13 @@
 //! supervises them, stops all of them by PID when one fails or on Ctrl-C/SIGTERM, cleans the
 //! run's shared memory, and writes the report.
 
+use crate::fault_driver::{schedule, Action, Applied, Scheduled};
 use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario};
 use cadence::process::{install_signal_handlers, stop_signalled};
 use cadence::report::{self, ProcessExit, RunInfo};
 use cadence::time::monotonic_ns;
-use cadence::wire::{lifecycle_command, process_state, Heartbeat, Lifecycle, Role};
+use cadence::wire::{lifecycle_command, process_state, Heartbeat, JointState, Lifecycle, Role};
 use std::collections::BTreeMap;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -29,6 +30,8 @@ pub struct RunRequest {
     pub bin_dir: PathBuf,
     /// Config overrides `dotted.key=value`.
     pub overrides: Vec<String>,
+    /// Faults added to the scenario's plan, `kind=...,target=...,at_s=...`.
+    pub faults: Vec<String>,
 }
 
 /// How a run ended.
@@ -102,7 +105,9 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
         s.scenario.duration_s = d;
         s.validate()?;
     }
+    s.add_faults(&req.faults)?;
     let clock = req.clock.unwrap_or(s.scenario.clock);
+    s.check_faults_for_clock(clock)?;
     // The resolved scenario records the clock it runs on.
     s.scenario.clock = clock;
     Ok((s, clock))
@@ -124,6 +129,8 @@ struct Proc {
     role: Role,
     child: Child,
     exit: Option<ProcessExit>,
+    /// Killed by the fault plan: its death is the experiment, not a failure.
+    planned_exit: bool,
 }
 
 impl Proc {
@@ -157,6 +164,8 @@ impl Proc {
 fn stop_all(procs: &mut [Proc], grace: Duration) {
     for p in procs.iter_mut() {
         if p.poll().is_none() {
+            // A process paused by the fault plan must run to act on SIGTERM.
+            p.signal(libc::SIGCONT);
             p.signal(libc::SIGTERM);
         }
     }
@@ -190,12 +199,20 @@ fn spawn(
     dir: &Path,
     run_id: u64,
     clock: ClockMode,
+    join_epoch_ns: Option<u64>,
 ) -> Result<Child, LaunchError> {
     let bin = req.bin_dir.join(role.name());
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| io_err(&logs, e))?;
     let log_path = logs.join(format!("{role}.log"));
-    let log = std::fs::File::create(&log_path).map_err(|e| io_err(&log_path, e))?;
+    // A restarted process appends to its log, after the lines of the one that died.
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(join_epoch_ns.is_some())
+        .write(true)
+        .truncate(join_epoch_ns.is_none())
+        .open(&log_path)
+        .map_err(|e| io_err(&log_path, e))?;
     let mut cmd = Command::new(&bin);
     cmd.arg("--config")
         .arg(dir.join("config.toml"))
@@ -204,10 +221,11 @@ fn spawn(
         .arg("--run-id")
         .arg(format!("{run_id:016x}"))
         .arg("--clock")
-        .arg(clock.name())
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(log);
+        .arg(clock.name());
+    if let Some(epoch) = join_epoch_ns {
+        cmd.arg("--join-epoch-ns").arg(epoch.to_string());
+    }
+    cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
     // SAFETY: prctl is async-signal-safe; it only asks the kernel to SIGTERM the child when the
     // launcher dies, so no process outlives a killed launcher.
     unsafe {
@@ -270,11 +288,12 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 
     let mut procs: Vec<Proc> = Vec::new();
     for role in Role::PROCESSES {
-        match spawn(role, req, &dir, run_id, clock) {
+        match spawn(role, req, &dir, run_id, clock, None) {
             Ok(child) => procs.push(Proc {
                 role,
                 child,
                 exit: None,
+                planned_exit: false,
             }),
             Err(e) => {
                 stop_all(&mut procs, Duration::from_secs(2));
@@ -284,17 +303,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
-    let mut pids = serde_json::Map::new();
-    pids.insert("run_id".into(), format!("{run_id:016x}").into());
-    pids.insert("launcher".into(), std::process::id().into());
-    for p in &procs {
-        pids.insert(p.role.name().into(), p.pid().into());
-    }
-    let pid_path = dir.join("pids.json");
-    let _ = std::fs::write(
-        &pid_path,
-        serde_json::to_string_pretty(&pids).unwrap_or_default(),
-    );
+    write_pids(&dir, run_id, &procs, &[]);
     eprintln!(
         "cadence: run {run_id:016x} '{}' ({}, {} s) in {}: {}",
         scenario.scenario.name,
@@ -349,6 +358,8 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     let mut started_ns = monotonic_ns();
+    let mut past_exits: Vec<ProcessExit> = Vec::new();
+    let mut applied: Vec<Applied> = Vec::new();
     if problems.is_empty() && !interrupted {
         // The epoch lies a little ahead so every process is asleep waiting for it.
         let epoch = monotonic_ns() + 50_000_000;
@@ -359,14 +370,31 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             epoch_ns: epoch,
             ..Default::default()
         })?;
+        let mut ctx = Supervision {
+            req,
+            dir: &dir,
+            run_id,
+            clock,
+            epoch,
+            endpoint: &endpoint,
+            past_exits: Vec::new(),
+            applied: Vec::new(),
+            burners: Vec::new(),
+        };
         supervise(
+            &mut ctx,
             &mut procs,
             &mut lifecycle,
             &scenario,
-            clock,
             &mut problems,
             &mut interrupted,
         )?;
+        for (_, mut b) in ctx.burners.drain(..) {
+            let _ = b.kill();
+            let _ = b.wait();
+        }
+        past_exits = ctx.past_exits;
+        applied = ctx.applied;
     }
     if !problems.is_empty() || interrupted {
         let _ = lifecycle.publish(Lifecycle {
@@ -376,10 +404,18 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         stop_all(&mut procs, Duration::from_secs(3));
     }
     let wall_s = monotonic_ns().saturating_sub(started_ns) as f64 * 1e-9;
-    let exits: Vec<ProcessExit> = procs.iter_mut().filter_map(|p| p.poll().cloned()).collect();
-    for e in &exits {
-        if !e.success() && problems.iter().all(|p| !p.starts_with(e.role.name())) && !interrupted {
-            problems.push(format!("{} (pid {}) {}", e.role, e.pid, e.describe()));
+    let mut exits = past_exits;
+    for p in procs.iter_mut() {
+        let planned = p.planned_exit;
+        if let Some(e) = p.poll().cloned() {
+            if !e.success()
+                && !planned
+                && problems.iter().all(|p| !p.starts_with(e.role.name()))
+                && !interrupted
+            {
+                problems.push(format!("{} (pid {}) {}", e.role, e.pid, e.describe()));
+            }
+            exits.push(e);
         }
     }
     for p in &problems {
@@ -415,6 +451,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     let complete = problems.is_empty() && !interrupted;
+    let applied_json = serde_json::to_value(&applied).unwrap_or_default();
     let info = RunInfo {
         scenario: &scenario,
         clock,
@@ -423,8 +460,27 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         exits: &exits,
         complete,
         problems: &problems,
+        applied_faults: &applied_json,
     };
     let report = report::assemble(&dir, &info);
+    let failed_faults: Vec<String> = report["faults"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|f| f["outcome"] != "pass")
+                .map(|f| {
+                    format!(
+                        "fault {} {} at {} s: {}",
+                        f["kind"].as_str().unwrap_or("?"),
+                        f["target"].as_str().unwrap_or("?"),
+                        f["at_s"],
+                        f["why"].as_str().unwrap_or("?")
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    problems.extend(failed_faults);
     let report_path = dir.join("report.json");
     std::fs::write(
         &report_path,
@@ -444,21 +500,178 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     Ok((outcome, report_path))
 }
 
+fn write_pids(dir: &Path, run_id: u64, procs: &[Proc], burners: &[(usize, Child)]) {
+    // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
+    // the run id that names the shared memory.
+    let mut pids = serde_json::Map::new();
+    pids.insert("run_id".into(), format!("{run_id:016x}").into());
+    pids.insert("launcher".into(), std::process::id().into());
+    for p in procs {
+        pids.insert(p.role.name().into(), p.pid().into());
+    }
+    let loads: Vec<u32> = burners.iter().map(|(_, c)| c.id()).collect();
+    if !loads.is_empty() {
+        pids.insert("cpu_load".into(), loads.into());
+    }
+    let pid_path = dir.join("pids.json");
+    let tmp = pid_path.with_extension("json.tmp");
+    if std::fs::write(
+        &tmp,
+        serde_json::to_string_pretty(&pids).unwrap_or_default(),
+    )
+    .is_ok()
+    {
+        let _ = std::fs::rename(&tmp, &pid_path);
+    }
+}
+
+/// What supervision needs beyond the processes: where to restart them from, and what it did.
+struct Supervision<'a> {
+    req: &'a RunRequest,
+    dir: &'a Path,
+    run_id: u64,
+    clock: ClockMode,
+    epoch: u64,
+    endpoint: &'a Endpoint,
+    /// Exits of processes that were restarted.
+    past_exits: Vec<ProcessExit>,
+    /// Fault actions carried out.
+    applied: Vec<Applied>,
+    /// Busy processes of cpu_load faults, by core.
+    burners: Vec<(usize, Child)>,
+}
+
+impl Supervision<'_> {
+    fn act(&mut self, a: &Scheduled, procs: &mut [Proc], sim_ns: u64) -> Result<(), LaunchError> {
+        let mut pid = 0;
+        match a.action {
+            Action::Kill(role) | Action::Stop(role) | Action::Cont(role) => {
+                if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
+                    pid = p.pid();
+                    let sig = match a.action {
+                        Action::Kill(_) => {
+                            p.planned_exit = true;
+                            libc::SIGKILL
+                        }
+                        Action::Stop(_) => libc::SIGSTOP,
+                        _ => libc::SIGCONT,
+                    };
+                    p.signal(sig);
+                }
+            }
+            Action::Restart(role) => {
+                if let Some(p) = procs.iter_mut().find(|p| p.role == role) {
+                    let _ = p.child.wait();
+                    p.poll();
+                    // The dead process's ports block nothing, but clean them so the service
+                    // lists only live nodes.
+                    let cleaned = self.endpoint.cleanup_dead_nodes();
+                    let child = spawn(
+                        role,
+                        self.req,
+                        self.dir,
+                        self.run_id,
+                        self.clock,
+                        Some(self.epoch),
+                    )?;
+                    if let Some(e) = p.exit.take() {
+                        self.past_exits.push(e);
+                    }
+                    p.child = child;
+                    p.planned_exit = false;
+                    pid = p.pid();
+                    eprintln!("cadence: fault plan: restarted {role} as pid {pid} ({cleaned} dead node(s) cleaned)");
+                }
+            }
+            Action::LoadOn(core) => {
+                let bin = self.req.bin_dir.join("cadence");
+                let mut cmd = Command::new(&bin);
+                cmd.arg("burn")
+                    .arg("--core")
+                    .arg(core.to_string())
+                    .stdin(Stdio::null())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::null());
+                // SAFETY: as in `spawn`: only prctl in the child before exec.
+                unsafe {
+                    cmd.pre_exec(|| {
+                        libc::prctl(
+                            libc::PR_SET_PDEATHSIG,
+                            libc::SIGKILL as libc::c_ulong,
+                            0,
+                            0,
+                            0,
+                        );
+                        Ok(())
+                    });
+                }
+                let child = cmd.spawn().map_err(|e| LaunchError::Spawn {
+                    role: Role::Launcher,
+                    path: bin.display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                pid = child.id();
+                self.burners.push((core, child));
+            }
+            Action::LoadOff(core) => {
+                if let Some(i) = self.burners.iter().position(|(c, _)| *c == core) {
+                    let (_, mut b) = self.burners.swap_remove(i);
+                    pid = b.id();
+                    let _ = b.kill();
+                    let _ = b.wait();
+                }
+            }
+        }
+        eprintln!(
+            "cadence: fault plan: {} {} at {:.3} s (planned {:.3} s)",
+            a.action.name(),
+            match a.action {
+                Action::Kill(r) | Action::Restart(r) | Action::Stop(r) | Action::Cont(r) =>
+                    r.name().to_string(),
+                Action::LoadOn(c) | Action::LoadOff(c) => format!("core{c}"),
+            },
+            sim_ns as f64 * 1e-9,
+            a.at_ns as f64 * 1e-9
+        );
+        self.applied.push(Applied {
+            index: a.index,
+            action: a.action.name(),
+            planned_s: a.at_ns as f64 * 1e-9,
+            sim_s: sim_ns as f64 * 1e-9,
+            pid,
+        });
+        write_pids(self.dir, self.run_id, procs, &self.burners);
+        Ok(())
+    }
+}
+
 fn supervise(
+    ctx: &mut Supervision<'_>,
     procs: &mut [Proc],
     lifecycle: &mut channels::Writer<Lifecycle>,
     scenario: &Scenario,
-    clock: ClockMode,
     problems: &mut Vec<String>,
     interrupted: &mut bool,
 ) -> Result<(), LaunchError> {
     let t0 = monotonic_ns();
     // A bound on the whole run so nothing hangs: realtime runs take their duration; lockstep
     // runs are bounded by their per-tick timeouts, this is the backstop.
-    let limit_ns = match clock {
+    let limit_ns = match ctx.clock {
         ClockMode::Realtime => ((scenario.scenario.duration_s + 30.0) * 1e9) as u64,
         ClockMode::Lockstep => ((scenario.scenario.duration_s * 60.0 + 120.0) * 1e9) as u64,
     };
+    // Simulated time, from the plant's newest state, drives the fault plan.
+    let plan = schedule(scenario);
+    let mut next = 0;
+    let mut states = if plan.is_empty() {
+        None
+    } else {
+        Some(
+            ctx.endpoint
+                .reader::<JointState>(ReaderDepth::Control, scenario.robot.dof)?,
+        )
+    };
+    let mut sim_ns = 0u64;
     let mut stop_sent = false;
     let mut stop_sent_at = 0;
     loop {
@@ -466,9 +679,19 @@ fn supervise(
             *interrupted = true;
             return Ok(());
         }
+        if let Some(r) = states.as_mut() {
+            if let Ok(Some(st)) = r.drain_latest() {
+                sim_ns = sim_ns.max(st.header.sample_time_ns);
+            }
+        }
+        while next < plan.len() && plan[next].at_ns <= sim_ns {
+            ctx.act(&plan[next], procs, sim_ns)?;
+            next += 1;
+        }
         for p in procs.iter_mut() {
+            let planned = p.planned_exit;
             if let Some(e) = p.poll() {
-                if !e.success() {
+                if !e.success() && !planned {
                     problems.push(format!(
                         "{} (pid {}) {}; stopping the others",
                         e.role,
@@ -481,17 +704,32 @@ fn supervise(
         if !problems.is_empty() {
             return Ok(());
         }
+        let plant_done = procs
+            .iter_mut()
+            .find(|p| p.role == Role::Plant)
+            .is_none_or(|p| p.poll().is_some());
         let control_done = procs
             .iter_mut()
             .filter(|p| p.role != Role::Logger)
             .all(|p| p.poll().is_some());
-        if control_done && !stop_sent {
-            lifecycle.publish(Lifecycle {
-                command: lifecycle_command::STOP,
-                ..Default::default()
-            })?;
-            stop_sent = true;
-            stop_sent_at = monotonic_ns();
+        // Once the plant has ended, actions still planned (a restart after the end) are moot.
+        if (control_done || plant_done) && !stop_sent {
+            if plant_done && !control_done {
+                // A controller restarted near the end may still be waiting for states.
+                for p in procs.iter_mut().filter(|p| p.role != Role::Logger) {
+                    if p.poll().is_none() {
+                        p.signal(libc::SIGCONT);
+                    }
+                }
+            }
+            if control_done {
+                lifecycle.publish(Lifecycle {
+                    command: lifecycle_command::STOP,
+                    ..Default::default()
+                })?;
+                stop_sent = true;
+                stop_sent_at = monotonic_ns();
+            }
         }
         if procs.iter_mut().all(|p| p.poll().is_some()) {
             return Ok(());
@@ -507,7 +745,13 @@ fn supervise(
             ));
             return Ok(());
         }
-        std::thread::sleep(Duration::from_millis(2));
+        // Close to a planned action, poll finely so it lands near its simulated time.
+        let near = next < plan.len() && plan[next].at_ns < sim_ns + 100_000_000;
+        std::thread::sleep(if near {
+            Duration::from_micros(50)
+        } else {
+            Duration::from_millis(2)
+        });
     }
 }
 

@@ -3,6 +3,7 @@
 //! binary parses its arguments and hands over to [`cadence::process::run`].
 
 pub mod compare;
+pub mod fault_driver;
 pub mod launcher;
 
 use cadence::config::ClockMode;
@@ -26,6 +27,9 @@ pub struct ProcessCli {
     /// realtime or lockstep.
     #[arg(long, value_parser = parse_clock)]
     pub clock: ClockMode,
+    /// Restarted process: join the running run with this epoch (CLOCK_MONOTONIC ns).
+    #[arg(long)]
+    pub join_epoch_ns: Option<u64>,
 }
 
 /// Parse a hexadecimal run id.
@@ -47,6 +51,7 @@ pub fn init_logging() {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(false)
         .with_target(false)
         .try_init();
 }
@@ -60,6 +65,7 @@ pub fn process_main(role: Role) -> std::process::ExitCode {
         out: cli.out,
         run_id: cli.run_id,
         clock: cli.clock,
+        join_epoch_ns: cli.join_epoch_ns,
     };
     match cadence::process::run(role, &args) {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -273,6 +273,7 @@ impl Endpoint {
             unreported_rejects: 0,
             accepted: 0,
             gaps: 0,
+            last_rejected_tick: None,
         })
     }
 
@@ -324,6 +325,20 @@ impl<T: Topic> Writer<T> {
         self.header.seq += 1;
         Ok(sent)
     }
+
+    /// Publish `msg` again under the previous sequence number: a replayed, stale message (fault
+    /// injection). Receivers must reject it. Returns the header as sent and whether a previous
+    /// number existed (the very first message cannot be stale).
+    pub fn publish_replayed(&mut self, msg: T) -> Result<(Header, bool), ChannelError>
+    where
+        T: HasHeaderMut,
+    {
+        if self.header.seq == 0 {
+            return Ok((self.publish(msg)?, false));
+        }
+        self.header.seq -= 1;
+        Ok((self.publish(msg)?, true))
+    }
 }
 
 /// Mutable access to a payload's header (every wire type has one).
@@ -364,9 +379,16 @@ pub struct Reader<T: Topic> {
     unreported_rejects: u64,
     accepted: u64,
     gaps: u64,
+    last_rejected_tick: Option<u64>,
 }
 
 impl<T: Topic> Reader<T> {
+    /// The tick stamped on the last rejected message (as written, it may be corrupt too); a
+    /// lockstep receiver uses it to know that its input for a tick came and was unusable.
+    pub fn last_rejected_tick(&self) -> Option<u64> {
+        self.last_rejected_tick
+    }
+
     /// Next valid sample in arrival order, skipping (and counting) invalid ones.
     pub fn next_valid(&mut self) -> Result<Option<T>, ChannelError> {
         loop {
@@ -392,6 +414,7 @@ impl<T: Topic> Reader<T> {
                     return Ok(Some(msg));
                 }
                 Err(reject) => {
+                    self.last_rejected_tick = Some(msg.header().tick);
                     self.rejects.count(&reject);
                     self.last_reject = Some(reject);
                     self.unreported_rejects += 1;

@@ -14,6 +14,7 @@
 pub mod channels;
 pub mod config;
 pub mod control;
+pub mod faults;
 pub mod loops;
 pub mod metrics;
 pub mod model;

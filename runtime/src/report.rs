@@ -5,7 +5,9 @@
 //! role-specific results.
 
 use crate::config::{ClockMode, Scenario};
+use crate::faults::evaluate::{evaluate, Evidence};
 use crate::process::STATS_DIR;
+use crate::recording::RunSeries;
 use crate::wire::Role;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -73,6 +75,8 @@ pub struct RunInfo<'a> {
     pub complete: bool,
     /// Why not complete.
     pub problems: &'a [String],
+    /// Fault-plan actions the launcher carried out (JSON list; null without a plan).
+    pub applied_faults: &'a Value,
 }
 
 fn read_stats(dir: &Path, role: Role) -> Option<Value> {
@@ -155,7 +159,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
     let mut processes = Map::new();
     for role in Role::PROCESSES {
         let st = read_stats(dir, role);
-        let exit = info.exits.iter().find(|e| e.role == role);
+        let exit = info.exits.iter().rfind(|e| e.role == role);
         processes.insert(
             role.name().into(),
             json!({
@@ -202,6 +206,18 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
     let tracking = fast
         .map(|f| f["extra"]["tracking"].clone())
         .unwrap_or(Value::Null);
+    let faults = if s.faults.is_empty() {
+        Value::Array(Vec::new())
+    } else {
+        let series = RunSeries::load(dir);
+        let stats_of = |r: Role| by_role(r).cloned().unwrap_or(Value::Null);
+        json!(evaluate(&Evidence {
+            scenario: s,
+            series: &series,
+            stats: &stats_of,
+            applied: info.applied_faults,
+        }))
+    };
     json!({
         "schema": REPORT_SCHEMA,
         "scenario": s.scenario.name,
@@ -236,6 +252,8 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
         "slow": by_role(Role::Slow).map(|p| p["extra"].clone()).unwrap_or(Value::Null),
         "logger": by_role(Role::Logger).map(|p| p["extra"].clone()).unwrap_or(Value::Null),
         "processes": processes,
+        "faults": faults,
+        "fault_actions": info.applied_faults,
     })
 }
 

@@ -34,6 +34,16 @@ enum Cmd {
         /// Override a config value: --set dotted.key=VALUE (TOML syntax), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Add a fault to the plan: --fault kind=kill,target=slow,at_s=2,restart_after_s=1
+        /// (the keys of a [[faults]] entry), repeatable.
+        #[arg(long = "fault", value_name = "SPEC")]
+        faults: Vec<String>,
+    },
+    /// A busy process pinned to a core, until killed (the cpu_load fault).
+    Burn {
+        /// Core to load.
+        #[arg(long)]
+        core: usize,
     },
     /// Validate a scenario file and print the resolved configuration.
     Validate {
@@ -241,6 +251,7 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Burn { core } => cadence_processes::fault_driver::burn(core),
         Cmd::Clean => {
             let lines = launcher::clean_stale_runs();
             if lines.is_empty() {
@@ -257,6 +268,7 @@ fn main() -> ExitCode {
             duration,
             out,
             overrides,
+            faults,
         } => {
             let bin_dir = bin_dir();
             let name = cadence::config::Scenario::load(&config)
@@ -269,6 +281,7 @@ fn main() -> ExitCode {
                 out: out.unwrap_or_else(|| default_out(&name)),
                 bin_dir,
                 overrides,
+                faults,
             };
             match launcher::run(&req) {
                 Ok((RunOutcome::Completed, path)) => {

@@ -12,8 +12,10 @@
 //! assert!(err.to_string().contains("plant.period_us"));
 //! ```
 
+mod faults;
 mod robot;
 
+pub use faults::*;
 pub use robot::*;
 
 use crate::wire::MAX_PLAN_STEPS;
@@ -79,6 +81,9 @@ pub struct Scenario {
     /// Lockstep settings.
     #[serde(default)]
     pub lockstep: LockstepSection,
+    /// The fault plan (empty: a clean run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
 }
 
 /// `[scenario]`
@@ -876,6 +881,38 @@ impl Scenario {
         if self.lockstep.timeout_ms == 0 {
             return Err(invalid("lockstep.timeout_ms", 0, "must be > 0"));
         }
+        validate_faults(
+            &self.faults,
+            n,
+            sc.duration_s,
+            self.robot.model.model == ModelKind::SerialChain,
+        )?;
+        Ok(())
+    }
+
+    /// Faults that one clock cannot apply: a compute delay of the fast loop is a wall-clock
+    /// effect (in lockstep the plant would simply wait for it).
+    pub fn check_faults_for_clock(&self, clock: ClockMode) -> Result<(), ConfigError> {
+        for (i, f) in self.faults.iter().enumerate() {
+            if clock == ClockMode::Lockstep && f.kind == FaultKind::Delay && f.target == "fast" {
+                return Err(invalid(
+                    format!("faults[{i}].target"),
+                    &f.target,
+                    "a compute delay of the fast loop needs the realtime clock (lockstep emulates delays of the slow loop only)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Add faults given on the command line (`--fault kind=...,target=...`), draw the times of
+    /// windowed faults from the scenario seed, and validate the result.
+    pub fn add_faults(&mut self, args: &[String]) -> Result<(), ConfigError> {
+        for a in args {
+            self.faults.push(parse_fault_arg(a)?);
+        }
+        self.validate()?;
+        resolve_fault_times(&mut self.faults, self.scenario.seed);
         Ok(())
     }
 }

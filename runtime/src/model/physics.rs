@@ -51,6 +51,8 @@ pub struct Disturbance {
     sine_omega: f64,
     step: JointVec,
     step_at: f64,
+    /// A disturbance of the fault plan: amplitude, ω (0: step), active over [from, to) s.
+    fault: (JointVec, f64, f64, f64),
     /// The η noise w_i, held over one plant period.
     w: JointVec,
     rng: SplitMix64,
@@ -65,6 +67,7 @@ impl Disturbance {
             sine_omega: 0.0,
             step: ZERO_VEC,
             step_at: 0.0,
+            fault: (ZERO_VEC, 0.0, f64::INFINITY, f64::INFINITY),
             w: ZERO_VEC,
             rng: SplitMix64::new(seed, stream),
         };
@@ -91,10 +94,14 @@ impl Disturbance {
         }
     }
 
-    /// Add a step of `amplitude` on joint `i` from now on (fault injection).
-    pub fn add_step(&mut self, i: usize, amplitude: f64) {
-        self.step[i] += amplitude;
-        self.step_at = 0.0;
+    /// A fault-plan disturbance: `amplitude` per joint, a step (`frequency_hz` = 0) or a
+    /// sinusoid starting at phase 0, acting over [`from_s`, `to_s`).
+    pub fn set_fault(&mut self, amplitude: &[f64], frequency_hz: f64, from_s: f64, to_s: f64) {
+        let mut a = ZERO_VEC;
+        for (d, s) in a.iter_mut().zip(amplitude) {
+            *d = *s;
+        }
+        self.fault = (a, core::f64::consts::TAU * frequency_hz, from_s, to_s);
     }
 
     /// The disturbance of joint `i` at time `t` (s), state (q, q̇), rad/s².
@@ -112,7 +119,17 @@ impl Disturbance {
             0.0
         };
         let step = if t >= self.step_at { self.step[i] } else { 0.0 };
-        eta + sine + step
+        let (fa, fw, from, to) = &self.fault;
+        let fault = if t >= *from && t < *to {
+            if *fw > 0.0 {
+                fa[i] * (fw * (t - from)).sin()
+            } else {
+                fa[i]
+            }
+        } else {
+            0.0
+        };
+        eta + sine + step + fault
     }
 }
 

@@ -1,18 +1,29 @@
-use super::{LoopResult, ProcessError, ProcessStats, Session};
-use crate::channels::{Reader, ReaderDepth, Writer};
+use super::{Arrival, LoopResult, ProcessError, ProcessStats, Session};
+use crate::channels::Writer;
 use crate::config::ClockMode;
+use crate::faults::corrupt::Corruptor;
+use crate::faults::frozen::FrozenSensorMonitor;
+use crate::faults::link::Link;
+use crate::faults::local::ComputeDelay;
 use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
 use crate::metrics::LatencyHistogram;
 use crate::tasks::FastTask;
 use crate::time::{monotonic_ns, Monotonic};
-use crate::wire::{fault_kind, JointCommand, JointState, Plan, Role, Telemetry};
+use crate::wire::{
+    command_flags, fault_kind, plan_status, Header, JointCommand, JointState, Plan, Role,
+    Telemetry, MAX_DOF,
+};
 
 const STATS_EVERY: u64 = 1000;
 
 struct Fast {
     task: FastTask,
-    state_in: Reader<JointState>,
-    plan_in: Reader<Plan>,
+    state_in: Link<JointState>,
+    plan_in: Link<Plan>,
+    corruptor: Corruptor,
+    delay: ComputeDelay,
+    frozen: FrozenSensorMonitor,
+    last_v: [f64; MAX_DOF],
     command_out: Writer<JointCommand>,
     telemetry_out: Writer<Telemetry>,
     plan_age: LatencyHistogram,
@@ -25,6 +36,9 @@ struct Fast {
 
 impl Fast {
     fn on_plan(&mut self, plan: &Plan, now_rel: u64) {
+        if plan.status & plan_status::HOLD != 0 {
+            return;
+        }
         self.plan_age
             .record(now_rel.saturating_sub(plan.header.publish_ns));
         self.task.on_plan(plan);
@@ -33,9 +47,35 @@ impl Fast {
     /// Run the law on a state and publish; returns whether the fallback law ran.
     fn control(&mut self, s: &mut Session, state: &JointState) -> Result<(), ProcessError> {
         let t0 = monotonic_ns();
-        let out = self.task.step(state);
+        let mut out = self.task.step(state);
         self.step.record(monotonic_ns() - t0);
-        self.command_out.publish(out.command)?;
+        if let Some(frozen) = self.frozen.observe(state, &self.last_v) {
+            tracing::warn!(
+                "sensor {} at {:.3} s",
+                if frozen {
+                    "FROZEN: state unchanged while motion is commanded"
+                } else {
+                    "live again"
+                },
+                state.header.sample_time_ns as f64 * 1e-9
+            );
+            s.fault(
+                fault_kind::SENSOR_FROZEN,
+                frozen as u32,
+                Some(Role::Plant),
+                state.header.sample_time_ns as f64 * 1e-9,
+            )?;
+        }
+        self.last_v = out.telemetry.v;
+        if self.frozen.frozen {
+            out.command.flags |= command_flags::SENSOR_FROZEN;
+            out.telemetry.flags |= command_flags::SENSOR_FROZEN;
+        }
+        if s.args.clock == ClockMode::Realtime {
+            let extra = self.delay.extra_ns(state.header.sample_time_ns);
+            self.delay.burn(extra);
+        }
+        self.corruptor.publish(&mut self.command_out, out.command)?;
         self.telemetry_out.publish(out.telemetry)?;
         if out.fallback != self.in_fallback {
             self.in_fallback = out.fallback;
@@ -52,8 +92,13 @@ impl Fast {
 
     fn stats(&self) -> ProcessStats {
         let mut st = ProcessStats::new(Role::Fast).with_loop(&self.metrics);
-        st.add_rejects(self.state_in.rejects());
-        st.add_rejects(self.plan_in.rejects());
+        st.add_rejects(self.state_in.reader.rejects());
+        st.add_rejects(self.plan_in.reader.rejects());
+        st.put("state_link", self.state_in.counters);
+        st.put("plan_link", self.plan_in.counters);
+        st.put("command_corrupted_sent", self.corruptor.corrupted);
+        st.put("delayed_cycles", self.delay.delayed_cycles);
+        st.put("sensor_frozen_detections", self.frozen.detections);
         let mut tracking = serde_json::to_value(self.task.tracking.summary()).unwrap_or_default();
         tracking["control_effort"] = serde_json::json!(self.task.control_effort());
         st.put("tracking", tracking);
@@ -76,12 +121,28 @@ impl Fast {
     }
 
     fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError> {
-        s.report_rejects(&mut self.state_in, Some(Role::Plant))?;
-        s.report_rejects(&mut self.plan_in, Some(Role::Slow))
+        s.report_rejects(&mut self.state_in.reader, Some(Role::Plant))?;
+        s.report_rejects(&mut self.plan_in.reader, Some(Role::Slow))
     }
 
     fn rejects(&self) -> u64 {
-        self.state_in.rejects().total() + self.plan_in.rejects().total()
+        self.state_in.reader.rejects().total() + self.plan_in.reader.rejects().total()
+    }
+
+    /// Lockstep: no usable state for tick `k`; tell the plant to keep what it holds.
+    fn hold(&mut self, s: &Session, k: u64) -> Result<(), ProcessError> {
+        self.cycles_without_state += 1;
+        self.command_out.publish(JointCommand {
+            header: Header {
+                tick: k,
+                sample_time_ns: k * s.scenario.plant.timing.period_ns(),
+                ..Default::default()
+            },
+            dof: s.dof() as u32,
+            flags: command_flags::HOLD,
+            ..Default::default()
+        })?;
+        Ok(())
     }
 }
 
@@ -90,8 +151,12 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let open = || -> Result<Fast, ProcessError> {
         Ok(Fast {
             task: FastTask::from_scenario(&s.scenario)?,
-            state_in: s.reader(ReaderDepth::Control)?,
-            plan_in: s.reader(ReaderDepth::Control)?,
+            state_in: s.link()?,
+            plan_in: s.link()?,
+            corruptor: Corruptor::for_channel(&s.scenario, "command"),
+            delay: ComputeDelay::for_loop(&s.scenario, "fast"),
+            frozen: FrozenSensorMonitor::default(),
+            last_v: [0.0; MAX_DOF],
             command_out: s.writer()?,
             telemetry_out: s.writer()?,
             plan_age: LatencyHistogram::new(),
@@ -153,10 +218,11 @@ fn realtime_cycles(
         }
         let start = lp.now_ns();
         let now_rel = start.saturating_sub(epoch);
-        if let Some(plan) = f.plan_in.drain_latest()? {
+        let now_sim = release.k * s.scenario.plant.timing.period_ns();
+        if let Some(plan) = f.plan_in.drain_latest(now_sim)? {
             f.on_plan(&plan, now_rel);
         }
-        match f.state_in.drain_latest()? {
+        match f.state_in.drain_latest(now_sim)? {
             Some(state) if Some(state.header.seq) != last_state_seq => {
                 last_state_seq = Some(state.header.seq);
                 lp.metrics
@@ -179,12 +245,47 @@ fn realtime_cycles(
 fn lockstep(s: &mut Session, f: &mut Fast, epoch: u64) -> Result<(), ProcessError> {
     let ticks = s.scenario.ticks();
     let ratio = s.scenario.slow_ratio();
-    for k in 0..=ticks {
-        let state = s.wait_tick(&mut f.state_in, k, Role::Plant)?;
+    let period_ns = s.scenario.plant.timing.period_ns();
+    let mut k = 0;
+    while k <= ticks {
+        s.pace(period_ns);
+        let state = loop {
+            match s.await_tick(&mut f.state_in, k, Role::Plant)? {
+                Arrival::Fresh(st) => break Some(st),
+                // Behind the plant (paused, or joining after a restart): catch up to it.
+                Arrival::Later(st) => {
+                    k = st.header.tick;
+                    break f.state_in.admit(st);
+                }
+                Arrival::Earlier(_) => {}
+                Arrival::Unusable | Arrival::Absent => break None,
+            }
+        };
         if k % ratio == 0 {
-            let plan = s.wait_tick(&mut f.plan_in, k, Role::Slow)?;
+            loop {
+                match s.await_tick(&mut f.plan_in, k, Role::Slow)? {
+                    Arrival::Fresh(plan) | Arrival::Later(plan) => {
+                        f.on_plan(&plan, monotonic_ns().saturating_sub(epoch));
+                        break;
+                    }
+                    // A plan that comes late is still valid for the rest of its horizon.
+                    Arrival::Earlier(plan) => {
+                        if let Some(plan) = f.plan_in.admit(plan) {
+                            f.on_plan(&plan, monotonic_ns().saturating_sub(epoch));
+                        }
+                    }
+                    Arrival::Unusable | Arrival::Absent => break,
+                }
+            }
+        }
+        if let Some(plan) = f.plan_in.release_due(k * period_ns) {
             f.on_plan(&plan, monotonic_ns().saturating_sub(epoch));
         }
+        let Some(state) = state else {
+            f.hold(s, k)?;
+            k += 1;
+            continue;
+        };
         let start = monotonic_ns();
         f.metrics.record_input_age(
             start
@@ -202,6 +303,7 @@ fn lockstep(s: &mut Session, f: &mut Fast, epoch: u64) -> Result<(), ProcessErro
         if k % STATS_EVERY == 0 {
             s.publish_loop_stats(&f.metrics, f.rejects())?;
         }
+        k += 1;
     }
     f.report_rejects(s)
 }

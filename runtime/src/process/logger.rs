@@ -1,7 +1,7 @@
 use super::{LoopResult, ProcessError, ProcessStats, Session};
 use crate::channels::{Reader, ReaderDepth, Topic};
 use crate::loops::{PeriodicLoop, ReleaseSchedule};
-use crate::recording::{LogRecord, McapLog, LOG_FILE};
+use crate::recording::{segment_path, LogRecord, McapLog, LOG_FILE};
 use crate::time::{monotonic_ns, wall_clock_ns, Monotonic};
 use crate::wire::*;
 use serde::Serialize;
@@ -113,7 +113,14 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
         let epoch = s.wait_for_start()?;
         // Log times on the wall clock, so viewers show when the run happened.
         let wall_epoch = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
-        let path = s.args.out.join(LOG_FILE);
+        // A restarted logger writes a new segment; what the dead one wrote stays as it is.
+        let path = match s.args.join_epoch_ns {
+            None => segment_path(&s.args.out, 0),
+            Some(_) => (1..)
+                .map(|n| segment_path(&s.args.out, n))
+                .find(|p| !p.exists())
+                .unwrap_or_else(|| segment_path(&s.args.out, 1)),
+        };
         log = Some(
             McapLog::create(&path, wall_epoch).map_err(|e| ProcessError::Io {
                 role: Role::Logger,

@@ -16,7 +16,7 @@ mod session;
 mod slow;
 mod stats;
 
-pub use session::{install_signal_handlers, stop_signalled, ProcessArgs, Session};
+pub use session::{install_signal_handlers, stop_signalled, Arrival, ProcessArgs, Session};
 pub use stats::{ProcessStats, HGRM_DIR, STATS_DIR};
 
 use crate::channels::ChannelError;

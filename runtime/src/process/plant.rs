@@ -1,11 +1,14 @@
-use super::{LoopResult, ProcessError, ProcessStats, Session};
-use crate::channels::{Reader, ReaderDepth, Writer};
+use super::{Arrival, LoopResult, ProcessError, ProcessStats, Session};
+use crate::channels::Writer;
 use crate::config::ClockMode;
+use crate::faults::corrupt::Corruptor;
+use crate::faults::link::Link;
+use crate::faults::local::{PlantStep, PlantSteps, SensorFaults};
 use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
 use crate::metrics::LatencyHistogram;
 use crate::tasks::PlantTask;
 use crate::time::{monotonic_ns, Monotonic};
-use crate::wire::{JointCommand, JointState, Role};
+use crate::wire::{command_flags, fault_kind, JointCommand, JointState, Role};
 
 /// Publish times of the last states, by seq, to measure sense-to-actuate latency.
 const SENT_RING: usize = 64;
@@ -15,7 +18,10 @@ const STATS_EVERY: u64 = 1000;
 struct Plant {
     task: PlantTask,
     state_out: Writer<JointState>,
-    command_in: Reader<JointCommand>,
+    command_in: Link<JointCommand>,
+    corruptor: Corruptor,
+    sensor: SensorFaults,
+    steps: PlantSteps,
     held: Option<JointCommand>,
     sent: [(u64, u64); SENT_RING],
     sense_to_actuate: LatencyHistogram,
@@ -24,7 +30,15 @@ struct Plant {
 }
 
 impl Plant {
+    /// Adopt a command unless it is a lockstep HOLD, was computed on a sensor the fast loop
+    /// judges frozen (the held command ages and the watchdog's safe torque takes over), or is
+    /// older than the one held.
     fn on_command(&mut self, cmd: JointCommand) {
+        if cmd.flags & (command_flags::HOLD | command_flags::SENSOR_FROZEN) != 0
+            || self.held.is_some_and(|h| h.header.tick > cmd.header.tick)
+        {
+            return;
+        }
         let (seq, published) = self.sent[(cmd.state_seq % SENT_RING as u64) as usize];
         if seq == cmd.state_seq {
             self.sense_to_actuate
@@ -34,16 +48,49 @@ impl Plant {
         self.commands_applied += 1;
     }
 
+    /// Fire the plan's payload and disturbance steps due now.
+    fn apply_steps(&mut self, s: &mut Session) -> Result<(), ProcessError> {
+        let t_ns = self.task.tick() * s.scenario.plant.timing.period_ns();
+        while let Some((index, step)) = self.steps.due(t_ns) {
+            match &step {
+                PlantStep::Payload(kg) => self.task.set_payload(*kg),
+                PlantStep::Disturbance {
+                    amplitude,
+                    frequency_hz,
+                    from_ns,
+                    to_ns,
+                } => self.task.set_fault_disturbance(
+                    amplitude,
+                    *frequency_hz,
+                    *from_ns as f64 * 1e-9,
+                    if *to_ns == u64::MAX {
+                        f64::INFINITY
+                    } else {
+                        *to_ns as f64 * 1e-9
+                    },
+                ),
+            }
+            tracing::warn!("fault plan: {step:?} at {:.3} s", t_ns as f64 * 1e-9);
+            s.fault(fault_kind::INJECTED, index as u32, None, t_ns as f64 * 1e-9)?;
+        }
+        Ok(())
+    }
+
     fn publish_state(&mut self) -> Result<(), ProcessError> {
-        let state = self.task.state();
-        let sent = self.state_out.publish(state)?;
+        let mut state = self.task.state();
+        self.sensor.apply(&mut state);
+        let sent = self.corruptor.publish(&mut self.state_out, state)?;
         self.sent[(sent.seq % SENT_RING as u64) as usize] = (sent.seq, sent.publish_ns);
         Ok(())
     }
 
     fn stats(&self) -> ProcessStats {
         let mut st = ProcessStats::new(Role::Plant).with_loop(&self.metrics);
-        st.add_rejects(self.command_in.rejects());
+        st.add_rejects(self.command_in.reader.rejects());
+        st.put("command_link", self.command_in.counters);
+        st.put("state_corrupted_sent", self.corruptor.corrupted);
+        st.put("sensor_frozen_samples", self.sensor.frozen_samples);
+        st.put("sensor_noisy_samples", self.sensor.noisy_samples);
         st.put("ticks", self.task.tick());
         st.put("final_q", self.task.q());
         st.put("final_qd", self.task.qd());
@@ -68,7 +115,10 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
         Ok(Plant {
             task: PlantTask::from_scenario(&s.scenario)?,
             state_out: s.writer()?,
-            command_in: s.reader(ReaderDepth::Control)?,
+            command_in: s.link()?,
+            corruptor: Corruptor::for_channel(&s.scenario, "state"),
+            sensor: SensorFaults::from_scenario(&s.scenario),
+            steps: PlantSteps::from_scenario(&s.scenario),
             held: None,
             sent: [(u64::MAX, 0); SENT_RING],
             sense_to_actuate: LatencyHistogram::new(),
@@ -126,12 +176,14 @@ fn realtime_cycles(
             return Err(ProcessError::Stopped { role: Role::Plant });
         }
         let start = lp.now_ns();
-        if let Some(cmd) = p.command_in.drain_latest()? {
+        let now_sim = release.k * s.scenario.plant.timing.period_ns();
+        if let Some(cmd) = p.command_in.drain_latest(now_sim)? {
             p.on_command(cmd);
         }
         // After an overrun the plant integrates every period that passed: physics does not skip.
         let behind = release.k.min(ticks) - p.task.tick();
         if behind > 0 {
+            p.apply_steps(s)?;
             p.task.advance(p.held.as_ref(), behind)?;
         }
         p.publish_state()?;
@@ -142,8 +194,8 @@ fn realtime_cycles(
         }
         lp.finish(&release, start);
         if release.k.is_multiple_of(STATS_EVERY) {
-            s.publish_loop_stats(&lp.metrics, p.command_in.rejects().total())?;
-            s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+            s.publish_loop_stats(&lp.metrics, p.command_in.reader.rejects().total())?;
+            s.report_rejects(&mut p.command_in.reader, Some(Role::Fast))?;
         }
     }
     // An overrun at the very end may skip the last releases: physics still reaches the end of
@@ -153,7 +205,7 @@ fn realtime_cycles(
         p.task.advance(p.held.as_ref(), behind)?;
         p.publish_state()?;
     }
-    s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+    s.report_rejects(&mut p.command_in.reader, Some(Role::Fast))?;
     Ok(())
 }
 
@@ -161,16 +213,32 @@ fn lockstep(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
     let epoch = s.wait_for_start()?;
     p.state_out.set_epoch(epoch);
     let ticks = s.scenario.ticks();
+    let period_ns = s.scenario.plant.timing.period_ns();
     for k in 0..=ticks {
+        s.pace(period_ns);
         if k > 0 {
-            let cmd = s.wait_tick(&mut p.command_in, k - 1, Role::Fast)?;
-            let now_rel = monotonic_ns().saturating_sub(epoch);
-            p.metrics
-                .record_input_age(now_rel.saturating_sub(cmd.header.publish_ns));
-            p.on_command(cmd);
+            // The fast loop's answer for tick k − 1; without one the held command ages and the
+            // watchdog takes over once it is too old.
+            loop {
+                match s.await_tick(&mut p.command_in, k - 1, Role::Fast)? {
+                    Arrival::Fresh(cmd) => {
+                        let now_rel = monotonic_ns().saturating_sub(epoch);
+                        p.metrics
+                            .record_input_age(now_rel.saturating_sub(cmd.header.publish_ns));
+                        p.on_command(cmd);
+                        break;
+                    }
+                    Arrival::Earlier(cmd) => p.on_command(cmd),
+                    Arrival::Later(_) | Arrival::Unusable | Arrival::Absent => break,
+                }
+            }
+            if let Some(late) = p.command_in.release_due(k * period_ns) {
+                p.on_command(late);
+            }
         }
         let start = monotonic_ns();
         if k > 0 {
+            p.apply_steps(s)?;
             p.task.advance(p.held.as_ref(), 1)?;
         }
         p.publish_state()?;
@@ -182,9 +250,9 @@ fn lockstep(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
             end_ns: end,
         });
         if k % STATS_EVERY == 0 {
-            s.publish_loop_stats(&p.metrics, p.command_in.rejects().total())?;
+            s.publish_loop_stats(&p.metrics, p.command_in.reader.rejects().total())?;
         }
     }
-    s.report_rejects(&mut p.command_in, Some(Role::Fast))?;
+    s.report_rejects(&mut p.command_in.reader, Some(Role::Fast))?;
     Ok(())
 }

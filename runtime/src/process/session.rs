@@ -1,6 +1,7 @@
 use super::{ProcessError, ProcessStats, HGRM_DIR, STATS_DIR};
 use crate::channels::{Endpoint, Reader, ReaderDepth, Topic, Writer};
 use crate::config::{ClockMode, LoopTiming, Scenario};
+use crate::faults::link::{Link, LinkFaults};
 use crate::loops::LoopMetrics;
 use crate::rt::{self, RtRequest, RtSession};
 use crate::time::monotonic_ns;
@@ -19,6 +20,8 @@ pub struct ProcessArgs {
     pub run_id: u64,
     /// Clock.
     pub clock: ClockMode,
+    /// A restarted process joining a running run: the run's epoch (no start barrier).
+    pub join_epoch_ns: Option<u64>,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -68,6 +71,26 @@ pub struct Session {
     rt: Option<RtSession>,
     stop_requested: bool,
     rejects_logged: u64,
+    /// Peers (bit per role code) whose lockstep input stopped arriving.
+    absent: u32,
+    pace_deadline_ns: u64,
+}
+
+/// What a lockstep wait for one tick's input found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Arrival<T> {
+    /// The input for the tick, valid and delivered.
+    Fresh(T),
+    /// The input for the tick came and is unusable: rejected by validation, or lost or held
+    /// back by the plan's link faults. The receiver goes on with what it holds.
+    Unusable,
+    /// Nothing came within the wait: the peer is absent (dead, paused, or still joining).
+    Absent,
+    /// A message for a later tick: this receiver is behind (it was paused, or it is joining)
+    /// and resynchronises.
+    Later(T),
+    /// A valid message for an earlier tick (a peer catching up); the wait goes on.
+    Earlier(T),
 }
 
 impl Session {
@@ -92,6 +115,8 @@ impl Session {
             rt: None,
             stop_requested: false,
             rejects_logged: 0,
+            absent: 0,
+            pace_deadline_ns: 0,
         })
     }
 
@@ -125,6 +150,14 @@ impl Session {
         Ok(self.endpoint.reader::<T>(depth, self.dof())?)
     }
 
+    /// A control mailbox behind the plan's link faults for its channel.
+    pub fn link<T: Topic>(&self) -> Result<Link<T>, ProcessError> {
+        Ok(Link::new(
+            self.reader(ReaderDepth::Control)?,
+            LinkFaults::for_channel(&self.scenario, T::NAME),
+        ))
+    }
+
     /// Apply the loop's real-time requests (realtime clock only; lockstep asks for nothing, so
     /// that waiting processes share cores fairly). Refusals are logged loudly, never fatal.
     pub fn apply_realtime(&mut self, timing: &LoopTiming) {
@@ -148,8 +181,22 @@ impl Session {
         self.rt = Some(session);
     }
 
-    /// Announce readiness and wait for the launcher's start command; returns the run epoch.
+    /// Announce readiness and wait for the launcher's start command; returns the run epoch. A
+    /// restarted process joins at once with the epoch it was given.
     pub fn wait_for_start(&mut self) -> Result<u64, ProcessError> {
+        if let Some(epoch) = self.args.join_epoch_ns {
+            self.epoch_ns = epoch;
+            for w in [
+                &mut self.heartbeat as &mut dyn SetEpoch,
+                &mut self.faults,
+                &mut self.loop_stats,
+            ] {
+                w.set_epoch_dyn(epoch);
+            }
+            self.beat(process_state::RUNNING)?;
+            tracing::info!(role = %self.role, "restarted: joining the run");
+            return Ok(epoch);
+        }
         let t0 = monotonic_ns();
         let mut last_beat = 0;
         loop {
@@ -314,45 +361,86 @@ impl Session {
         Ok(())
     }
 
-    /// In lockstep: wait for the message of `reader` stamped with `tick`, polling with backoff,
-    /// until the scenario's timeout. Rejected messages are counted by the reader and reported.
-    pub fn wait_tick<T: Topic>(
+    /// Lockstep pacing: while a peer is absent, every tick takes `period_ns` of wall time, so
+    /// that an outage, a restart and a rejoin happen at the rates they would in real time.
+    /// Called once at the start of every lockstep tick; free when every peer is present.
+    pub fn pace(&mut self, period_ns: u64) {
+        if self.absent == 0 {
+            self.pace_deadline_ns = 0;
+            return;
+        }
+        let now = monotonic_ns();
+        if self.pace_deadline_ns == 0 || self.pace_deadline_ns + period_ns < now {
+            self.pace_deadline_ns = now;
+        } else {
+            crate::time::sleep_until(self.pace_deadline_ns, 0);
+        }
+        self.pace_deadline_ns += period_ns;
+    }
+
+    /// True while `peer`'s lockstep input is absent.
+    pub fn is_absent(&self, peer: Role) -> bool {
+        self.absent & (1 << peer.code()) != 0
+    }
+
+    fn set_absent(&mut self, peer: Role, absent: bool, tick: u64) -> Result<(), ProcessError> {
+        if self.is_absent(peer) == absent {
+            return Ok(());
+        }
+        self.absent ^= 1 << peer.code();
+        let t = tick as f64 * self.scenario.plant.timing.period_us as f64 * 1e-6;
+        if absent {
+            tracing::warn!(role = %self.role, %peer, "no input from {peer} for tick {tick}: going on without it (lockstep paced at real time while it is absent)");
+        } else {
+            tracing::info!(role = %self.role, %peer, "input from {peer} again at tick {tick}");
+        }
+        self.fault(fault_kind::PEER_ABSENT, absent as u32, Some(peer), t)
+    }
+
+    /// In lockstep: wait for `peer`'s message stamped with `tick` on `link`. A present peer is
+    /// waited for up to `lockstep.timeout_ms` (wall clock); after that it is absent, and an
+    /// absent peer is waited for until the end of this tick's paced slot only. Rejected
+    /// messages are counted by the reader and reported.
+    pub fn await_tick<T: Topic>(
         &mut self,
-        reader: &mut Reader<T>,
+        link: &mut Link<T>,
         tick: u64,
         peer: Role,
-    ) -> Result<T, ProcessError> {
-        let timeout_ns = self.scenario.lockstep.timeout_ms * 1_000_000;
+    ) -> Result<Arrival<T>, ProcessError> {
+        let absent = self.is_absent(peer);
         let t0 = monotonic_ns();
+        let deadline = if absent {
+            self.pace_deadline_ns.max(t0)
+        } else {
+            t0 + self.scenario.lockstep.timeout_ms * 1_000_000
+        };
         let mut backoff = Backoff::default();
         loop {
-            while let Some(msg) = reader.next_valid()? {
+            if let Some(msg) = link.reader.next_valid()? {
                 let found = msg.header().tick;
-                if found == tick {
-                    return Ok(msg);
+                self.set_absent(peer, false, tick)?;
+                if found < tick {
+                    return Ok(Arrival::Earlier(msg));
                 }
                 if found > tick {
-                    return Err(ProcessError::LockstepSkew {
-                        role: self.role,
-                        channel: T::NAME,
-                        expected: tick,
-                        found,
-                    });
+                    return Ok(Arrival::Later(msg));
                 }
+                return Ok(match link.admit(msg) {
+                    Some(m) => Arrival::Fresh(m),
+                    None => Arrival::Unusable,
+                });
             }
-            self.report_rejects(reader, Some(peer))?;
+            if link.reader.last_rejected_tick() == Some(tick) {
+                self.report_rejects(&mut link.reader, Some(peer))?;
+                self.set_absent(peer, false, tick)?;
+                return Ok(Arrival::Unusable);
+            }
             if backoff.polls % 256 == 0 && self.stop_requested() {
                 return Err(ProcessError::Stopped { role: self.role });
             }
-            let waited = monotonic_ns() - t0;
-            if waited > timeout_ns {
-                return Err(ProcessError::LockstepTimeout {
-                    role: self.role,
-                    channel: T::NAME,
-                    peer,
-                    tick,
-                    waited_ms: waited / 1_000_000,
-                });
+            if monotonic_ns() > deadline {
+                self.set_absent(peer, true, tick)?;
+                return Ok(Arrival::Absent);
             }
             backoff.snooze();
         }

@@ -1,27 +1,57 @@
-use super::{LoopResult, ProcessError, ProcessStats, Session};
-use crate::channels::{Reader, ReaderDepth, Writer};
+use super::{Arrival, LoopResult, ProcessError, ProcessStats, Session};
+use crate::channels::Writer;
 use crate::config::ClockMode;
+use crate::faults::corrupt::Corruptor;
+use crate::faults::link::Link;
+use crate::faults::local::ComputeDelay;
 use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
 use crate::metrics::LatencyHistogram;
 use crate::tasks::SlowTask;
 use crate::time::{monotonic_ns, Monotonic};
-use crate::wire::{JointState, Plan, Role};
+use crate::wire::{plan_status, Header, JointState, Plan, Role};
 
 const STATS_EVERY: u64 = 50;
 
 struct Slow {
     task: SlowTask,
     solve: LatencyHistogram,
-    state_in: Reader<JointState>,
+    state_in: Link<JointState>,
     plan_out: Writer<Plan>,
+    corruptor: Corruptor,
+    delay: ComputeDelay,
+    /// Lockstep emulation of a late solve: the plan and the simulated time it comes out.
+    in_flight: Option<(Plan, u64)>,
+    /// Cycles that published no plan because the solve was still running (lockstep).
+    busy_cycles: u64,
     cycles_without_state: u64,
     metrics: LoopMetrics,
 }
 
 impl Slow {
+    /// Lockstep: no new plan for the cycle at tick `k`.
+    fn hold(&mut self, s: &Session, k: u64) -> Result<(), ProcessError> {
+        self.plan_out.publish(Plan {
+            header: Header {
+                tick: k,
+                sample_time_ns: k * s.scenario.plant.timing.period_ns(),
+                ..Default::default()
+            },
+            dof: s.dof() as u32,
+            steps: 1,
+            step_ns: s.scenario.slow.timing.period_ns(),
+            status: plan_status::HOLD,
+            ..Default::default()
+        })?;
+        Ok(())
+    }
+
     fn stats(&self) -> ProcessStats {
         let mut st = ProcessStats::new(Role::Slow).with_loop(&self.metrics);
-        st.add_rejects(self.state_in.rejects());
+        st.add_rejects(self.state_in.reader.rejects());
+        st.put("state_link", self.state_in.counters);
+        st.put("plan_corrupted_sent", self.corruptor.corrupted);
+        st.put("delayed_cycles", self.delay.delayed_cycles);
+        st.put("busy_cycles", self.busy_cycles);
         st.put("plans_published", self.task.plans);
         if let Some(m) = self.task.mpc_counters() {
             let iterations_mean = m.iterations_total as f64 / m.solves.max(1) as f64;
@@ -48,8 +78,12 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     let open = || -> Result<Slow, ProcessError> {
         Ok(Slow {
             task: SlowTask::from_scenario(&s.scenario)?,
-            state_in: s.reader(ReaderDepth::Control)?,
+            state_in: s.link()?,
             plan_out: s.writer()?,
+            corruptor: Corruptor::for_channel(&s.scenario, "plan"),
+            delay: ComputeDelay::for_loop(&s.scenario, "slow"),
+            in_flight: None,
+            busy_cycles: 0,
             cycles_without_state: 0,
             solve: LatencyHistogram::new(),
             metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
@@ -105,7 +139,8 @@ fn realtime_cycles(
             return Err(ProcessError::Stopped { role: Role::Slow });
         }
         let start = lp.now_ns();
-        match w.state_in.drain_latest()? {
+        let now_sim = release.k * s.scenario.slow.timing.period_ns();
+        match w.state_in.drain_latest(now_sim)? {
             Some(state) if Some(state.header.seq) != last_seq => {
                 last_seq = Some(state.header.seq);
                 lp.metrics.record_input_age(
@@ -116,18 +151,20 @@ fn realtime_cycles(
                 let t0 = monotonic_ns();
                 let plan = w.task.step(&state);
                 w.solve.record(monotonic_ns() - t0);
-                w.plan_out.publish(plan)?;
+                let extra = w.delay.extra_ns(state.header.sample_time_ns);
+                w.delay.burn(extra);
+                w.corruptor.publish(&mut w.plan_out, plan)?;
             }
             // Stale state: no new plan (the fast loop keeps the last one while it is valid).
             _ => w.cycles_without_state += 1,
         }
         lp.finish(&release, start);
         if release.k.is_multiple_of(STATS_EVERY) {
-            s.publish_loop_stats(&lp.metrics, w.state_in.rejects().total())?;
-            s.report_rejects(&mut w.state_in, Some(Role::Plant))?;
+            s.publish_loop_stats(&lp.metrics, w.state_in.reader.rejects().total())?;
+            s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))?;
         }
     }
-    s.report_rejects(&mut w.state_in, Some(Role::Plant))
+    s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))
 }
 
 fn lockstep(
@@ -137,8 +174,56 @@ fn lockstep(
     last_cycle: u64,
 ) -> Result<(), ProcessError> {
     let ratio = s.scenario.slow_ratio();
-    for j in 0..=last_cycle {
-        let state = s.wait_tick(&mut w.state_in, j * ratio, Role::Plant)?;
+    let period_ns = s.scenario.slow.timing.period_ns();
+    let tick_ns = s.scenario.plant.timing.period_ns();
+    let mut j = 0;
+    while j <= last_cycle {
+        s.pace(period_ns);
+        let k = j * ratio;
+        let state = match s.await_tick(&mut w.state_in, k, Role::Plant)? {
+            Arrival::Fresh(st) => Some(st),
+            // Behind the plant (paused, or joining): resume at the next cycle boundary.
+            Arrival::Later(st) if st.header.tick % ratio == 0 => {
+                j = st.header.tick / ratio;
+                w.state_in.admit(st)
+            }
+            Arrival::Later(st) => {
+                j = st.header.tick.div_ceil(ratio);
+                continue;
+            }
+            Arrival::Earlier(_) => continue,
+            Arrival::Unusable | Arrival::Absent => None,
+        };
+        let k = j * ratio;
+        let now_sim = k * tick_ns;
+        // A solve still running (delay fault): nothing new this cycle, a missed release.
+        let mut published = false;
+        if let Some((plan, out_at)) = w.in_flight {
+            if out_at > now_sim {
+                w.busy_cycles += 1;
+                w.metrics.deadline_misses += 1;
+                w.hold(s, k)?;
+                j += 1;
+                continue;
+            }
+            w.in_flight = None;
+            let mut late = plan;
+            // Stamped with the cycle it comes out in (the lockstep step it answers); its
+            // sample time stays the state it was planned from, so the fast loop follows the
+            // part of it that is still ahead. The next solve starts in the same cycle, as a
+            // periodic loop's next release after an overrun.
+            late.header.tick = k;
+            w.corruptor.publish(&mut w.plan_out, late)?;
+            published = true;
+        }
+        let Some(state) = state else {
+            w.cycles_without_state += 1;
+            if !published {
+                w.hold(s, k)?;
+            }
+            j += 1;
+            continue;
+        };
         let start = monotonic_ns();
         w.metrics.record_input_age(
             start
@@ -146,18 +231,29 @@ fn lockstep(
                 .saturating_sub(state.header.publish_ns),
         );
         let plan = w.task.step(&state);
-        w.solve.record(monotonic_ns() - start);
-        w.plan_out.publish(plan)?;
+        let solve_ns = monotonic_ns() - start;
+        w.solve.record(solve_ns);
+        let extra = w.delay.extra_ns(state.header.sample_time_ns);
+        if extra > 0 {
+            w.delay.delayed_cycles += 1;
+            w.in_flight = Some((plan, now_sim + extra));
+            if !published {
+                w.hold(s, k)?;
+            }
+        } else {
+            w.corruptor.publish(&mut w.plan_out, plan)?;
+        }
         let end = monotonic_ns();
         w.metrics.record(&CycleTimes {
             release_ns: start,
             wake_ns: start,
             start_ns: start,
-            end_ns: end,
+            end_ns: end + extra,
         });
         if j % STATS_EVERY == 0 {
-            s.publish_loop_stats(&w.metrics, w.state_in.rejects().total())?;
+            s.publish_loop_stats(&w.metrics, w.state_in.reader.rejects().total())?;
         }
+        j += 1;
     }
-    s.report_rejects(&mut w.state_in, Some(Role::Plant))
+    s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))
 }

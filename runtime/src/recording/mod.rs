@@ -6,6 +6,11 @@
 
 mod json;
 mod mcap_log;
+pub mod series;
 
 pub use json::LogRecord;
-pub use mcap_log::{export_csv, read_messages, LoggedMessage, McapLog, RecordingError, LOG_FILE};
+pub use mcap_log::{
+    export_csv, read_messages, segment_path, segments, LoggedMessage, McapLog, RecordingError,
+    LOG_FILE,
+};
+pub use series::RunSeries;

@@ -9,7 +9,7 @@ mod slow;
 
 pub use fast::{FastOutput, FastTask, Violations};
 pub use plant::{Diverged, EnergyBalance, EnergyReport, PlantCounters, PlantTask};
-pub use slow::{MpcCounters, SlowTask};
+pub use slow::{reference, MpcCounters, SlowTask};
 
 /// FNV-1a over 64-bit words: a cheap, allocation-free fingerprint of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

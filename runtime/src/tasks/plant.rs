@@ -320,6 +320,21 @@ impl PlantTask {
         Ok(())
     }
 
+    /// Add a fault-plan disturbance (see [`crate::model::physics::Disturbance::set_fault`]);
+    /// the energy balance no longer closes, and the report says so.
+    pub fn set_fault_disturbance(
+        &mut self,
+        amplitude: &[f64],
+        frequency_hz: f64,
+        from_s: f64,
+        to_s: f64,
+    ) {
+        self.physics
+            .disturbance
+            .set_fault(amplitude, frequency_hz, from_s, to_s);
+        self.disturbed = true;
+    }
+
     /// True positions now.
     pub fn q(&self) -> &[f64] {
         &self.q[..self.dof]

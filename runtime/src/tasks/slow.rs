@@ -66,22 +66,28 @@ fn mpc_err(field: &str, e: impl std::fmt::Display) -> ConfigError {
     }
 }
 
+/// The reference trajectory of a (validated) scenario: what the slow loop tracks, and what a
+/// report measures tracking error against.
+pub fn reference(s: &Scenario) -> Reference {
+    match (s.slow.reference, &s.slow.sinusoid) {
+        (ReferenceKind::Sinusoid, Some(m)) => {
+            Reference::Sinusoid(Sinusoid::new(&m.amplitude, &m.omega, &m.phase, &m.offset))
+        }
+        _ => {
+            let m = s.slow.quintic.as_ref();
+            let goal = m
+                .map(|m| m.goal.clone())
+                .unwrap_or_else(|| s.robot.q0.clone());
+            let (start, dur) = m.map(|m| (m.start_s, m.move_s)).unwrap_or((0.0, 1.0));
+            Reference::Quintic(QuinticTrajectory::new(&s.robot.q0, &goal, start, dur))
+        }
+    }
+}
+
 impl SlowTask {
     /// The slow loop of a (validated) scenario.
     pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
-        let trajectory = match (s.slow.reference, &s.slow.sinusoid) {
-            (ReferenceKind::Sinusoid, Some(m)) => {
-                Reference::Sinusoid(Sinusoid::new(&m.amplitude, &m.omega, &m.phase, &m.offset))
-            }
-            _ => {
-                let m = s.slow.quintic.as_ref();
-                let goal = m
-                    .map(|m| m.goal.clone())
-                    .unwrap_or_else(|| s.robot.q0.clone());
-                let (start, dur) = m.map(|m| (m.start_s, m.move_s)).unwrap_or((0.0, 1.0));
-                Reference::Quintic(QuinticTrajectory::new(&s.robot.q0, &goal, start, dur))
-            }
-        };
+        let trajectory = reference(s);
         let dof = s.robot.dof;
         let step_ns = s.slow.plan_step_us * 1000;
         let planner = match s.slow.planner {

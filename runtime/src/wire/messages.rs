@@ -152,6 +152,11 @@ impl Default for JointState {
 pub mod command_flags {
     /// The fast loop had no valid plan and used its fallback law.
     pub const FALLBACK_LAW: u32 = 1 << 0;
+    /// Lockstep: the fast loop had no usable state for this tick (lost, late or rejected) and
+    /// sends no new torque; the plant keeps the command it holds (its watchdog ages it).
+    pub const HOLD: u32 = 1 << 1;
+    /// The fast loop judges the sensor frozen (state unchanged while motion is commanded).
+    pub const SENSOR_FROZEN: u32 = 1 << 2;
 }
 
 /// Joint torque command, published by the fast loop every fast period.
@@ -189,6 +194,9 @@ pub mod plan_status {
     pub const FALLBACK: u32 = 1 << 0;
     /// The solver hit its iteration or time bound.
     pub const LIMIT_HIT: u32 = 1 << 1;
+    /// Lockstep: the slow loop had no usable state for this cycle and sends no new plan; the
+    /// fast loop keeps the plan it holds.
+    pub const HOLD: u32 = 1 << 2;
 }
 
 /// A planned trajectory: piecewise-constant acceleration `u[j]` over steps of `step_ns`, with the
@@ -344,6 +352,13 @@ pub mod fault_kind {
     pub const FALLBACK: u32 = 2;
     /// The plant's watchdog engaged (`code` = 1) or released (`code` = 0).
     pub const WATCHDOG: u32 = 3;
+    /// The fast loop judged the sensor frozen (`code` = 1) or live again (`code` = 0).
+    pub const SENSOR_FROZEN: u32 = 4;
+    /// A planned fault was applied by this process (`code` = index in the plan, `value` = the
+    /// simulated time, s).
+    pub const INJECTED: u32 = 5;
+    /// A peer's input stopped arriving in lockstep (`code` = 1) or came back (`code` = 0).
+    pub const PEER_ABSENT: u32 = 6;
 }
 
 /// Something a process detected that a person should see in the log.

@@ -1,0 +1,227 @@
+//! A run's recording as time series: what the fault judgement and the plots read. Every
+//! segment of the log (a restarted logger writes a new one) is read, in order.
+
+use super::mcap_log::{read_messages, segments};
+use serde::Serialize;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// One measured state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSample {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Positions.
+    pub q: Vec<f64>,
+    /// Velocities.
+    pub qd: Vec<f64>,
+    /// Applied torque over the previous period.
+    pub tau: Vec<f64>,
+    /// [`crate::wire::state_flags`] bits.
+    pub flags: u32,
+}
+
+/// One fast-loop cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TelemetrySample {
+    /// Simulated time of the state it acted on, s.
+    pub t: f64,
+    /// [`crate::wire::command_flags`] bits.
+    pub flags: u32,
+    /// Reference followed.
+    pub q_ref: Vec<f64>,
+    /// Commanded acceleration v.
+    pub v: Vec<f64>,
+    /// Sliding variable σ.
+    pub sigma: Vec<f64>,
+    /// ISM term.
+    pub u_ism: Vec<f64>,
+}
+
+/// One plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSample {
+    /// Simulated time it was planned from, s.
+    pub t: f64,
+    /// [`crate::wire::plan_status`] bits.
+    pub status: u32,
+    /// Solver iterations.
+    pub iterations: u32,
+    /// First planned input per joint (u_MPC).
+    pub u0: Vec<f64>,
+    /// When it was published, s after the epoch.
+    pub publish_s: f64,
+}
+
+/// One fault event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventSample {
+    /// Role code of the detector.
+    pub source: u32,
+    /// [`crate::wire::fault_kind`].
+    pub kind: u32,
+    /// Kind-specific code.
+    pub code: u32,
+    /// Peer role code.
+    pub peer: u32,
+    /// Value (simulated time, s, for most kinds).
+    pub value: f64,
+}
+
+/// Running totals of a loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopStatsSample {
+    /// Role code of the loop.
+    pub source: u32,
+    /// Publish time, s after the epoch.
+    pub publish_s: f64,
+    /// Cycles so far.
+    pub cycles: u64,
+    /// Deadline misses so far.
+    pub deadline_misses: u64,
+    /// Wake-up latency p99 so far, ns.
+    pub wakeup_p99_ns: u64,
+}
+
+/// A log segment and what could be read of it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentInfo {
+    /// File.
+    pub path: PathBuf,
+    /// Messages read.
+    pub messages: usize,
+    /// First and last state sample time in it, s.
+    pub state_span_s: Option<(f64, f64)>,
+    /// Why it could not be read.
+    pub error: Option<String>,
+}
+
+/// Every series of a run's recording.
+#[derive(Debug, Clone, Default)]
+pub struct RunSeries {
+    /// Plant states.
+    pub states: Vec<StateSample>,
+    /// Fast-loop telemetry.
+    pub telemetry: Vec<TelemetrySample>,
+    /// Plans.
+    pub plans: Vec<PlanSample>,
+    /// Fault events.
+    pub events: Vec<EventSample>,
+    /// Loop statistics.
+    pub loop_stats: Vec<LoopStatsSample>,
+    /// The segments read.
+    pub segments: Vec<SegmentInfo>,
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+        .unwrap_or_default()
+}
+
+fn u(v: &Value) -> u64 {
+    v.as_u64().unwrap_or(0)
+}
+
+fn sample_s(d: &Value) -> f64 {
+    u(&d["header"]["sample_time_ns"]) as f64 * 1e-9
+}
+
+impl RunSeries {
+    /// Read every segment of the run directory `dir`.
+    pub fn load(dir: &Path) -> RunSeries {
+        let mut r = RunSeries::default();
+        for path in segments(dir) {
+            let mut info = SegmentInfo {
+                path: path.clone(),
+                messages: 0,
+                state_span_s: None,
+                error: None,
+            };
+            match read_messages(&path) {
+                Ok(msgs) => {
+                    info.messages = msgs.len();
+                    for m in msgs {
+                        r.push(&m.topic, &m.data, &mut info);
+                    }
+                }
+                Err(e) => info.error = Some(e.to_string()),
+            }
+            r.segments.push(info);
+        }
+        let by_t = |a: &f64, b: &f64| a.total_cmp(b);
+        r.states.sort_by(|a, b| by_t(&a.t, &b.t));
+        r.telemetry.sort_by(|a, b| by_t(&a.t, &b.t));
+        r.plans.sort_by(|a, b| by_t(&a.t, &b.t));
+        r
+    }
+
+    fn push(&mut self, topic: &str, d: &Value, info: &mut SegmentInfo) {
+        let flags = u(&d["flags"]) as u32;
+        match topic {
+            "state" => {
+                let t = sample_s(d);
+                info.state_span_s = Some(match info.state_span_s {
+                    None => (t, t),
+                    Some((a, b)) => (a.min(t), b.max(t)),
+                });
+                self.states.push(StateSample {
+                    t,
+                    q: floats(&d["q"]),
+                    qd: floats(&d["qd"]),
+                    tau: floats(&d["tau_applied"]),
+                    flags,
+                });
+            }
+            "telemetry" => self.telemetry.push(TelemetrySample {
+                t: sample_s(d),
+                flags,
+                q_ref: floats(&d["q_ref"]),
+                v: floats(&d["v"]),
+                sigma: floats(&d["sigma"]),
+                u_ism: floats(&d["u_ism"]),
+            }),
+            "plan" => {
+                let u0 = d["u"]
+                    .as_array()
+                    .and_then(|a| a.first())
+                    .map(floats)
+                    .unwrap_or_default();
+                self.plans.push(PlanSample {
+                    t: sample_s(d),
+                    status: u(&d["status"]) as u32,
+                    iterations: u(&d["iterations"]) as u32,
+                    u0,
+                    publish_s: u(&d["header"]["publish_ns"]) as f64 * 1e-9,
+                });
+            }
+            "fault" => self.events.push(EventSample {
+                source: u(&d["header"]["source"]) as u32,
+                kind: u(&d["kind"]) as u32,
+                code: u(&d["code"]) as u32,
+                peer: u(&d["peer"]) as u32,
+                value: d["value"].as_f64().unwrap_or(f64::NAN),
+            }),
+            "loop_stats" => self.loop_stats.push(LoopStatsSample {
+                source: u(&d["header"]["source"]) as u32,
+                publish_s: u(&d["header"]["publish_ns"]) as f64 * 1e-9,
+                cycles: u(&d["cycles"]),
+                deadline_misses: u(&d["deadline_misses"]),
+                wakeup_p99_ns: d["wakeup_ns"].get(1).map(u).unwrap_or(0),
+            }),
+            _ => {}
+        }
+    }
+
+    /// States with `from <= t < to`.
+    pub fn states_in(&self, from: f64, to: f64) -> impl Iterator<Item = &StateSample> {
+        self.states.iter().filter(move |s| s.t >= from && s.t < to)
+    }
+
+    /// Telemetry with `from <= t < to`.
+    pub fn telemetry_in(&self, from: f64, to: f64) -> impl Iterator<Item = &TelemetrySample> {
+        self.telemetry
+            .iter()
+            .filter(move |s| s.t >= from && s.t < to)
+    }
+}

@@ -47,6 +47,8 @@ pub struct Applied {
     pub sim_s: f64,
     /// The pid acted on or started.
     pub pid: u32,
+    /// Wall-clock time it was carried out, ns since the Unix epoch (the log's time base).
+    pub wall_ns: u64,
 }
 
 impl Action {

@@ -84,6 +84,21 @@ pub enum LaunchError {
     },
 }
 
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Silence the launcher's progress lines on stderr (a campaign prints its own).
+pub fn set_quiet(quiet: bool) {
+    QUIET.store(quiet, std::sync::atomic::Ordering::Relaxed);
+}
+
+macro_rules! say {
+    ($($t:tt)*) => {
+        if !QUIET.load(std::sync::atomic::Ordering::Relaxed) {
+            eprintln!($($t)*);
+        }
+    };
+}
+
 fn io_err(path: &Path, e: std::io::Error) -> LaunchError {
     LaunchError::Io {
         path: path.display().to_string(),
@@ -278,7 +293,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let cfg_path = dir.join("config.toml");
     std::fs::write(&cfg_path, scenario.to_toml()).map_err(|e| io_err(&cfg_path, e))?;
     for line in clean_stale_runs() {
-        eprintln!("cadence: {line}");
+        say!("cadence: {line}");
     }
 
     let run_id = new_run_id();
@@ -304,7 +319,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
     write_pids(&dir, run_id, &procs, &[]);
-    eprintln!(
+    say!(
         "cadence: run {run_id:016x} '{}' ({}, {} s) in {}: {}",
         scenario.scenario.name,
         clock.name(),
@@ -423,7 +438,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             if p.starts_with(proc_.role.name()) {
                 let t = tail(&dir.join("logs").join(format!("{}.log", proc_.role)), 5);
                 if !t.is_empty() {
-                    eprintln!("cadence: last lines of {}'s log:\n{t}", proc_.role);
+                    say!("cadence: last lines of {}'s log:\n{t}", proc_.role);
                 }
             }
         }
@@ -462,7 +477,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         problems: &problems,
         applied_faults: &applied_json,
     };
-    let report = report::assemble(&dir, &info);
+    let mut report = report::assemble(&dir, &info);
     let failed_faults: Vec<String> = report["faults"]
         .as_array()
         .map(|a| {
@@ -480,7 +495,10 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
                 .collect()
         })
         .unwrap_or_default();
+    // A fault whose expected outcome failed fails the run: it is named among the problems.
+    report["faults_passed"] = serde_json::json!(failed_faults.is_empty());
     problems.extend(failed_faults);
+    report["problems"] = serde_json::json!(problems);
     let report_path = dir.join("report.json");
     std::fs::write(
         &report_path,
@@ -580,7 +598,7 @@ impl Supervision<'_> {
                     p.child = child;
                     p.planned_exit = false;
                     pid = p.pid();
-                    eprintln!("cadence: fault plan: restarted {role} as pid {pid} ({cleaned} dead node(s) cleaned)");
+                    say!("cadence: fault plan: restarted {role} as pid {pid} ({cleaned} dead node(s) cleaned)");
                 }
             }
             Action::LoadOn(core) => {
@@ -622,7 +640,7 @@ impl Supervision<'_> {
                 }
             }
         }
-        eprintln!(
+        say!(
             "cadence: fault plan: {} {} at {:.3} s (planned {:.3} s)",
             a.action.name(),
             match a.action {
@@ -639,6 +657,7 @@ impl Supervision<'_> {
             planned_s: a.at_ns as f64 * 1e-9,
             sim_s: sim_ns as f64 * 1e-9,
             pid,
+            wall_ns: cadence::time::wall_clock_ns(),
         });
         write_pids(self.dir, self.run_id, procs, &self.burners);
         Ok(())
@@ -757,7 +776,7 @@ fn supervise(
 
 fn print_summary(r: &serde_json::Value) {
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    eprintln!(
+    say!(
         "cadence: scenario '{}', clock {}, complete: {}",
         r["scenario"].as_str().unwrap_or("?"),
         r["clock"].as_str().unwrap_or("?"),
@@ -766,7 +785,7 @@ fn print_summary(r: &serde_json::Value) {
     let m = &r["machine"];
     for key in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
         if m[key]["status"] == "refused" {
-            eprintln!(
+            say!(
                 "cadence: WARNING: {key} was REFUSED ({}); timing figures are not representative",
                 m[key]["refusals"]
             );
@@ -774,7 +793,7 @@ fn print_summary(r: &serde_json::Value) {
     }
     if let Some(loops) = r["loops"].as_object() {
         for (name, l) in loops {
-            eprintln!(
+            say!(
                 "cadence:   {name:<6} {:>6} cycles, {:>4} misses, {:>4} overruns, wake-up p99 {:>8.1} µs, compute p99 {:>8.1} µs ({})",
                 l["cycles"],
                 l["deadline_misses"],
@@ -787,14 +806,14 @@ fn print_summary(r: &serde_json::Value) {
     }
     let c = &r["plant"]["counters"];
     if c.is_object() {
-        eprintln!(
+        say!(
             "cadence:   plant: {} saturated periods, watchdog {} periods ({} engagements), outside joint limits {} periods",
             c["saturations"], c["watchdog_periods"], c["watchdog_engagements"], c["limit_periods"]
         );
     }
     if let Some(rms) = r["tracking"]["rms_error"].as_array() {
         let v: Vec<String> = rms.iter().map(|x| format!("{:.3e}", f(x))).collect();
-        eprintln!(
+        say!(
             "cadence:   tracking RMS error per joint: [{}]",
             v.join(", ")
         );

@@ -2,6 +2,7 @@
 //! (`cadence`) and the benchmarks (`cadence-bench`). No control math lives here: each process
 //! binary parses its arguments and hands over to [`cadence::process::run`].
 
+pub mod campaign;
 pub mod compare;
 pub mod fault_driver;
 pub mod launcher;

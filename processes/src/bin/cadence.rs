@@ -39,6 +39,29 @@ enum Cmd {
         #[arg(long = "fault", value_name = "SPEC")]
         faults: Vec<String>,
     },
+    /// Run the fault catalogue on a scenario, several seeds each; writes campaign.json and
+    /// campaign.md. Exits non-zero if any expected outcome failed.
+    FaultCampaign {
+        /// lockstep (default) or realtime.
+        #[arg(long, value_parser = cadence_processes::parse_clock)]
+        clock: Option<cadence::config::ClockMode>,
+        /// Seeds per fault (each changes the plant and the fault time).
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// Only this fault kind (kill, pause, delay, drop, delay_msgs, corrupt, freeze,
+        /// noise_burst, payload, disturbance, cpu_load).
+        #[arg(long)]
+        only: Option<String>,
+        /// Output directory (default: runs/campaign-<time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Scenario every run starts from.
+        #[arg(long, default_value = "config/default.toml")]
+        config: PathBuf,
+        /// Simulated duration of each run, s.
+        #[arg(long, default_value_t = 3.0)]
+        duration: f64,
+    },
     /// A busy process pinned to a core, until killed (the cpu_load fault).
     Burn {
         /// Core to load.
@@ -248,6 +271,52 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("cadence: {e}");
                     ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::FaultCampaign {
+            clock,
+            seeds,
+            only,
+            out,
+            config,
+            duration,
+        } => {
+            let req = cadence_processes::campaign::CampaignRequest {
+                config,
+                clock: clock.unwrap_or(cadence::config::ClockMode::Lockstep),
+                seeds,
+                only,
+                out: out.unwrap_or_else(|| default_out("campaign")),
+                bin_dir: bin_dir(),
+                duration_s: duration,
+            };
+            match cadence_processes::campaign::run(&req) {
+                Ok((runs, path)) => {
+                    let passed = runs.iter().filter(|r| r.passed).count();
+                    eprintln!(
+                        "cadence: {passed}/{} runs passed; {} and campaign.md",
+                        runs.len(),
+                        path.display()
+                    );
+                    if let Ok(md) = std::fs::read_to_string(path.with_file_name("campaign.md")) {
+                        let table: String = md
+                            .lines()
+                            .skip_while(|l| !l.starts_with("| kind"))
+                            .take_while(|l| l.starts_with('|'))
+                            .map(|l| format!("{l}\n"))
+                            .collect();
+                        eprint!("{table}");
+                    }
+                    if passed == runs.len() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("cadence: {e}");
+                    ExitCode::from(2)
                 }
             }
         }

@@ -73,6 +73,26 @@ pub fn evaluate(ev: &Evidence<'_>) -> Vec<FaultOutcome> {
         .collect()
 }
 
+/// How many of the engagement times `v` (s) fall in [from, until).
+fn entries_within(v: &Value, from: f64, until: f64) -> u64 {
+    v.as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(Value::as_f64)
+                .filter(|t| *t >= from && *t < until)
+                .count() as u64
+        })
+        .unwrap_or(0)
+}
+
+fn applied_wall(ev: &Evidence<'_>, index: usize, action: &str) -> Option<u64> {
+    ev.applied.as_array()?.iter().find_map(|a| {
+        (num(&a["index"]) as usize == index && a["action"] == action)
+            .then(|| a["wall_ns"].as_u64())
+            .flatten()
+    })
+}
+
 fn applied_at(ev: &Evidence<'_>, index: usize, action: &str) -> Option<f64> {
     ev.applied.as_array()?.iter().find_map(|a| {
         (num(&a["index"]) as usize == index && a["action"] == action)
@@ -255,7 +275,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             o.fallback =
                 Some("fast loop: terminal LQ law (saturated) toward the last plan's end".into());
             match o.detected_after_ms {
-                Some(d) if d > limit => failures.push(format!(
+                Some(d) if d > limit + 1e-6 => failures.push(format!(
                     "stale plan noticed after {d:.1} ms, more than {limit:.1} ms"
                 )),
                 None if outage_ms > limit => failures.push(format!(
@@ -289,7 +309,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             o.detected = o.detected_after_ms.is_some();
             o.fallback = Some("plant: safe torque ĝ(q) − D q̇".into());
             match o.detected_after_ms {
-                Some(d) if d > limit => failures.push(format!(
+                Some(d) if d > limit + 1e-6 => failures.push(format!(
                     "watchdog engaged after {d:.1} ms, more than {limit:.1} ms"
                 )),
                 None if outage_ms > limit => failures.push(format!(
@@ -315,19 +335,43 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             // The logger: control must not notice at all.
             o.detected = true;
             o.fallback = Some("none needed: no control path waits for the logger".into());
-            let watchdog = num(&extra(&plant, "counters")["watchdog_engagements"]);
-            let fallbacks = num(extra(&fast, "fallback_entries"));
+            // Engagements of the watchdog or the fallback law from the fault on (the log of
+            // that time is what the logger lost; the processes kept the times themselves).
+            let until = w.judged_until();
+            let watchdog = entries_within(extra(&plant, "watchdog_entries_s"), at, until);
+            let fallbacks = entries_within(extra(&fast, "fallback_entries_s"), at, until);
             if watchdog > 0 || fallbacks > 0 {
                 failures.push(format!(
                     "control was affected: {watchdog} watchdog engagement(s), {fallbacks} fallback entry(ies)"
                 ));
             }
+            // A kill loses at most the chunk being written: the first segment must reach to
+            // within one flush interval (plus two logger periods) of the kill, in wall time.
             let first = ev.series.segments.first();
-            let readable_to = first.and_then(|g| g.state_span_s).map(|(_, b)| b);
-            match (first, readable_to) {
-                (Some(g), Some(b)) if g.error.is_none() && b >= at - 0.2 => {}
+            let kill_wall = applied_wall(
+                ev,
+                index,
+                if f.kind == FaultKind::Kill {
+                    "kill"
+                } else {
+                    "stop"
+                },
+            );
+            let allowed_ns = crate::recording::McapLog::FLUSH_EVERY_NS
+                + 2 * s.logger.timing.period_ns()
+                + 100_000_000;
+            let lost_ns = match (first, kill_wall) {
+                (Some(g), Some(k)) if g.error.is_none() => {
+                    g.last_log_time_ns.map(|t| k.saturating_sub(t))
+                }
+                _ => None,
+            };
+            match lost_ns {
+                Some(l) if l <= allowed_ns => {}
                 _ => failures.push(format!(
-                    "the log before the fault is not readable up to it (last state at {readable_to:?} s)"
+                    "the log before the fault is not readable up to it: {:?} ms before the kill are missing, at most {} ms may be",
+                    lost_ns.map(|l| l / 1_000_000),
+                    allowed_ns / 1_000_000
                 )),
             }
             if f.kind == FaultKind::Kill {
@@ -395,7 +439,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
                 failures.push("no message was hit (window or share too small?)".into());
             }
             o.details = serde_json::json!({"receiver": link,
-                "watchdog_engagements": extra(&plant, "counters")["watchdog_engagements"]});
+                "watchdog_engagements_in_run": extra(&plant, "counters")["watchdog_engagements"]});
         }
         (FaultKind::Corrupt, channel) => {
             let (sender, sent_key, receiver) = match channel {
@@ -446,7 +490,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             let limit_samples = joint_limits_held(ev, at, w.judged_until(), &mut failures);
             o.fallback = Some("flagged; the plant ignores commands computed on it, so its watchdog applies the safe torque".into());
             match o.detected_after_ms {
-                Some(d) if d > limit => failures.push(format!(
+                Some(d) if d > limit + 1e-6 => failures.push(format!(
                     "frozen sensor flagged after {d:.1} ms, more than {limit:.1} ms"
                 )),
                 None => failures.push("the frozen sensor was never flagged".into()),
@@ -461,7 +505,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             }
             o.details = serde_json::json!({"frozen_samples": extra(&plant, "sensor_frozen_samples"),
                 "limit_samples": limit_samples,
-                "watchdog_engagements": extra(&plant, "counters")["watchdog_engagements"],
+                "watchdog_engagements_in_run": extra(&plant, "counters")["watchdog_engagements"],
                 "detections": extra(&fast, "sensor_frozen_detections")});
         }
         (FaultKind::CpuLoad, _) => {
@@ -487,9 +531,12 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             // Matched uncertainty: nothing to detect, the inner loop must absorb it.
             o.detected = false;
             o.fallback = Some("none: the controller absorbs it".into());
-            let watchdog = num(&extra(&plant, "counters")["watchdog_engagements"]);
+            let watchdog =
+                entries_within(extra(&plant, "watchdog_entries_s"), at, w.judged_until());
             if watchdog > 0 {
-                failures.push(format!("{watchdog} watchdog engagement(s)"));
+                failures.push(format!(
+                    "{watchdog} watchdog engagement(s) during the fault"
+                ));
             }
             if f.end_ns() != u64::MAX && end < run_end - 0.05 {
                 if let Some(base) = o.max_error_before {

@@ -31,8 +31,13 @@ struct Fast {
     cycles_without_state: u64,
     in_fallback: bool,
     fallback_entries: u64,
+    /// Simulated times (s) the fallback law engaged, the first [`ENTRIES_KEPT`].
+    fallback_entry_times: Vec<f64>,
     metrics: LoopMetrics,
 }
+
+/// Engagement times kept for the report (preallocated; later ones are counted only).
+const ENTRIES_KEPT: usize = 64;
 
 impl Fast {
     fn on_plan(&mut self, plan: &Plan, now_rel: u64) {
@@ -80,6 +85,10 @@ impl Fast {
         if out.fallback != self.in_fallback {
             self.in_fallback = out.fallback;
             self.fallback_entries += out.fallback as u64;
+            if out.fallback && self.fallback_entry_times.len() < ENTRIES_KEPT {
+                self.fallback_entry_times
+                    .push(state.header.sample_time_ns as f64 * 1e-9);
+            }
             s.fault(
                 fault_kind::FALLBACK,
                 out.fallback as u32,
@@ -112,6 +121,7 @@ impl Fast {
         st.put("fallback_cycles", self.task.fallback_cycles);
         st.put("stale_plan_cycles", self.task.fallback_cycles);
         st.put("fallback_entries", self.fallback_entries);
+        st.put("fallback_entries_s", &self.fallback_entry_times);
         st.put("plans_adopted", self.task.plans_adopted);
         st.put("cycles_without_state", self.cycles_without_state);
         st.put("plan_age_us", self.plan_age.summary_us());
@@ -164,6 +174,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             cycles_without_state: 0,
             in_fallback: false,
             fallback_entries: 0,
+            fallback_entry_times: Vec::with_capacity(ENTRIES_KEPT),
             metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
         })
     };

@@ -26,8 +26,13 @@ struct Plant {
     sent: [(u64, u64); SENT_RING],
     sense_to_actuate: LatencyHistogram,
     commands_applied: u64,
+    /// Simulated times (s) the watchdog engaged, the first [`ENTRIES_KEPT`].
+    watchdog_entries: Vec<f64>,
     metrics: LoopMetrics,
 }
+
+/// Engagement times kept for the report (preallocated; later ones are counted only).
+const ENTRIES_KEPT: usize = 64;
 
 impl Plant {
     /// Adopt a command unless it is a lockstep HOLD, was computed on a sensor the fast loop
@@ -76,6 +81,17 @@ impl Plant {
         Ok(())
     }
 
+    /// Integrate `periods` periods and note a watchdog engagement.
+    fn advance(&mut self, periods: u64, period_ns: u64) -> Result<(), ProcessError> {
+        let was = self.task.watchdog_active();
+        self.task.advance(self.held.as_ref(), periods)?;
+        if self.task.watchdog_active() && !was && self.watchdog_entries.len() < ENTRIES_KEPT {
+            self.watchdog_entries
+                .push(self.task.tick() as f64 * period_ns as f64 * 1e-9);
+        }
+        Ok(())
+    }
+
     fn publish_state(&mut self) -> Result<(), ProcessError> {
         let mut state = self.task.state();
         self.sensor.apply(&mut state);
@@ -102,6 +118,7 @@ impl Plant {
         st.put("energy", self.task.energy_report());
         st.put("watchdog_active_at_end", self.task.watchdog_active());
         st.put("commands_applied", self.commands_applied);
+        st.put("watchdog_entries_s", &self.watchdog_entries);
         st.put("sense_to_actuate_us", self.sense_to_actuate.summary_us());
         st.histograms
             .push(("sense_to_actuate".into(), self.sense_to_actuate.clone()));
@@ -123,6 +140,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             sent: [(u64::MAX, 0); SENT_RING],
             sense_to_actuate: LatencyHistogram::new(),
             commands_applied: 0,
+            watchdog_entries: Vec::with_capacity(ENTRIES_KEPT),
             metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
         })
     };
@@ -184,7 +202,7 @@ fn realtime_cycles(
         let behind = release.k.min(ticks) - p.task.tick();
         if behind > 0 {
             p.apply_steps(s)?;
-            p.task.advance(p.held.as_ref(), behind)?;
+            p.advance(behind, s.scenario.plant.timing.period_ns())?;
         }
         p.publish_state()?;
         if let Some(c) = &p.held {
@@ -202,7 +220,7 @@ fn realtime_cycles(
     // the run, and the final state is published.
     if p.task.tick() < ticks {
         let behind = ticks - p.task.tick();
-        p.task.advance(p.held.as_ref(), behind)?;
+        p.advance(behind, s.scenario.plant.timing.period_ns())?;
         p.publish_state()?;
     }
     s.report_rejects(&mut p.command_in.reader, Some(Role::Fast))?;
@@ -239,7 +257,7 @@ fn lockstep(s: &mut Session, p: &mut Plant) -> Result<(), ProcessError> {
         let start = monotonic_ns();
         if k > 0 {
             p.apply_steps(s)?;
-            p.task.advance(p.held.as_ref(), 1)?;
+            p.advance(1, period_ns)?;
         }
         p.publish_state()?;
         let end = monotonic_ns();

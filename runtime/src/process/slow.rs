@@ -23,6 +23,8 @@ struct Slow {
     in_flight: Option<(Plan, u64)>,
     /// Cycles that published no plan because the solve was still running (lockstep).
     busy_cycles: u64,
+    /// Late plans not published because a fresh one came out in the same cycle (lockstep).
+    superseded_plans: u64,
     cycles_without_state: u64,
     metrics: LoopMetrics,
 }
@@ -52,6 +54,7 @@ impl Slow {
         st.put("plan_corrupted_sent", self.corruptor.corrupted);
         st.put("delayed_cycles", self.delay.delayed_cycles);
         st.put("busy_cycles", self.busy_cycles);
+        st.put("superseded_plans", self.superseded_plans);
         st.put("plans_published", self.task.plans);
         if let Some(m) = self.task.mpc_counters() {
             let iterations_mean = m.iterations_total as f64 / m.solves.max(1) as f64;
@@ -84,6 +87,7 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
             delay: ComputeDelay::for_loop(&s.scenario, "slow"),
             in_flight: None,
             busy_cycles: 0,
+            superseded_plans: 0,
             cycles_without_state: 0,
             solve: LatencyHistogram::new(),
             metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
@@ -197,7 +201,9 @@ fn lockstep(
         let k = j * ratio;
         let now_sim = k * tick_ns;
         // A solve still running (delay fault): nothing new this cycle, a missed release.
-        let mut published = false;
+        // Exactly one plan message per cycle: the fast loop's mailbox holds one, so a second
+        // one in the same step could overwrite the first before it is read.
+        let mut late = None;
         if let Some((plan, out_at)) = w.in_flight {
             if out_at > now_sim {
                 w.busy_cycles += 1;
@@ -207,23 +213,24 @@ fn lockstep(
                 continue;
             }
             w.in_flight = None;
-            let mut late = plan;
             // Stamped with the cycle it comes out in (the lockstep step it answers); its
             // sample time stays the state it was planned from, so the fast loop follows the
-            // part of it that is still ahead. The next solve starts in the same cycle, as a
-            // periodic loop's next release after an overrun.
-            late.header.tick = k;
-            w.corruptor.publish(&mut w.plan_out, late)?;
-            published = true;
+            // part of it that is still ahead.
+            let mut p = plan;
+            p.header.tick = k;
+            late = Some(p);
         }
         let Some(state) = state else {
             w.cycles_without_state += 1;
-            if !published {
-                w.hold(s, k)?;
+            match late {
+                Some(p) => w.corruptor.publish(&mut w.plan_out, p).map(|_| ())?,
+                None => w.hold(s, k)?,
             }
             j += 1;
             continue;
         };
+        // The next solve starts in the same cycle, as a periodic loop's next release after an
+        // overrun.
         let start = monotonic_ns();
         w.metrics.record_input_age(
             start
@@ -237,10 +244,13 @@ fn lockstep(
         if extra > 0 {
             w.delay.delayed_cycles += 1;
             w.in_flight = Some((plan, now_sim + extra));
-            if !published {
-                w.hold(s, k)?;
+            match late {
+                Some(p) => w.corruptor.publish(&mut w.plan_out, p).map(|_| ())?,
+                None => w.hold(s, k)?,
             }
         } else {
+            // A fresh plan supersedes a late one coming out in the same cycle.
+            w.superseded_plans += late.is_some() as u64;
             w.corruptor.publish(&mut w.plan_out, plan)?;
         }
         let end = monotonic_ns();

@@ -92,6 +92,8 @@ pub struct SegmentInfo {
     pub messages: usize,
     /// First and last state sample time in it, s.
     pub state_span_s: Option<(f64, f64)>,
+    /// Newest log time in it, ns since the Unix epoch.
+    pub last_log_time_ns: Option<u64>,
     /// Why it could not be read.
     pub error: Option<String>,
 }
@@ -136,12 +138,14 @@ impl RunSeries {
                 path: path.clone(),
                 messages: 0,
                 state_span_s: None,
+                last_log_time_ns: None,
                 error: None,
             };
             match read_messages(&path) {
                 Ok(msgs) => {
                     info.messages = msgs.len();
                     for m in msgs {
+                        info.last_log_time_ns = info.last_log_time_ns.max(Some(m.log_time));
                         r.push(&m.topic, &m.data, &mut info);
                     }
                 }

@@ -1,0 +1,390 @@
+//! Fault campaigns: the whole catalogue of faults on the default scenario, several seeds each,
+//! one run per (fault, seed), summarised per kind in `campaign.json` and `campaign.md`.
+//!
+//! A seed changes the plant (its perturbed constants and noise) and the fault time, drawn in
+//! the fault's window; the run directory of every run stays for inspection.
+
+use crate::launcher::{self, RunRequest};
+use cadence::config::ClockMode;
+use serde::Serialize;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// One entry of the catalogue.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    /// Fault kind (the config name).
+    pub kind: &'static str,
+    /// A short name for the run directory.
+    pub name: &'static str,
+    /// The fault, as on the command line (`window_s` for a seeded time).
+    pub fault: &'static str,
+    /// Extra config overrides the entry needs.
+    pub overrides: &'static [&'static str],
+    /// Clocks it runs in.
+    pub realtime_only: bool,
+}
+
+const CHAIN_PLANT: &[&str] = &[
+    "robot.model=\"serial_chain\"",
+    "robot.chain_file=\"robots/puma560-akb.toml\"",
+    "nominal.model=\"puma560_3dof\"",
+];
+
+/// The catalogue: every kind of the fault plan, on the default scenario (seed 000), timed
+/// inside the quintic move so the arm is moving when the fault hits.
+pub const CATALOGUE: &[Entry] = &[
+    Entry { kind: "kill", name: "kill-slow", fault: "kind=kill,target=slow,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "kill", name: "kill-fast", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=0.3", overrides: &[], realtime_only: false },
+    Entry { kind: "kill", name: "kill-logger", fault: "kind=kill,target=logger,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "pause", name: "pause-slow", fault: "kind=pause,target=slow,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "pause", name: "pause-fast", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false },
+    Entry { kind: "pause", name: "pause-logger", fault: "kind=pause,target=logger,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "delay", name: "delay-slow", fault: "kind=delay,target=slow,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=30", overrides: &[], realtime_only: false },
+    Entry { kind: "delay", name: "delay-fast", fault: "kind=delay,target=fast,window_s=[0.8, 1.6],duration_s=0.2,delay_ms=2", overrides: &[], realtime_only: true },
+    Entry { kind: "drop", name: "drop-command", fault: "kind=drop,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false },
+    Entry { kind: "drop", name: "drop-state", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false },
+    Entry { kind: "drop", name: "drop-plan", fault: "kind=drop,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "delay_msgs", name: "delay-command", fault: "kind=delay_msgs,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,delay_ms=3", overrides: &[], realtime_only: false },
+    Entry { kind: "delay_msgs", name: "delay-plan", fault: "kind=delay_msgs,target=plan,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=50", overrides: &[], realtime_only: false },
+    Entry { kind: "corrupt", name: "corrupt-command-nan", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=nan", overrides: &[], realtime_only: false },
+    Entry { kind: "corrupt", name: "corrupt-state-huge", fault: "kind=corrupt,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=huge", overrides: &[], realtime_only: false },
+    Entry { kind: "corrupt", name: "corrupt-plan-dof", fault: "kind=corrupt,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,corruption=wrong_dof", overrides: &[], realtime_only: false },
+    Entry { kind: "corrupt", name: "corrupt-command-replay", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=stale_seq", overrides: &[], realtime_only: false },
+    Entry { kind: "freeze", name: "freeze", fault: "kind=freeze,target=plant,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false },
+    Entry { kind: "noise_burst", name: "noise-burst", fault: "kind=noise_burst,target=plant,window_s=[0.8, 1.6],duration_s=0.3,magnitude=[0.001, 0.001, 0.001]", overrides: &[], realtime_only: false },
+    Entry { kind: "payload", name: "payload-1kg", fault: "kind=payload,target=plant,window_s=[0.8, 1.6],magnitude=[1.0]", overrides: CHAIN_PLANT, realtime_only: false },
+    Entry { kind: "disturbance", name: "disturbance-step", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0]", overrides: &[], realtime_only: false },
+    Entry { kind: "disturbance", name: "disturbance-sine", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0],frequency_hz=5", overrides: &[], realtime_only: false },
+    Entry { kind: "cpu_load", name: "cpu-load-core0", fault: "kind=cpu_load,target=core0,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
+];
+
+/// What a campaign was asked to do.
+#[derive(Debug, Clone)]
+pub struct CampaignRequest {
+    /// The scenario every run starts from.
+    pub config: PathBuf,
+    /// Clock of every run.
+    pub clock: ClockMode,
+    /// Seeds per entry (seeds 1..=N).
+    pub seeds: u64,
+    /// Only this kind (all when `None`).
+    pub only: Option<String>,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Directory of the binaries.
+    pub bin_dir: PathBuf,
+    /// Simulated duration of each run, s.
+    pub duration_s: f64,
+}
+
+/// One run of a campaign.
+#[derive(Debug, Clone, Serialize)]
+pub struct CampaignRun {
+    /// Fault kind.
+    pub kind: String,
+    /// Entry name.
+    pub name: String,
+    /// Seed.
+    pub seed: u64,
+    /// Run directory.
+    pub dir: PathBuf,
+    /// Every fault of the run passed and the run completed.
+    pub passed: bool,
+    /// The fault's judgement (report.json → faults[0]).
+    pub fault: Value,
+    /// Problems of the run.
+    pub problems: Vec<String>,
+}
+
+/// Per-kind summary.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct KindSummary {
+    /// Runs.
+    pub runs: u64,
+    /// Passed.
+    pub passed: u64,
+    /// Longest detection time, ms (null when nothing was detected with a time).
+    pub worst_detection_ms: Option<f64>,
+    /// Largest tracking error during a fault, rad.
+    pub worst_error: Option<f64>,
+}
+
+/// Errors of a campaign itself (a failing fault is a result, not an error).
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// `--only` names no kind of the catalogue.
+    #[error("--only {0}: no such fault kind; the catalogue has {1}")]
+    UnknownKind(String, String),
+    /// `--seeds` is zero.
+    #[error("--seeds must be at least 1")]
+    NoSeeds,
+    /// File system.
+    #[error("cannot write {0}: {1}")]
+    Io(String, String),
+    /// A run could not start (bad config: nothing was run).
+    #[error("run {0}: {1}")]
+    Launch(String, launcher::LaunchError),
+}
+
+fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.max(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// The catalogue entries a request selects.
+pub fn selection(req: &CampaignRequest) -> Result<Vec<&'static Entry>, CampaignError> {
+    if let Some(k) = &req.only {
+        if !CATALOGUE.iter().any(|e| e.kind == k) {
+            let mut kinds: Vec<&str> = CATALOGUE.iter().map(|e| e.kind).collect();
+            kinds.dedup();
+            return Err(CampaignError::UnknownKind(k.clone(), kinds.join(", ")));
+        }
+    }
+    Ok(CATALOGUE
+        .iter()
+        .filter(|e| req.only.as_ref().is_none_or(|k| k == e.kind))
+        .filter(|e| !e.realtime_only || req.clock == ClockMode::Realtime)
+        .collect())
+}
+
+fn progress(done: usize, total: usize, label: &str, tty: bool) {
+    let width = 30;
+    let filled = (done * width).checked_div(total).unwrap_or(width);
+    let bar = format!(
+        "[{}{}] {done:>3}/{total} {label}",
+        "#".repeat(filled),
+        " ".repeat(width - filled)
+    );
+    if tty {
+        eprint!("\r{bar:<100}");
+        if done == total {
+            eprintln!();
+        }
+    } else {
+        eprintln!("{bar}");
+    }
+}
+
+/// Run the campaign; returns the runs and the path of `campaign.json`.
+pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), CampaignError> {
+    if req.seeds == 0 {
+        return Err(CampaignError::NoSeeds);
+    }
+    let entries = selection(req)?;
+    let io =
+        |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
+    std::fs::create_dir_all(&req.out).map_err(|e| io(&req.out, e))?;
+    let total = entries.len() * req.seeds as usize;
+    let tty = std::io::stderr().is_terminal();
+    let mut runs = Vec::new();
+    launcher::set_quiet(true);
+    for e in &entries {
+        for seed in 1..=req.seeds {
+            let label = format!("{} seed {seed}", e.name);
+            progress(runs.len(), total, &label, tty);
+            let dir = req.out.join(format!("{}-seed{seed}", e.name));
+            let mut overrides: Vec<String> = vec![
+                format!("scenario.seed={seed}"),
+                // An absent peer is declared quickly; the outage itself is paced.
+                "lockstep.timeout_ms=500".into(),
+            ];
+            overrides.extend(e.overrides.iter().map(|s| s.to_string()));
+            let run_req = RunRequest {
+                config: req.config.clone(),
+                clock: Some(req.clock),
+                duration_s: Some(req.duration_s),
+                out: dir.clone(),
+                bin_dir: req.bin_dir.clone(),
+                overrides,
+                faults: vec![e.fault.to_string()],
+            };
+            let outcome = launcher::run(&run_req);
+            let (problems, report) = match outcome {
+                Ok((o, path)) => {
+                    let problems = match o {
+                        launcher::RunOutcome::Completed => Vec::new(),
+                        launcher::RunOutcome::Failed(p) => p,
+                        launcher::RunOutcome::Interrupted => {
+                            launcher::set_quiet(false);
+                            return Err(CampaignError::Io(
+                                path.display().to_string(),
+                                "interrupted".into(),
+                            ));
+                        }
+                    };
+                    let report: Value = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|t| serde_json::from_str(&t).ok())
+                        .unwrap_or(Value::Null);
+                    (problems, report)
+                }
+                Err(err) => {
+                    launcher::set_quiet(false);
+                    return Err(CampaignError::Launch(e.name.to_string(), err));
+                }
+            };
+            let fault = report["faults"][0].clone();
+            let passed = problems.is_empty() && fault["outcome"] == "pass";
+            runs.push(CampaignRun {
+                kind: e.kind.to_string(),
+                name: e.name.to_string(),
+                seed,
+                dir,
+                passed,
+                fault,
+                problems,
+            });
+            if !passed {
+                let r = runs
+                    .last()
+                    .map(|r| r.problems.join("; "))
+                    .unwrap_or_default();
+                if tty {
+                    eprintln!();
+                }
+                eprintln!("cadence: FAILED {label}: {r}");
+            }
+        }
+    }
+    progress(runs.len(), total, "done", tty);
+    launcher::set_quiet(false);
+    let path = write_summary(req, &runs)?;
+    Ok((runs, path))
+}
+
+/// Per-kind summary of a campaign's runs.
+pub fn summarise(runs: &[CampaignRun]) -> BTreeMap<String, KindSummary> {
+    let mut kinds: BTreeMap<String, KindSummary> = BTreeMap::new();
+    for r in runs {
+        let k = kinds.entry(r.kind.clone()).or_default();
+        k.runs += 1;
+        k.passed += r.passed as u64;
+        k.worst_detection_ms = max_opt(k.worst_detection_ms, r.fault["detected_after_ms"].as_f64());
+        k.worst_error = max_opt(k.worst_error, r.fault["max_error_during"].as_f64());
+    }
+    kinds
+}
+
+fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf, CampaignError> {
+    let io =
+        |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
+    let kinds = summarise(runs);
+    let passed = runs.iter().filter(|r| r.passed).count();
+    let summary = json!({
+        "total_runs": runs.len(),
+        "total_passed": passed,
+        "clock": req.clock.name(),
+        "seeds": req.seeds,
+        "duration_s": req.duration_s,
+        "config": req.config,
+        "kinds": kinds,
+        "runs": runs,
+    });
+    let path = req.out.join("campaign.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&summary).unwrap_or_default(),
+    )
+    .map_err(|e| io(&path, e))?;
+    let fmt = |x: Option<f64>, digits: usize| {
+        x.map(|v| format!("{v:.digits$}"))
+            .unwrap_or_else(|| "–".into())
+    };
+    let mut md = format!(
+        "# Fault campaign\n\n{} runs, {} passed; clock {}, {} seed(s), {} s each, from {}.\n\n| kind | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n",
+        runs.len(),
+        passed,
+        req.clock.name(),
+        req.seeds,
+        req.duration_s,
+        req.config.display()
+    );
+    for (k, s) in &kinds {
+        md.push_str(&format!(
+            "| {k} | {} | {} | {} | {} |\n",
+            s.runs,
+            s.passed,
+            fmt(s.worst_detection_ms, 1),
+            fmt(s.worst_error, 4)
+        ));
+    }
+    md.push_str("\n| run | seed | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | outcome |\n|---|---|---|---|---|---|---|---|\n");
+    for r in runs {
+        let f = &r.fault;
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
+            r.name,
+            r.seed,
+            fmt(f["at_s"].as_f64(), 3),
+            fmt(f["detected_after_ms"].as_f64(), 1),
+            fmt(f["recovered_after_ms"].as_f64(), 1),
+            fmt(f["max_error_during"].as_f64(), 4),
+            fmt(f["max_error_before"].as_f64(), 4),
+            f["violations_during"],
+            if r.passed {
+                "pass".to_string()
+            } else {
+                format!("**fail**: {}", f["why"].as_str().unwrap_or("run failed"))
+            }
+        ));
+    }
+    let md_path = req.out.join("campaign.md");
+    std::fs::write(&md_path, md).map_err(|e| io(&md_path, e))?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_catalogue_fault_is_a_valid_plan_on_the_default_scenario() {
+        let config = PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/default.toml"
+        ));
+        for e in CATALOGUE {
+            let mut overrides: Vec<String> = e.overrides.iter().map(|s| s.to_string()).collect();
+            overrides.push("scenario.seed=2".into());
+            let mut s = cadence::config::Scenario::load_with(&config, &overrides)
+                .unwrap_or_else(|err| panic!("{}: {err}", e.name));
+            s.scenario.duration_s = 3.0;
+            s.add_faults(&[e.fault.to_string()])
+                .unwrap_or_else(|err| panic!("{}: {err}", e.name));
+            let t = s.faults[0].at_s.unwrap();
+            assert!((0.8..=1.6).contains(&t), "{}: {t}", e.name);
+        }
+        let kinds: std::collections::BTreeSet<&str> = CATALOGUE.iter().map(|e| e.kind).collect();
+        assert_eq!(kinds.len(), cadence::config::FaultKind::ALL.len());
+    }
+
+    #[test]
+    fn only_selects_a_kind_and_rejects_unknown_ones() {
+        let mut req = CampaignRequest {
+            config: "config/default.toml".into(),
+            clock: ClockMode::Lockstep,
+            seeds: 1,
+            only: Some("corrupt".into()),
+            out: "/tmp".into(),
+            bin_dir: ".".into(),
+            duration_s: 3.0,
+        };
+        assert_eq!(selection(&req).unwrap().len(), 4);
+        req.only = Some("delay".into());
+        assert_eq!(
+            selection(&req).unwrap().len(),
+            1,
+            "fast delay is realtime only"
+        );
+        req.clock = ClockMode::Realtime;
+        assert_eq!(selection(&req).unwrap().len(), 2);
+        req.only = Some("explode".into());
+        assert!(selection(&req).unwrap_err().to_string().contains("explode"));
+    }
+}

@@ -1,0 +1,233 @@
+//! Fault injection through the launcher, as a user runs it: the lockstep catalogue, a verdict
+//! that can fail, repeatability, and a realtime kill. Every run is cleaned up by PID and run
+//! id, also when a test fails.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+fn default_config() -> PathBuf {
+    repo().join("config/default.toml")
+}
+
+/// Run the default scenario (lockstep unless `clock` says otherwise) with `faults`; returns the
+/// exit status, the report and the guard.
+fn run_with_faults(
+    tag: &str,
+    clock: &str,
+    duration: &str,
+    extra: &[&str],
+) -> (std::process::ExitStatus, Value, RunGuard) {
+    let dir = out_dir(tag);
+    let guard = RunGuard::new(&dir);
+    let cfg = default_config();
+    let mut args = vec![
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        clock,
+        "--duration",
+        duration,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "lockstep.timeout_ms=500",
+    ];
+    args.extend_from_slice(extra);
+    let out = run(&args);
+    let r = report(&dir);
+    (out.status, r, guard)
+}
+
+/// Cleans up every run of a campaign directory, and the campaign process itself.
+struct CampaignGuard {
+    dir: PathBuf,
+    child: Option<std::process::Child>,
+}
+
+impl Drop for CampaignGuard {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.child {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        for e in std::fs::read_dir(&self.dir).into_iter().flatten().flatten() {
+            if e.path().join("pids.json").exists() {
+                drop(RunGuard::new(&e.path()));
+            }
+        }
+    }
+}
+
+#[test]
+fn the_whole_catalogue_passes_in_lockstep() {
+    let _lock = shared();
+    let dir = out_dir("campaign");
+    let mut guard = CampaignGuard {
+        dir: dir.clone(),
+        child: None,
+    };
+    let child = Command::new(LAUNCHER)
+        .args([
+            "fault-campaign",
+            "--seeds",
+            "1",
+            "--config",
+            default_config().to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("campaign starts");
+    guard.child = Some(child);
+    let child = guard.child.as_mut().unwrap();
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("try_wait") {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(900),
+            "campaign still running after 15 min"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut err);
+    }
+    let c: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json"),
+    )
+    .expect("campaign.json is JSON");
+    let failed: Vec<String> = c["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["passed"] != true)
+        .map(|r| format!("{}: {} {:?}", r["name"], r["fault"]["why"], r["problems"]))
+        .collect();
+    assert!(failed.is_empty(), "failed runs: {failed:#?}\n{err}");
+    assert!(status.success(), "{err}");
+    assert_eq!(c["total_runs"], c["total_passed"]);
+    assert_eq!(
+        c["total_runs"], 22,
+        "every lockstep entry of the catalogue, one seed"
+    );
+    let kinds = c["kinds"].as_object().unwrap();
+    assert_eq!(kinds.len(), 11, "every fault kind: {:?}", kinds.keys());
+    // The contract's numbers: the stale plan noticed within one horizon, the watchdog within W.
+    for r in c["runs"].as_array().unwrap() {
+        let d = r["fault"]["detected_after_ms"].as_f64();
+        match r["name"].as_str().unwrap() {
+            "kill-slow" | "pause-slow" => assert!(d.unwrap() <= 205.0, "{r}"),
+            "kill-fast" | "pause-fast" => assert!(d.unwrap() <= 8.0, "{r}"),
+            _ => {}
+        }
+    }
+    assert!(dir.join("campaign.md").exists());
+    // Each run left no process and no shared memory behind.
+    for r in c["runs"].as_array().unwrap() {
+        let g = RunGuard::new(Path::new(r["dir"].as_str().unwrap()));
+        for (role, pid) in g.process_pids() {
+            assert!(!alive(pid), "{}: {role} still alive", r["name"]);
+        }
+        let left = cadence::channels::resource_files(g.run_id());
+        assert!(left.is_empty(), "{}: {left:?}", r["name"]);
+    }
+}
+
+#[test]
+fn a_broken_expectation_fails_the_run_and_says_why() {
+    let _lock = shared();
+    // A plan stays valid for its 200 ms horizon, so the fast loop cannot notice a dead slow loop
+    // within 50 ms: the expectation must fail, and the run with it.
+    let (status, r, _guard) = run_with_faults(
+        "broken-expectation",
+        "lockstep",
+        "2",
+        &[
+            "--fault",
+            "kind=kill,target=slow,at_s=0.8,expect.detect_within_ms=50",
+        ],
+    );
+    assert!(!status.success());
+    let f = &r["faults"][0];
+    assert_eq!(f["outcome"], "fail", "{f}");
+    assert!(f["why"].as_str().unwrap().contains("more than 50"), "{f}");
+    assert!(
+        r["problems"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p.as_str().unwrap().contains("fault kill slow")),
+        "{}",
+        r["problems"]
+    );
+    // The run itself went on to the end on the terminal law.
+    assert_eq!(r["loops"]["plant"]["cycles"], 2001);
+}
+
+#[test]
+fn faults_inside_the_processes_repeat_exactly_in_lockstep() {
+    let _lock = shared();
+    let faults = [
+        "--fault",
+        "kind=corrupt,target=command,at_s=0.5,duration_s=0.5,share=0.2,corruption=huge",
+        "--fault",
+        "kind=drop,target=state,at_s=0.7,duration_s=0.5,share=0.2",
+        "--fault",
+        "kind=delay,target=slow,at_s=1.0,duration_s=0.4,delay_ms=30",
+    ];
+    let (s1, a, _g1) = run_with_faults("repeat-a", "lockstep", "2", &faults);
+    let (s2, b, _g2) = run_with_faults("repeat-b", "lockstep", "2", &faults);
+    assert!(
+        s1.success() && s2.success(),
+        "{}\n{}",
+        a["faults"],
+        b["faults"]
+    );
+    assert_eq!(a["plant"]["trajectory_hash"], b["plant"]["trajectory_hash"]);
+    assert_eq!(a["faults"], b["faults"]);
+    // ... and they did something: the trajectory differs from a clean run.
+    let (_, clean, _g3) = run_with_faults("repeat-clean", "lockstep", "2", &[]);
+    assert_ne!(
+        a["plant"]["trajectory_hash"],
+        clean["plant"]["trajectory_hash"]
+    );
+    assert_eq!(
+        a["faults"][0]["details"]["corrupted_sent"],
+        a["faults"][0]["details"]["rejected"]
+    );
+}
+
+#[test]
+fn a_realtime_kill_of_the_slow_loop_falls_back_and_recovers_after_the_restart() {
+    let _lock = shared();
+    let (status, r, guard) = run_with_faults(
+        "realtime-kill",
+        "realtime",
+        "2.5",
+        &[
+            "--fault",
+            "kind=kill,target=slow,at_s=0.8,restart_after_s=0.5",
+        ],
+    );
+    let f = &r["faults"][0];
+    assert!(status.success(), "{f}");
+    assert_eq!(f["outcome"], "pass", "{f}");
+    assert_eq!(f["recovered"], true, "{f}");
+    assert_eq!(r["fault_actions"].as_array().unwrap().len(), 2);
+    // The restarted process is the one in pids.json, and it is gone now.
+    for (role, pid) in guard.process_pids() {
+        assert!(!alive(pid), "{role} still alive");
+    }
+}

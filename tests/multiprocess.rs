@@ -13,7 +13,7 @@ use cadence::channels::resource_files;
 use cadence::config::Scenario;
 use common::*;
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -842,4 +842,183 @@ fn two_runs_at_once_do_not_see_each_other() {
             r["loops"]["fast"]
         );
     }
+}
+
+#[test]
+fn the_reports_rebuild_from_the_recording_alone_with_identical_tables() {
+    let _lock = shared();
+    let (r, guard) = run_scenario("rebuild", "default", "lockstep", Some("2"));
+    let dir = guard.dir.clone();
+    for f in [
+        "log.mcap",
+        "report.json",
+        "report.md",
+        "report.html",
+        "run.json",
+    ] {
+        assert!(dir.join(f).exists(), "{f} written");
+    }
+    // Only the recording goes to the new directory; everything else comes out of it.
+    let again = out_dir("rebuilt");
+    let out = run(&[
+        "report",
+        dir.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = |d: &Path| std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert_eq!(md(&dir), md(&again), "report.md rebuilt identically");
+    let rebuilt = report(&again);
+    for key in [
+        "loops",
+        "tracking",
+        "constraints",
+        "mpc",
+        "plant",
+        "fast",
+        "slow",
+        "logger",
+        "machine",
+    ] {
+        assert_eq!(r[key], rebuilt[key], "{key}");
+    }
+    for h in [
+        "plant_wakeup_latency.hgrm",
+        "fast_response.hgrm",
+        "slow_mpc_solve.hgrm",
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join("hgrm").join(h)).unwrap(),
+            std::fs::read(again.join("hgrm").join(h)).unwrap(),
+            "{h}"
+        );
+    }
+    // A directory without a recording is refused, naming it.
+    let empty = out_dir("rebuild-empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = run(&["report", empty.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no recording"));
+}
+
+fn browser() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .flat_map(|b| std::env::split_paths(&path).map(move |d| d.join(b)))
+        .find(|p| p.is_file())
+}
+
+/// Run the browser with `args` on `page`, killed after 120 s; returns (stdout, stderr).
+fn headless(browser: &Path, profile: &Path, args: &[String], page: &Path) -> (String, String) {
+    let mut child = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(args)
+        .arg(format!("file://{}", page.display()))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("browser starts");
+    let (mut so, mut se) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
+    let t_out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut so, &mut s);
+        s
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut se, &mut s);
+        s
+    });
+    let t0 = Instant::now();
+    loop {
+        if child.try_wait().expect("try_wait").is_some() {
+            break;
+        }
+        if t0.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("browser still running after 120 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (
+        t_out.join().unwrap_or_default(),
+        t_err.join().unwrap_or_default(),
+    )
+}
+
+#[test]
+fn the_html_report_renders_every_plot_in_a_headless_browser() {
+    let _lock = shared();
+    let (r, guard) = run_scenario("html", "default", "realtime", Some("2"));
+    assert_eq!(r["complete"], true);
+    let dir = guard.dir.clone();
+    let page = dir.join("report.html");
+    let html = std::fs::read_to_string(&page).expect("report.html written");
+    // Self-contained: nothing is fetched from anywhere.
+    for needle in ["src=\"http", "href=\"http", "@import", "<link"] {
+        assert!(!html.contains(needle), "report.html references {needle}");
+    }
+    let figures = html.matches("<figure class=\"plot\"").count();
+    // q/q_ref and v/u_MPC/u_ISM per joint, error, σ, plan compute, four latency plots.
+    assert_eq!(figures, 3 + 1 + 3 + 1 + 1 + 4, "{figures} plots");
+    let Some(b) = browser() else {
+        assert!(
+            std::env::var_os("CADENCE_REQUIRE_BROWSER").is_none(),
+            "CADENCE_REQUIRE_BROWSER is set but no chromium is on PATH"
+        );
+        eprintln!("SKIPPED the browser check: no chromium on PATH (install the Debian package `chromium`)");
+        return;
+    };
+    let profile = dir.join("browser-profile");
+    let (dom, log) = headless(&b, &profile, &["--dump-dom".into()], &page);
+    let attr = |name: &str| -> Option<usize> {
+        let key = format!("{name}=\"");
+        let start = dom.find(&key)? + key.len();
+        dom[start..].split('"').next()?.parse().ok()
+    };
+    assert_eq!(
+        attr("data-plots"),
+        Some(figures),
+        "{}",
+        &dom[..dom.len().min(500)]
+    );
+    assert_eq!(
+        attr("data-plots-ok"),
+        Some(figures),
+        "plots without a drawn line; browser log:\n{log}"
+    );
+    for bad in ["plot without data", "Uncaught", "plots rendered:"] {
+        assert!(!log.contains(bad), "browser console: {bad}\n{log}");
+    }
+    let png = dir.join("report.png");
+    headless(
+        &b,
+        &profile,
+        &[
+            format!("--screenshot={}", png.display()),
+            "--window-size=1000,5000".into(),
+            "--hide-scrollbars".into(),
+        ],
+        &page,
+    );
+    let shot = std::fs::read(&png).expect("screenshot written");
+    assert_eq!(&shot[..8], b"\x89PNG\r\n\x1a\n", "a PNG");
+    // A blank page of this size compresses to a few kB; plots and tables make it far larger.
+    assert!(shot.len() > 60_000, "screenshot of {} bytes", shot.len());
 }

@@ -6,7 +6,7 @@ use crate::fault_driver::{schedule, Action, Applied, Scheduled};
 use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario};
 use cadence::process::{install_signal_handlers, stop_signalled};
-use cadence::report::{self, ProcessExit, RunInfo};
+use cadence::report::{self, ProcessExit, RunInfo, RunRecord, RUN_RECORD_FILE};
 use cadence::time::monotonic_ns;
 use cadence::wire::{lifecycle_command, process_state, Heartbeat, JointState, Lifecycle, Role};
 use std::collections::BTreeMap;
@@ -375,6 +375,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let mut started_ns = monotonic_ns();
     let mut past_exits: Vec<ProcessExit> = Vec::new();
     let mut applied: Vec<Applied> = Vec::new();
+    let mut control_wall_s = None;
     if problems.is_empty() && !interrupted {
         // The epoch lies a little ahead so every process is asleep waiting for it.
         let epoch = monotonic_ns() + 50_000_000;
@@ -395,6 +396,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             past_exits: Vec::new(),
             applied: Vec::new(),
             burners: Vec::new(),
+            control_wall_s: None,
         };
         supervise(
             &mut ctx,
@@ -410,6 +412,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         }
         past_exits = ctx.past_exits;
         applied = ctx.applied;
+        control_wall_s = ctx.control_wall_s;
     }
     if !problems.is_empty() || interrupted {
         let _ = lifecycle.publish(Lifecycle {
@@ -466,47 +469,30 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     let complete = problems.is_empty() && !interrupted;
-    let applied_json = serde_json::to_value(&applied).unwrap_or_default();
+    let record = RunRecord {
+        run_id,
+        clock,
+        // The time the control processes took (as in the record the logger attached), so a
+        // report rebuilt from the recording shows the same.
+        wall_s: control_wall_s.unwrap_or(wall_s),
+        exits,
+        complete,
+        problems: problems.clone(),
+        applied_faults: serde_json::to_value(&applied).unwrap_or_default(),
+    };
+    write_record(&dir, &record);
     let info = RunInfo {
         scenario: &scenario,
-        clock,
-        run_id,
-        wall_s,
-        exits: &exits,
-        complete,
-        problems: &problems,
-        applied_faults: &applied_json,
+        record: &record,
     };
-    let mut report = report::assemble(&dir, &info);
-    let failed_faults: Vec<String> = report["faults"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter(|f| f["outcome"] != "pass")
-                .map(|f| {
-                    format!(
-                        "fault {} {} at {} s: {}",
-                        f["kind"].as_str().unwrap_or("?"),
-                        f["target"].as_str().unwrap_or("?"),
-                        f["at_s"],
-                        f["why"].as_str().unwrap_or("?")
-                    )
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let written = report::write_reports(&dir, &info).map_err(|e| LaunchError::Io {
+        path: e.path,
+        reason: e.reason,
+    })?;
     // A fault whose expected outcome failed fails the run: it is named among the problems.
-    report["faults_passed"] = serde_json::json!(failed_faults.is_empty());
-    problems.extend(failed_faults);
-    report["problems"] = serde_json::json!(problems);
+    problems.extend(written.failed_faults);
+    let report = written.json;
     let report_path = dir.join("report.json");
-    std::fs::write(
-        &report_path,
-        serde_json::to_string_pretty(&report).unwrap_or_default(),
-    )
-    .map_err(|e| io_err(&report_path, e))?;
-    let md_path = dir.join("report.md");
-    std::fs::write(&md_path, report::markdown(&report)).map_err(|e| io_err(&md_path, e))?;
     print_summary(&report);
     let outcome = if interrupted {
         RunOutcome::Interrupted
@@ -516,6 +502,19 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         RunOutcome::Completed
     };
     Ok((outcome, report_path))
+}
+
+fn write_record(dir: &Path, record: &RunRecord) {
+    let path = dir.join(RUN_RECORD_FILE);
+    let tmp = path.with_extension("json.tmp");
+    if std::fs::write(
+        &tmp,
+        serde_json::to_string_pretty(record).unwrap_or_default(),
+    )
+    .is_ok()
+    {
+        let _ = std::fs::rename(&tmp, &path);
+    }
 }
 
 fn write_pids(dir: &Path, run_id: u64, procs: &[Proc], burners: &[(usize, Child)]) {
@@ -557,6 +556,8 @@ struct Supervision<'a> {
     applied: Vec<Applied>,
     /// Busy processes of cpu_load faults, by core.
     burners: Vec<(usize, Child)>,
+    /// Wall-clock seconds from the start until the control processes had ended.
+    control_wall_s: Option<f64>,
 }
 
 impl Supervision<'_> {
@@ -742,6 +743,24 @@ fn supervise(
                 }
             }
             if control_done {
+                // What is known now goes to run.json before the logger stops, so the logger
+                // attaches it to the recording.
+                let wall_s = monotonic_ns().saturating_sub(ctx.epoch) as f64 * 1e-9;
+                ctx.control_wall_s = Some(wall_s);
+                let mut exits = ctx.past_exits.clone();
+                exits.extend(procs.iter_mut().filter_map(|p| p.poll().cloned()));
+                write_record(
+                    ctx.dir,
+                    &RunRecord {
+                        run_id: ctx.run_id,
+                        clock: ctx.clock,
+                        wall_s,
+                        exits,
+                        complete: problems.is_empty(),
+                        problems: problems.clone(),
+                        applied_faults: serde_json::to_value(&ctx.applied).unwrap_or_default(),
+                    },
+                );
                 lifecycle.publish(Lifecycle {
                     command: lifecycle_command::STOP,
                     ..Default::default()

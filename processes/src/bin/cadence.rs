@@ -62,6 +62,14 @@ enum Cmd {
         #[arg(long, default_value_t = 3.0)]
         duration: f64,
     },
+    /// Rebuild a run's reports (report.json, report.md, report.html) from its recording alone.
+    Report {
+        /// The run directory (its log.mcap segments are read).
+        run_dir: PathBuf,
+        /// Write the rebuilt run here (the log is copied in) instead of over RUN_DIR.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// A busy process pinned to a core, until killed (the cpu_load fault).
     Burn {
         /// Core to load.
@@ -317,6 +325,25 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("cadence: {e}");
                     ExitCode::from(2)
+                }
+            }
+        }
+        Cmd::Report { run_dir, out } => {
+            let to = out.unwrap_or_else(|| run_dir.clone());
+            match cadence::report::rebuild::rebuild(&run_dir, &to) {
+                Ok(r) => {
+                    eprintln!(
+                        "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",
+                        to.display()
+                    );
+                    for f in &r.failed_faults {
+                        eprintln!("cadence: FAILED: {f}");
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("cadence: {e}");
+                    ExitCode::FAILURE
                 }
             }
         }

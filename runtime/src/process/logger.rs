@@ -167,23 +167,61 @@ pub(super) fn run(s: &mut Session) -> LoopResult {
     if let Some(l) = &lp {
         stats = stats.with_loop(&l.metrics);
     }
-    let mut recorded = BTreeMap::new();
-    if let Some(l) = log.take() {
-        recorded = l.written.clone();
-        if let Err(e) = l.finish() {
-            tracing::error!("logger: cannot finish {LOG_FILE}: {e}");
-        }
-    }
+    let recorded = log.as_ref().map(|l| l.written.clone()).unwrap_or_default();
     stats.put("recorded", recorded);
     let counts = taps.counts();
     stats.put("lost_total", counts.values().map(|c| c.lost).sum::<u64>());
     stats.put("channels", counts);
+    let normal_end = matches!(result, Ok(()) | Err(ProcessError::Stopped { .. }));
+    stats.complete = normal_end;
+    if let Some(mut l) = log.take() {
+        // Everything the reports are built from goes into the recording, so they can be
+        // rebuilt from it alone: the other processes have ended and left their files.
+        let mut own = stats.clone();
+        let mut files = run_files(&s.args.out);
+        files.extend(s.output_files(&mut own));
+        for (name, data) in &files {
+            let media = if name.ends_with(".json") {
+                "application/json"
+            } else {
+                "text/plain"
+            };
+            if let Err(e) = l.attach(name, media, data) {
+                tracing::error!("logger: cannot attach {name}: {e}");
+            }
+        }
+        if let Err(e) = l.finish() {
+            tracing::error!("logger: cannot finish {LOG_FILE}: {e}");
+        }
+    }
     match result {
         // The logger's normal end is a stop request.
-        Ok(()) | Err(ProcessError::Stopped { .. }) => {
-            stats.complete = true;
-            Ok(stats)
-        }
+        Ok(()) | Err(ProcessError::Stopped { .. }) => Ok(stats),
         Err(e) => Err((e, Box::new(stats))),
     }
+}
+
+/// The files of the run directory the reports read, other than the logger's own: the resolved
+/// config, the launcher's record, and the other processes' statistics and histograms.
+fn run_files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut names = vec![
+        "config.toml".to_string(),
+        crate::report::RUN_RECORD_FILE.to_string(),
+    ];
+    for sub in [super::STATS_DIR, super::HGRM_DIR] {
+        let mut entries: Vec<String> = std::fs::read_dir(dir.join(sub))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| !n.starts_with("logger") && !n.ends_with(".tmp"))
+            .map(|n| format!("{sub}/{n}"))
+            .collect();
+        entries.sort();
+        names.extend(entries);
+    }
+    names
+        .into_iter()
+        .filter_map(|n| Some((n.clone(), std::fs::read(dir.join(&n)).ok()?)))
+        .collect()
 }

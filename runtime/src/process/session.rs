@@ -326,39 +326,39 @@ impl Session {
         Ok(())
     }
 
-    /// Write `stats/<role>.json` and the `.hgrm` files into the run directory.
-    pub fn finish(&mut self, mut stats: ProcessStats) -> Result<(), ProcessError> {
-        let _ = self.beat(process_state::STOPPING);
+    /// The files this process leaves in the run directory, as (relative path, contents):
+    /// `stats/<role>.json`, and one `.hgrm` per histogram and `.hlog` per interval log under
+    /// `hgrm/`. The real-time grants are filled into `stats` here.
+    pub fn output_files(&self, stats: &mut ProcessStats) -> Vec<(String, Vec<u8>)> {
         if let Some(rt) = &self.rt {
             stats.policy = rt.grants.policy().to_string();
             stats.core = rt.grants.core;
             stats.grants = Some(rt.grants.clone());
         }
-        let dir = self.args.out.join(STATS_DIR);
-        let hgrm_dir = self.args.out.join(HGRM_DIR);
-        let io = |path: &std::path::Path, e: std::io::Error| ProcessError::Io {
-            role: self.role,
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        };
-        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        std::fs::create_dir_all(&hgrm_dir).map_err(|e| io(&hgrm_dir, e))?;
+        let mut files = Vec::new();
         for (name, h) in &stats.histograms {
-            let path = hgrm_dir.join(format!("{}_{name}.hgrm", self.role));
-            std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
+            files.push((
+                format!("{HGRM_DIR}/{}_{name}.hgrm", self.role),
+                h.to_hgrm().into_bytes(),
+            ));
         }
         for (name, text) in &stats.interval_logs {
-            let path = hgrm_dir.join(format!("{}_{name}.hlog", self.role));
-            std::fs::write(&path, text).map_err(|e| io(&path, e))?;
+            files.push((
+                format!("{HGRM_DIR}/{}_{name}.hlog", self.role),
+                text.clone().into_bytes(),
+            ));
         }
-        let path = dir.join(format!("{}.json", self.role));
         let text = serde_json::to_string_pretty(&stats)
             .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-        // Write then rename, so the launcher never reads half a file.
-        let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
-        Ok(())
+        files.push((format!("{STATS_DIR}/{}.json", self.role), text.into_bytes()));
+        files
+    }
+
+    /// Write `stats/<role>.json` and the `.hgrm` and `.hlog` files into the run directory.
+    pub fn finish(&mut self, mut stats: ProcessStats) -> Result<(), ProcessError> {
+        let _ = self.beat(process_state::STOPPING);
+        let files = self.output_files(&mut stats);
+        write_files(self.role, &self.args.out, &files)
     }
 
     /// Lockstep pacing: while a peer is absent, every tick takes `period_ns` of wall time, so
@@ -445,6 +445,30 @@ impl Session {
             backoff.snooze();
         }
     }
+}
+
+/// Write (relative path, contents) pairs under `dir`; each file is written whole and renamed
+/// into place, so a reader never sees half of one.
+pub fn write_files(
+    role: Role,
+    dir: &std::path::Path,
+    files: &[(String, Vec<u8>)],
+) -> Result<(), ProcessError> {
+    for (rel, data) in files {
+        let path = dir.join(rel);
+        let io = |e: std::io::Error| ProcessError::Io {
+            role,
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(io)?;
+        }
+        let tmp = path.with_extension("tmp");
+        std::fs::write(&tmp, data).map_err(io)?;
+        std::fs::rename(&tmp, &path).map_err(io)?;
+    }
+    Ok(())
 }
 
 /// Type-erased epoch setter for the session's writers.

@@ -153,10 +153,12 @@ fn realtime_cycles(
                         .saturating_sub(state.header.publish_ns),
                 );
                 let t0 = monotonic_ns();
-                let plan = w.task.step(&state);
-                w.solve.record(monotonic_ns() - t0);
+                let mut plan = w.task.step(&state);
+                let solve_ns = monotonic_ns() - t0;
+                w.solve.record(solve_ns);
                 let extra = w.delay.extra_ns(state.header.sample_time_ns);
                 w.delay.burn(extra);
+                plan.solve_ns = solve_ns + extra;
                 w.corruptor.publish(&mut w.plan_out, plan)?;
             }
             // Stale state: no new plan (the fast loop keeps the last one while it is valid).
@@ -237,10 +239,11 @@ fn lockstep(
                 .saturating_sub(epoch)
                 .saturating_sub(state.header.publish_ns),
         );
-        let plan = w.task.step(&state);
+        let mut plan = w.task.step(&state);
         let solve_ns = monotonic_ns() - start;
         w.solve.record(solve_ns);
         let extra = w.delay.extra_ns(state.header.sample_time_ns);
+        plan.solve_ns = solve_ns + extra;
         if extra > 0 {
             w.delay.delayed_cycles += 1;
             w.in_flight = Some((plan, now_sim + extra));

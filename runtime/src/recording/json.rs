@@ -116,7 +116,7 @@ impl LogRecord for Plan {
         let n = dof(self.dof);
         let s = (self.steps as usize).min(MAX_PLAN_STEPS);
         json!({"header": header(&self.header), "dof": self.dof, "steps": self.steps, "step_ns": self.step_ns,
-               "status": self.status, "iterations": self.iterations, "u": cut2(&self.u, s, n), "q": cut2(&self.q, s + 1, n),
+               "status": self.status, "iterations": self.iterations, "solve_ns": self.solve_ns, "u": cut2(&self.u, s, n), "q": cut2(&self.q, s + 1, n),
                "qd": cut2(&self.qd, s + 1, n), "q_ref": cut2(&self.q_ref, s + 1, n), "qd_ref": cut2(&self.qd_ref, s + 1, n), "u_ref": cut2(&self.u_ref, s, n)})
     }
     fn schema() -> Value {
@@ -126,6 +126,7 @@ impl LogRecord for Plan {
             ("step_ns", integer()),
             ("status", integer()),
             ("iterations", integer()),
+            ("solve_ns", integer()),
             ("u", matrix()),
             ("q", matrix()),
             ("qd", matrix()),

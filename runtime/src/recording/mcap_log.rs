@@ -138,6 +138,26 @@ impl McapLog {
         Ok(())
     }
 
+    /// Attach a file (`name` is its path relative to the run directory): what the reports are
+    /// built from besides the messages, so they can be rebuilt from the recording alone.
+    pub fn attach(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        data: &[u8],
+    ) -> Result<(), RecordingError> {
+        let now = crate::time::wall_clock_ns();
+        self.writer
+            .attach(&mcap::Attachment {
+                log_time: now,
+                create_time: now,
+                name: name.to_string(),
+                media_type: media_type.to_string(),
+                data: std::borrow::Cow::Borrowed(data),
+            })
+            .map_err(mcap_err("attach"))
+    }
+
     /// Close the current chunk and flush it to the file.
     pub fn flush(&mut self) -> Result<(), RecordingError> {
         self.writer.flush().map_err(mcap_err("flush"))
@@ -159,6 +179,28 @@ pub struct LoggedMessage {
     pub log_time: u64,
     /// The JSON record.
     pub data: Value,
+}
+
+/// Every attachment of a recording, as (name, contents), in file order.
+pub fn read_attachments(path: &Path) -> Result<Vec<(String, Vec<u8>)>, RecordingError> {
+    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
+    let reader =
+        mcap::read::LinearReader::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
+    let mut out = Vec::new();
+    for record in reader {
+        match record {
+            Ok(mcap::records::Record::Attachment { header, data, .. }) => {
+                out.push((header.name, data.into_owned()))
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    Ok(out)
 }
 
 /// Read every message of a recording, also one cut short by a crash (up to its last complete

@@ -51,6 +51,8 @@ pub struct PlanSample {
     pub u0: Vec<f64>,
     /// When it was published, s after the epoch.
     pub publish_s: f64,
+    /// How long it took to compute, µs.
+    pub solve_us: f64,
 }
 
 /// One fault event.
@@ -197,6 +199,7 @@ impl RunSeries {
                     iterations: u(&d["iterations"]) as u32,
                     u0,
                     publish_s: u(&d["header"]["publish_ns"]) as f64 * 1e-9,
+                    solve_us: u(&d["solve_ns"]) as f64 * 1e-3,
                 });
             }
             "fault" => self.events.push(EventSample {

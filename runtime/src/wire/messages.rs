@@ -1,14 +1,17 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 /// Joints a message can carry.
 pub const MAX_DOF: usize = 16;
 /// Input steps a plan can carry (it carries one more predicted state than steps).
 pub const MAX_PLAN_STEPS: usize = 32;
 
 /// Which process published a message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
 #[repr(u32)]
 pub enum Role {
     /// The simulated (or real) robot.
@@ -205,7 +208,7 @@ pub mod plan_status {
 /// on `u`) and a late plan degrades gracefully instead of stopping the arm.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.Plan.v2")]
+#[type_name("cadence.Plan.v3")]
 pub struct Plan {
     /// Common header; `sample_time_ns` is the plan's start time, `tick` the state it used.
     pub header: Header,
@@ -219,6 +222,9 @@ pub struct Plan {
     pub status: u32,
     /// Solver iterations used (0 for a planner without iterations).
     pub iterations: u32,
+    /// How long the plan took to compute, ns (wall clock; in lockstep a delay fault's emulated
+    /// compute time included).
+    pub solve_ns: u64,
     /// Planned acceleration per step and joint.
     pub u: [[f64; MAX_DOF]; MAX_PLAN_STEPS],
     /// Planned positions at the step boundaries (`steps + 1` used).
@@ -243,6 +249,7 @@ impl Default for Plan {
             step_ns: 0,
             status: 0,
             iterations: 0,
+            solve_ns: 0,
             u: [[0.0; MAX_DOF]; MAX_PLAN_STEPS],
             q: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],
             qd: [[0.0; MAX_DOF]; MAX_PLAN_STEPS + 1],

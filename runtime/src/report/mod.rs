@@ -4,6 +4,10 @@
 //! it granted, per-loop timing percentiles and counts, IPC latency, tracking, and each process's
 //! role-specific results.
 
+pub mod html;
+pub mod plots;
+pub mod rebuild;
+
 use crate::config::{ClockMode, Scenario};
 use crate::faults::evaluate::{evaluate, Evidence};
 use crate::process::STATS_DIR;
@@ -16,7 +20,7 @@ use std::path::Path;
 pub const REPORT_SCHEMA: u32 = 1;
 
 /// How each process ended, as the launcher saw it.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ProcessExit {
     /// Role.
     pub role: Role,
@@ -58,25 +62,102 @@ pub fn signal_name(sig: i32) -> &'static str {
     }
 }
 
-/// What the launcher knows about the run besides the stats files.
+/// What the launcher knows of a run beyond the processes' statistics. Written to `run.json`
+/// when the control processes have ended (before the logger stops, so the logger attaches it
+/// to the recording and the reports can be rebuilt from the log alone).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunRecord {
+    /// Run id.
+    pub run_id: u64,
+    /// Clock used.
+    pub clock: ClockMode,
+    /// Wall-clock seconds from the start to the end of the control processes.
+    pub wall_s: f64,
+    /// Process exits (restarted processes appear once per incarnation).
+    pub exits: Vec<ProcessExit>,
+    /// No process failed and no signal interrupted the run.
+    pub complete: bool,
+    /// Why not complete.
+    pub problems: Vec<String>,
+    /// Fault-plan actions the launcher carried out (JSON list).
+    pub applied_faults: Value,
+}
+
+/// File name of the [`RunRecord`] in a run directory.
+pub const RUN_RECORD_FILE: &str = "run.json";
+
+/// A report could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {path}: {reason}")]
+pub struct ReportError {
+    /// File.
+    pub path: String,
+    /// OS reason.
+    pub reason: String,
+}
+
+/// The reports of a run, as written.
 #[derive(Debug, Clone)]
+pub struct Reports {
+    /// `report.json`.
+    pub json: Value,
+    /// One line per fault whose expected outcome failed (each also among `problems`).
+    pub failed_faults: Vec<String>,
+}
+
+/// Assemble the reports of the run in `dir` (its `stats/`, `hgrm/` and recording) and write
+/// `report.json`, `report.md` and `report.html` there. A fault whose expected outcome failed
+/// is added to the problems. The launcher calls this at the end of a run; `cadence report`
+/// calls it on a directory rebuilt from the recording alone.
+pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportError> {
+    let mut r = assemble(dir, info);
+    let failed_faults: Vec<String> = r["faults"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|f| f["outcome"] != "pass")
+                .map(|f| {
+                    format!(
+                        "fault {} {} at {} s: {}",
+                        f["kind"].as_str().unwrap_or("?"),
+                        f["target"].as_str().unwrap_or("?"),
+                        f["at_s"],
+                        f["why"].as_str().unwrap_or("?")
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    r["faults_passed"] = json!(failed_faults.is_empty());
+    let mut problems = info.record.problems.clone();
+    problems.extend(failed_faults.iter().cloned());
+    r["problems"] = json!(problems);
+    let write = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| ReportError {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    write(
+        "report.json",
+        serde_json::to_string_pretty(&r).unwrap_or_default(),
+    )?;
+    write("report.md", markdown(&r))?;
+    let series = RunSeries::load(dir);
+    write("report.html", html::page(&r, info.scenario, &series, dir))?;
+    Ok(Reports {
+        json: r,
+        failed_faults,
+    })
+}
+
+/// What a report is assembled from.
 pub struct RunInfo<'a> {
     /// The scenario.
     pub scenario: &'a Scenario,
-    /// Clock used.
-    pub clock: ClockMode,
-    /// Run id.
-    pub run_id: u64,
-    /// Wall-clock seconds from start barrier to the last exit.
-    pub wall_s: f64,
-    /// Process exits.
-    pub exits: &'a [ProcessExit],
-    /// The run was interrupted (signal) or a process failed.
-    pub complete: bool,
-    /// Why not complete.
-    pub problems: &'a [String],
-    /// Fault-plan actions the launcher carried out (JSON list; null without a plan).
-    pub applied_faults: &'a Value,
+    /// The launcher's record.
+    pub record: &'a RunRecord,
 }
 
 fn read_stats(dir: &Path, role: Role) -> Option<Value> {
@@ -159,7 +240,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
     let mut processes = Map::new();
     for role in Role::PROCESSES {
         let st = read_stats(dir, role);
-        let exit = info.exits.iter().rfind(|e| e.role == role);
+        let exit = info.record.exits.iter().rfind(|e| e.role == role);
         processes.insert(
             role.name().into(),
             json!({
@@ -215,19 +296,19 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
             scenario: s,
             series: &series,
             stats: &stats_of,
-            applied: info.applied_faults,
+            applied: &info.record.applied_faults,
         }))
     };
     json!({
         "schema": REPORT_SCHEMA,
         "scenario": s.scenario.name,
         "description": s.scenario.description,
-        "clock": info.clock.name(),
+        "clock": info.record.clock.name(),
         "duration_s": s.scenario.duration_s,
-        "wall_s": info.wall_s,
-        "run_id": format!("{:016x}", info.run_id),
-        "complete": info.complete,
-        "problems": info.problems,
+        "wall_s": info.record.wall_s,
+        "run_id": format!("{:016x}", info.record.run_id),
+        "complete": info.record.complete,
+        "problems": info.record.problems,
         "machine": {
             "kernel": kernel(),
             "cpus": cpus(),
@@ -253,7 +334,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
         "logger": by_role(Role::Logger).map(|p| p["extra"].clone()).unwrap_or(Value::Null),
         "processes": processes,
         "faults": faults,
-        "fault_actions": info.applied_faults,
+        "fault_actions": info.record.applied_faults,
     })
 }
 
@@ -396,6 +477,25 @@ pub fn markdown(r: &Value) -> String {
     if pc.is_object() {
         let _ = writeln!(o, "\n## Plant\n\n| saturated periods | watchdog periods (engagements) | periods outside joint limits (entries) |\n|---|---|---|\n| {} | {} ({}) | {} ({}) |",
             pc["saturations"], pc["watchdog_periods"], pc["watchdog_engagements"], pc["limit_periods"], pc["limit_entries"]);
+    }
+    if let Some(faults) = r["faults"].as_array().filter(|f| !f.is_empty()) {
+        let _ = writeln!(o, "\n## Faults\n\n| kind | target | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | outcome |\n|---|---|---|---|---|---|---|---|");
+        for f in faults {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {} | {} | {} / {} | {} | {}: {} |",
+                f["kind"].as_str().unwrap_or("?"),
+                f["target"].as_str().unwrap_or("?"),
+                num(&f["at_s"], 3),
+                num(&f["detected_after_ms"], 1),
+                num(&f["recovered_after_ms"], 1),
+                num(&f["max_error_during"], 4),
+                num(&f["max_error_before"], 4),
+                f["violations_during"],
+                f["outcome"].as_str().unwrap_or("?"),
+                f["why"].as_str().unwrap_or("")
+            );
+        }
     }
     let lg = &r["logger"];
     if lg.is_object() {

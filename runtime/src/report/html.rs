@@ -1,0 +1,421 @@
+//! `report.html`: one self-contained page (inline SVG, inline CSS, no network) with the machine
+//! conditions, the tables, and the plots: tracking, error, v / u_MPC / u_ISM, σ, plan compute
+//! time, and latency percentile plots per loop on HdrHistogram's 1/(1−p) axis.
+//!
+//! A small inline script checks, in the browser, that every plot holds a drawn line and writes
+//! the result to `body[data-plots-ok]` (and `console.error` for a plot without one), so a
+//! headless browser can tell a rendered page from a broken one.
+
+use super::plots::{render, Line, Plot};
+use crate::config::Scenario;
+use crate::recording::RunSeries;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::Path;
+
+const WIDTH: u32 = 900;
+const HEIGHT: u32 = 320;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn cell(v: &Value) -> String {
+    match v {
+        Value::Null => "–".into(),
+        Value::String(s) => esc(s),
+        Value::Number(n) => match n.as_f64() {
+            Some(x) if n.is_f64() && (x.abs() >= 1e4 || (x != 0.0 && x.abs() < 1e-3)) => {
+                format!("{x:.3e}")
+            }
+            Some(x) if n.is_f64() => format!("{x:.4}"),
+            _ => n.to_string(),
+        },
+        Value::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(" / "),
+        other => esc(&other.to_string()),
+    }
+}
+
+fn table(out: &mut String, head: &[&str], rows: &[Vec<String>]) {
+    out.push_str("<table><tr>");
+    for h in head {
+        let _ = write!(out, "<th>{}</th>", esc(h));
+    }
+    out.push_str("</tr>");
+    for r in rows {
+        out.push_str("<tr>");
+        for c in r {
+            let _ = write!(out, "<td>{c}</td>");
+        }
+        out.push_str("</tr>");
+    }
+    out.push_str("</table>\n");
+}
+
+/// A percentile distribution read back from an `.hgrm` file: (1/(1−p), value µs), the last
+/// point (p = 1, the maximum) placed at the total count, as HdrHistogram's plotter does.
+pub fn read_hgrm(text: &str) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut last_count = 0.0;
+    for line in text.lines() {
+        let cols: Vec<f64> = line
+            .split_whitespace()
+            .map_while(|c| c.parse::<f64>().ok())
+            .collect();
+        match cols.as_slice() {
+            [value, _p, count, inv] => {
+                out.push((*inv, *value));
+                last_count = *count;
+            }
+            [value, p, count] if *p >= 1.0 => {
+                out.push((count.max(last_count).max(1.0), *value));
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+struct Figures {
+    html: String,
+    count: usize,
+}
+
+impl Figures {
+    fn add(&mut self, id: &str, plot: &Plot, caption: &str) {
+        match render(plot, WIDTH, HEIGHT) {
+            Ok(svg) => {
+                self.count += 1;
+                let _ = writeln!(
+                    self.html,
+                    "<figure class=\"plot\" id=\"{id}\">{svg}<figcaption>{}</figcaption></figure>",
+                    esc(caption)
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    self.html,
+                    "<p class=\"missing\">{}: {}</p>",
+                    esc(&plot.title),
+                    esc(&e)
+                );
+            }
+        }
+    }
+}
+
+fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Line {
+    Line {
+        label: label.into(),
+        points,
+    }
+}
+
+fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
+    Plot {
+        title: title.into(),
+        x_label: "simulated time (s)".into(),
+        y_label: y.into(),
+        lines,
+        log_x: false,
+    }
+}
+
+/// The page for the report `r` of the run in `dir`, with its recording `series`.
+pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
+    let name = r["scenario"].as_str().unwrap_or("?");
+    let mut body = String::new();
+    let _ = write!(
+        body,
+        "<h1>Run report: {}</h1>\n<p>{}</p>\n",
+        esc(name),
+        esc(r["description"].as_str().unwrap_or(""))
+    );
+
+    // Machine conditions first: they say how far the timing figures can be trusted.
+    body.push_str("<h2>Machine and run</h2>\n");
+    let m = &r["machine"];
+    let mut rows = vec![
+        vec!["clock".into(), cell(&r["clock"])],
+        vec!["duration (s)".into(), cell(&r["duration_s"])],
+        vec!["run id".into(), cell(&r["run_id"])],
+        vec!["complete".into(), cell(&r["complete"])],
+        vec!["kernel".into(), cell(&m["kernel"])],
+        vec!["CPUs".into(), cell(&m["cpus"])],
+    ];
+    for key in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
+        let st = m[key]["status"].as_str().unwrap_or("–");
+        let class = if st == "refused" {
+            " class=\"refused\""
+        } else {
+            ""
+        };
+        rows.push(vec![key.into(), format!("<span{class}>{}</span>", esc(st))]);
+    }
+    if let Some(p) = r["problems"].as_array().filter(|p| !p.is_empty()) {
+        rows.push(vec!["problems".into(), cell(&Value::Array(p.clone()))]);
+    }
+    table(&mut body, &["condition", "value"], &rows);
+
+    body.push_str("<h2>Loops (µs)</h2>\n");
+    let mut rows = Vec::new();
+    if let Some(loops) = r["loops"].as_object() {
+        for (loop_name, l) in loops {
+            let p = |k: &str| {
+                format!(
+                    "{} / {} / {} / {}",
+                    cell(&l[k]["p50"]),
+                    cell(&l[k]["p99"]),
+                    cell(&l[k]["p999"]),
+                    cell(&l[k]["max"])
+                )
+            };
+            rows.push(vec![
+                esc(loop_name),
+                cell(&l["period_us"]),
+                cell(&l["policy"]),
+                cell(&l["cycles"]),
+                cell(&l["deadline_misses"]),
+                cell(&l["overruns"]),
+                p("wakeup_latency_us"),
+                p("response_us"),
+            ]);
+        }
+    }
+    table(
+        &mut body,
+        &[
+            "loop",
+            "period",
+            "policy",
+            "cycles",
+            "misses",
+            "overruns",
+            "wake-up p50 / p99 / p99.9 / max",
+            "response p50 / p99 / p99.9 / max",
+        ],
+        &rows,
+    );
+
+    let t = &r["tracking"];
+    if t.is_object() {
+        body.push_str("<h2>Tracking (per joint)</h2>\n");
+        table(
+            &mut body,
+            &["RMS error", "max abs error", "final error", "E_c = RMS(v)"],
+            &[vec![
+                cell(&t["rms_error"]),
+                cell(&t["max_abs_error"]),
+                cell(&t["final_error"]),
+                cell(&t["control_effort"]),
+            ]],
+        );
+    }
+    if let Some(faults) = r["faults"].as_array().filter(|f| !f.is_empty()) {
+        body.push_str("<h2>Faults</h2>\n");
+        let rows: Vec<Vec<String>> = faults
+            .iter()
+            .map(|f| {
+                vec![
+                    cell(&f["kind"]),
+                    cell(&f["target"]),
+                    cell(&f["at_s"]),
+                    cell(&f["detected_after_ms"]),
+                    cell(&f["fallback"]),
+                    cell(&f["recovered_after_ms"]),
+                    cell(&f["max_error_during"]),
+                    cell(&f["violations_during"]),
+                    format!("<b>{}</b>: {}", cell(&f["outcome"]), cell(&f["why"])),
+                ]
+            })
+            .collect();
+        table(
+            &mut body,
+            &[
+                "kind",
+                "target",
+                "at (s)",
+                "detected after (ms)",
+                "fallback",
+                "recovered after (ms)",
+                "max error (rad)",
+                "violations",
+                "outcome",
+            ],
+            &rows,
+        );
+    }
+
+    let mut figs = Figures {
+        html: String::new(),
+        count: 0,
+    };
+    let dof = s.robot.dof;
+    let reference = crate::tasks::reference(s);
+    let st = &series.states;
+    let tl = &series.telemetry;
+    for i in 0..dof {
+        let q: Vec<(f64, f64)> = st
+            .iter()
+            .filter_map(|x| Some((x.t, *x.q.get(i)?)))
+            .collect();
+        let q_ref: Vec<(f64, f64)> = st
+            .iter()
+            .map(|x| (x.t, reference.sample(i, x.t).0))
+            .collect();
+        figs.add(
+            &format!("tracking-{}", i + 1),
+            &plot(
+                &format!("Joint {}: q and q_ref", i + 1),
+                "rad",
+                vec![line("q (measured)", q), line("q_ref", q_ref)],
+            ),
+            "Measured position against the reference trajectory.",
+        );
+    }
+    let errors = (0..dof)
+        .map(|i| {
+            line(
+                format!("joint {}", i + 1),
+                st.iter()
+                    .filter_map(|x| Some((x.t, x.q.get(i)? - reference.sample(i, x.t).0)))
+                    .collect(),
+            )
+        })
+        .collect();
+    figs.add(
+        "tracking-error",
+        &plot("Tracking error q − q_ref", "rad", errors),
+        "Per joint, against the reference.",
+    );
+    for i in 0..dof {
+        let v: Vec<(f64, f64)> = tl
+            .iter()
+            .filter_map(|x| Some((x.t, *x.v.get(i)?)))
+            .collect();
+        let u_ism: Vec<(f64, f64)> = tl
+            .iter()
+            .filter_map(|x| Some((x.t, *x.u_ism.get(i)?)))
+            .collect();
+        let u_mpc: Vec<(f64, f64)> = tl
+            .iter()
+            .filter_map(|x| Some((x.t, x.v.get(i)? - x.u_ism.get(i)?)))
+            .collect();
+        figs.add(
+            &format!("inputs-{}", i + 1),
+            &plot(
+                &format!("Joint {}: v = u_MPC + u_ISM", i + 1),
+                "rad/s²",
+                vec![line("u_ISM", u_ism), line("v", v), line("u_MPC", u_mpc)],
+            ),
+            "Commanded acceleration of the fast loop and its two parts (u_MPC drawn last, on top of the switching term).",
+        );
+    }
+    let ism = s.fast.ism.as_ref().is_some_and(|m| m.enabled);
+    if ism {
+        let sigma = (0..dof)
+            .map(|i| {
+                line(
+                    format!("σ{}", i + 1),
+                    tl.iter()
+                        .filter_map(|x| Some((x.t, *x.sigma.get(i)?)))
+                        .collect(),
+                )
+            })
+            .collect();
+        figs.add(
+            "sigma",
+            &plot("Sliding variable σ", "rad/s", sigma),
+            "The integral sliding surface per joint.",
+        );
+    }
+    let solve: Vec<(f64, f64)> = series
+        .plans
+        .iter()
+        .filter(|p| p.solve_us > 0.0)
+        .map(|p| (p.t, p.solve_us))
+        .collect();
+    figs.add(
+        "plan-compute",
+        &plot(
+            "Slow loop: plan compute time (MPC solve)",
+            "µs",
+            vec![line("compute per plan", solve)],
+        ),
+        "Wall-clock time of each plan, all joints.",
+    );
+    for loop_name in ["plant", "fast", "slow", "logger"] {
+        let mut lines = Vec::new();
+        for metric in ["wakeup_latency", "compute", "response"] {
+            let path = dir
+                .join(crate::process::HGRM_DIR)
+                .join(format!("{loop_name}_{metric}.hgrm"));
+            if let Ok(text) = std::fs::read_to_string(&path) {
+                let pts = read_hgrm(&text);
+                if !pts.is_empty() {
+                    lines.push(line(metric.replace('_', "-"), pts));
+                }
+            }
+        }
+        if lines.is_empty() {
+            continue;
+        }
+        figs.add(
+            &format!("latency-{loop_name}"),
+            &Plot {
+                title: format!("{loop_name} loop: latency by percentile"),
+                x_label: "1/(1−p): 10 = p90, 100 = p99, 1000 = p99.9".into(),
+                y_label: "µs".into(),
+                lines,
+                log_x: true,
+            },
+            "HdrHistogram percentile distribution (the .hgrm files).",
+        );
+    }
+    body.push_str("<h2>Plots</h2>\n");
+    body.push_str(&figs.html);
+
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Cadence: {title}</title>\n<style>{CSS}</style></head>\n<body data-plots=\"{n}\">\n{body}<script>{SCRIPT}</script>\n</body></html>\n",
+        title = esc(name),
+        n = figs.count,
+    )
+}
+
+const CSS: &str = "body{font-family:sans-serif;margin:2em;max-width:960px;color:#222}\
+table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}\
+th{background:#f3f3f3}figure{margin:0 0 1.5em}figcaption{font-size:12px;color:#555}.refused{color:#b00;font-weight:bold}\
+.missing{color:#b00}";
+
+/// In the browser: every plot must contain a drawn line (a coloured polyline of more than two
+/// points); the count goes to `body[data-plots-ok]`, a failure to `console.error`.
+const SCRIPT: &str = "(function(){var ok=0,figs=document.querySelectorAll('figure.plot');\
+figs.forEach(function(f){var svg=f.querySelector('svg');var drawn=false;\
+if(svg&&svg.getBoundingClientRect().width>0){svg.querySelectorAll('polyline').forEach(function(p){\
+if(p.getAttribute('stroke')!=='#000000'&&p.points&&p.points.numberOfItems>2){drawn=true;}});}\
+if(drawn){ok++;}else{console.error('plot without data: '+f.id);}});\
+document.body.setAttribute('data-plots-ok',String(ok));\
+if(ok!==figs.length){console.error('plots rendered: '+ok+' of '+figs.length);}})();";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hgrm_files_read_back_as_percentile_points() {
+        let mut h = crate::metrics::LatencyHistogram::new();
+        for v in 1..=1000u64 {
+            h.record(v * 1000);
+        }
+        let pts = read_hgrm(&h.to_hgrm());
+        assert!(pts.len() > 10);
+        assert_eq!(pts[0].0, 1.0);
+        let (x_max, y_max) = *pts.last().unwrap();
+        assert_eq!(x_max, 1000.0, "the maximum sits at the total count");
+        assert!((y_max - 1000.0).abs() < 1.0, "{y_max}");
+        assert!(pts.windows(2).all(|w| w[0].1 <= w[1].1));
+    }
+}

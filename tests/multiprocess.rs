@@ -222,7 +222,7 @@ fn a_short_realtime_run_writes_a_complete_report() {
             );
         }
     }
-    // Time-resolved jitter: one interval log per loop and metric, tagged, 1 s intervals.
+    // Time-resolved jitter: one interval log per loop and metric, tagged, 100 ms intervals.
     for role in ["plant", "fast", "slow", "logger"] {
         for m in ["wakeup_latency", "response"] {
             let file = dir.join("hgrm").join(format!("{role}_{m}.hlog"));
@@ -233,7 +233,7 @@ fn a_short_realtime_run_writes_a_complete_report() {
                 .filter(|l| l.contains(&format!("Tag={role}.{m}")))
                 .count();
             assert!(
-                (2..=4).contains(&intervals),
+                (18..=24).contains(&intervals),
                 "{}: {intervals} intervals\n{text}",
                 file.display()
             );

@@ -42,6 +42,25 @@ impl LatencyHistogram {
         self.hist.len()
     }
 
+    /// Add every value of another histogram (e.g. one interval of an interval log); values
+    /// beyond this one's range saturate.
+    pub fn add(&mut self, other: &Histogram<u64>) {
+        for v in other.iter_recorded() {
+            let value = other.highest_equivalent(v.value_iterated_to());
+            let _ = self
+                .hist
+                .record_n(value.clamp(1, MAX_TRACKABLE_NS), v.count_at_value());
+        }
+    }
+
+    /// Values above `ns` (at the histogram's resolution).
+    pub fn count_above(&self, ns: u64) -> u64 {
+        if self.hist.is_empty() {
+            return 0;
+        }
+        self.hist.len() - self.hist.count_between(0, ns)
+    }
+
     /// True when nothing was recorded.
     pub fn is_empty(&self) -> bool {
         self.hist.is_empty()
@@ -340,6 +359,46 @@ impl IntervalSeries {
     }
 }
 
+/// One interval read back from an interval log.
+#[derive(Debug, Clone)]
+pub struct LoggedInterval {
+    /// Start, s after the log's origin (the loop's first sample).
+    pub start_s: f64,
+    /// Length, s.
+    pub duration_s: f64,
+    /// The interval's histogram, ns.
+    pub histogram: Histogram<u64>,
+}
+
+/// Read an interval log written by [`IntervalSeries::to_hlog`] (unreadable entries are
+/// skipped).
+pub fn read_hlog(text: &str) -> Vec<LoggedInterval> {
+    use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
+    let mut out = Vec::new();
+    for item in IntervalLogIterator::new(text.as_bytes()) {
+        let Ok(LogEntry::Interval(h)) = item else {
+            continue;
+        };
+        let Ok(bytes) = base64::Engine::decode(
+            &base64::engine::general_purpose::STANDARD,
+            h.encoded_histogram(),
+        ) else {
+            continue;
+        };
+        let Ok(histogram) =
+            hdrhistogram::serialization::Deserializer::new().deserialize(&mut bytes.as_slice())
+        else {
+            continue;
+        };
+        out.push(LoggedInterval {
+            start_s: h.start_timestamp().as_secs_f64(),
+            duration_s: h.duration().as_secs_f64(),
+            histogram,
+        });
+    }
+    out
+}
+
 #[cfg(test)]
 mod interval_tests {
     use super::*;
@@ -354,6 +413,11 @@ mod interval_tests {
         s.record(5_000_000 + 5_000_000, 7_000);
         let text = s.to_hlog("fast.wakeup");
         assert_eq!(s.intervals(), 4);
+        let back: Vec<(u64, u64)> = read_hlog(&text)
+            .iter()
+            .map(|i| ((i.start_s * 1e3).round() as u64, i.histogram.len()))
+            .collect();
+        assert_eq!(back, vec![(0, 10), (1, 10), (2, 10), (5, 1)]);
         let mut counts = Vec::new();
         for item in
             hdrhistogram::serialization::interval_log::IntervalLogIterator::new(text.as_bytes())
@@ -372,6 +436,23 @@ mod interval_tests {
             }
         }
         assert_eq!(counts, vec![10, 10, 10, 1], "{text}");
+    }
+
+    #[test]
+    fn intervals_merge_into_a_histogram_and_count_what_exceeds_a_deadline() {
+        let mut s = IntervalSeries::new(1_000_000, 4);
+        for k in 0..20u64 {
+            s.record(k * 100_000, if k % 5 == 0 { 900_000 } else { 100_000 });
+        }
+        let ivs = read_hlog(&s.to_hlog("x"));
+        let mut all = LatencyHistogram::new();
+        for iv in &ivs {
+            all.add(&iv.histogram);
+        }
+        assert_eq!(all.len(), 20);
+        assert_eq!(all.count_above(500_000), 4);
+        assert_eq!(all.count_above(1_000_000), 0);
+        assert!((all.max_ns() as f64 - 900_000.0).abs() < 10_000.0);
     }
 
     #[test]

@@ -53,6 +53,8 @@ pub struct Evidence<'a> {
     pub stats: &'a dyn Fn(Role) -> Value,
     /// The launcher's applied actions (`[{index, action, planned_s, sim_s, pid}]`).
     pub applied: &'a Value,
+    /// The run directory (interval logs).
+    pub dir: &'a std::path::Path,
 }
 
 fn extra<'v>(stats: &'v Value, key: &str) -> &'v Value {
@@ -71,6 +73,55 @@ pub fn evaluate(ev: &Evidence<'_>) -> Vec<FaultOutcome> {
         .enumerate()
         .map(|(i, f)| judge(ev, i, f))
         .collect()
+}
+
+/// Wake-up latency and response of one loop during [at, end) against the rest of the run
+/// (after its first 0.2 s), from its interval logs: p99 and max in µs, and deadline misses
+/// (responses beyond the deadline), the quiet ones scaled to the window's length.
+fn load_comparison(
+    ev: &Evidence<'_>,
+    role: &str,
+    deadline_ns: u64,
+    at: f64,
+    end: f64,
+) -> Option<Value> {
+    let read = |metric: &str| {
+        let path = ev
+            .dir
+            .join(crate::process::HGRM_DIR)
+            .join(format!("{role}_{metric}.hlog"));
+        std::fs::read_to_string(path)
+            .ok()
+            .map(|t| crate::metrics::read_hlog(&t))
+    };
+    let wake = read("wakeup_latency")?;
+    let resp = read("response")?;
+    let split = |ivs: &[crate::metrics::LoggedInterval]| {
+        let mut during = crate::metrics::LatencyHistogram::new();
+        let mut quiet = crate::metrics::LatencyHistogram::new();
+        let (mut t_during, mut t_quiet) = (0.0, 0.0);
+        for iv in ivs {
+            let mid = iv.start_s + 0.5 * iv.duration_s;
+            if mid >= at && mid < end {
+                during.add(&iv.histogram);
+                t_during += iv.duration_s;
+            } else if iv.start_s >= 0.2 {
+                quiet.add(&iv.histogram);
+                t_quiet += iv.duration_s;
+            }
+        }
+        (during, quiet, t_during, t_quiet)
+    };
+    let (wd, wq, _, _) = split(&wake);
+    let (rd, rq, td, tq) = split(&resp);
+    let us = |ns: u64| ns as f64 * 1e-3;
+    let quiet_misses = rq.count_above(deadline_ns) as f64 * if tq > 0.0 { td / tq } else { 0.0 };
+    Some(serde_json::json!({
+        "during": {"seconds": td, "wakeup_p99_us": us(wd.quantile_ns(0.99)), "wakeup_max_us": us(wd.max_ns()),
+                   "response_p99_us": us(rd.quantile_ns(0.99)), "deadline_misses": rd.count_above(deadline_ns)},
+        "quiet": {"seconds": tq, "wakeup_p99_us": us(wq.quantile_ns(0.99)), "wakeup_max_us": us(wq.max_ns()),
+                  "response_p99_us": us(rq.quantile_ns(0.99)), "deadline_misses_per_window": quiet_misses},
+    }))
 }
 
 /// How many of the engagement times `v` (s) fall in [from, until).
@@ -509,23 +560,24 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
                 "detections": extra(&fast, "sensor_frozen_detections")});
         }
         (FaultKind::CpuLoad, _) => {
-            // Misses during the load against an equally long quiet window before it, from the
-            // loops' running totals in the log.
-            let fast_code = Role::Fast.code();
-            let at_pub = |t: f64| {
-                ev.series
-                    .loop_stats
-                    .iter()
-                    .rfind(|l| l.source == fast_code && l.publish_s <= t)
-                    .map(|l| l.deadline_misses)
-            };
-            let during = at_pub(w.judged_until()).zip(at_pub(at)).map(|(b, a)| b - a);
-            let before = at_pub(at).zip(at_pub(at - len)).map(|(b, a)| b - a);
+            // Latency and misses during the load against the quiet rest of the run, per loop,
+            // from the interval logs (realtime runs; lockstep has no wall-clock timing).
             o.detected = true;
             o.fallback = Some("none: the loops run on, misses are counted".into());
-            o.details = serde_json::json!({"fast_misses_during": during, "fast_misses_before": before,
-                "fast_deadline_misses_total": fast["loop"]["deadline_misses"],
-                "fast_wakeup_p99_us_run": fast["loop"]["wakeup_latency_us"]["p99"]});
+            let mut loops = serde_json::Map::new();
+            for (role, timing) in [
+                ("plant", s.plant.timing),
+                ("fast", s.fast.timing),
+                ("slow", s.slow.timing),
+            ] {
+                if let Some(c) = load_comparison(ev, role, timing.deadline_ns(), at, end) {
+                    loops.insert(role.into(), c);
+                }
+            }
+            if loops.is_empty() && s.scenario.clock == crate::config::ClockMode::Realtime {
+                failures.push("no interval logs to compare the load against".into());
+            }
+            o.details = Value::Object(loops);
         }
         (FaultKind::NoiseBurst | FaultKind::Payload | FaultKind::Disturbance, _) => {
             // Matched uncertainty: nothing to detect, the inner loop must absorb it.

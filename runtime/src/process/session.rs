@@ -120,11 +120,11 @@ impl Session {
         })
     }
 
-    /// Interval length and count for the loops' interval logs: 1 s intervals (longer for runs
-    /// beyond 120 s, so at most 120 intervals are kept), and a little slack.
+    /// Interval length and count for the loops' interval logs: 100 ms intervals (longer for
+    /// runs beyond 12 s, so at most 120 intervals are kept), and a little slack.
     pub fn interval_plan(&self) -> (u64, usize) {
         let d = self.scenario.scenario.duration_s;
-        let interval_s = (d / 120.0).max(1.0);
+        let interval_s = (d / 120.0).max(0.1);
         (
             ((interval_s * 1e9) as u64),
             ((d / interval_s).ceil() as usize + 3).min(124),

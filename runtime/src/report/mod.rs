@@ -297,6 +297,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
             series: &series,
             stats: &stats_of,
             applied: &info.record.applied_faults,
+            dir,
         }))
     };
     json!({

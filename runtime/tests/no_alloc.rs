@@ -242,3 +242,99 @@ fn receive_allocates_nothing_and_publish_only_iceoryx2s_one_loan_block() {
         "receive must add nothing to the one allocation per publish"
     );
 }
+
+#[test]
+fn fault_injection_on_the_hot_paths_allocates_nothing() {
+    use cadence::faults::corrupt::Corruptor;
+    use cadence::faults::frozen::FrozenSensorMonitor;
+    use cadence::faults::link::{Link, LinkFaults};
+    use cadence::faults::local::{ComputeDelay, SensorFaults};
+    let mut s = scenario("default.toml");
+    s.add_faults(&[
+        "kind=drop,target=command,at_s=0,duration_s=1,share=0.3".into(),
+        "kind=delay_msgs,target=command,at_s=0,duration_s=1,share=0.3,delay_ms=3".into(),
+        "kind=corrupt,target=command,at_s=0,duration_s=1,share=0.2,corruption=huge".into(),
+        "kind=corrupt,target=state,at_s=0,duration_s=1,share=0.2,corruption=stale_seq".into(),
+        "kind=freeze,target=plant,at_s=0.2,duration_s=0.1".into(),
+        "kind=noise_burst,target=plant,at_s=0,duration_s=1,magnitude=[0.01, 0.01, 0.01]".into(),
+        "kind=delay,target=slow,at_s=0,duration_s=1,delay_ms=30".into(),
+    ])
+    .unwrap();
+    let id = 0xA110_C100_0000_0000 | u64::from(std::process::id());
+    struct Cleanup(u64);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            clean_run(self.0);
+        }
+    }
+    let _cleanup = Cleanup(id);
+    let plant = Endpoint::create(Role::Plant, id).unwrap();
+    let fast = Endpoint::create(Role::Fast, id).unwrap();
+    let mut cmd_out = fast.writer::<JointCommand>().unwrap();
+    let mut state_out = plant.writer::<JointState>().unwrap();
+    let mut cmd_in = Link::new(
+        plant
+            .reader::<JointCommand>(ReaderDepth::Control, 3)
+            .unwrap(),
+        LinkFaults::for_channel(&s, "command"),
+    );
+    let mut corrupt_cmd = Corruptor::for_channel(&s, "command");
+    let mut corrupt_state = Corruptor::for_channel(&s, "state");
+    let mut sensor = SensorFaults::from_scenario(&s);
+    let mut monitor = FrozenSensorMonitor::default();
+    let delay = ComputeDelay::for_loop(&s, "slow");
+    let at = |k: u64| cadence::wire::Header {
+        tick: k,
+        sample_time_ns: k * 1_000_000,
+        ..Default::default()
+    };
+    // Warm-up: connections.
+    cmd_out
+        .publish(JointCommand {
+            dof: 3,
+            ..Default::default()
+        })
+        .unwrap();
+    cmd_in.drain_latest(0).unwrap();
+    let (n, delivered) = allocations(|| {
+        let mut delivered = 0;
+        let mut extra = 0;
+        for k in 1..=500u64 {
+            let cmd = JointCommand {
+                header: at(k),
+                dof: 3,
+                ..Default::default()
+            };
+            corrupt_cmd.publish(&mut cmd_out, cmd).unwrap();
+            delivered += cmd_in.drain_latest(k * 1_000_000).unwrap().is_some() as u32;
+            let mut st = JointState {
+                header: at(k),
+                dof: 3,
+                ..Default::default()
+            };
+            st.q[0] = k as f64 * 1e-3;
+            st.qd[0] = 1.0;
+            sensor.apply(&mut st);
+            monitor.observe(&st, &[0.0; cadence::wire::MAX_DOF]);
+            corrupt_state.publish(&mut state_out, st).unwrap();
+            extra += delay.extra_ns(k * 1_000_000);
+        }
+        assert_eq!(extra, 500 * 30_000_000);
+        delivered
+    });
+    // Exactly iceoryx2's one block per publish (1000 publishes), nothing of the injection's own.
+    assert_eq!(
+        n,
+        1000,
+        "fault injection allocated {} times beyond the publishes",
+        n as i64 - 1000
+    );
+    assert!(corrupt_cmd.corrupted > 50 && corrupt_state.corrupted > 50);
+    assert!(
+        cmd_in.counters.dropped > 50 && cmd_in.counters.delayed > 20,
+        "{:?}",
+        cmd_in.counters
+    );
+    assert!(delivered > 100, "{delivered}");
+    assert!(monitor.detections >= 1 && sensor.frozen_samples == 100);
+}

@@ -121,8 +121,8 @@ pub enum PlantStep {
     Payload(f64),
     /// A disturbance: amplitude per joint (rad/s²), frequency (0: step), end time (ns).
     Disturbance {
-        /// Amplitude per joint.
-        amplitude: Vec<f64>,
+        /// Amplitude per joint (the first `dof` used).
+        amplitude: [f64; MAX_DOF],
         /// 0 for a step.
         frequency_hz: f64,
         /// Start, ns of simulated time.
@@ -149,13 +149,20 @@ impl PlantSteps {
     }
 
     /// The next step due at simulated time `t_ns`, with its plan index (call until `None`).
+    /// Allocation-free: it runs inside the plant's loop.
     pub fn due(&mut self, t_ns: u64) -> Option<(usize, PlantStep)> {
         let pos = self.pending.iter().position(|(_, f)| f.at_ns() <= t_ns)?;
         let (i, f) = self.pending.swap_remove(pos);
         let step = match f.kind {
-            FaultKind::Payload => PlantStep::Payload(f.magnitude[0]),
+            FaultKind::Payload => PlantStep::Payload(f.magnitude.first().copied().unwrap_or(0.0)),
             _ => PlantStep::Disturbance {
-                amplitude: f.magnitude.clone(),
+                amplitude: {
+                    let mut a = [0.0; MAX_DOF];
+                    for (d, m) in a.iter_mut().zip(&f.magnitude) {
+                        *d = *m;
+                    }
+                    a
+                },
                 frequency_hz: f.frequency_hz,
                 from_ns: f.at_ns(),
                 to_ns: f.end_ns(),

@@ -40,32 +40,6 @@ pub enum ProcessError {
         /// How long it waited.
         waited_ms: u64,
     },
-    /// In lockstep, an input for a tick did not arrive in time: the peer is dead or stuck.
-    #[error("{role}: no valid '{channel}' message for tick {tick} within {waited_ms} ms (is the {peer} process alive?)")]
-    LockstepTimeout {
-        /// This process.
-        role: Role,
-        /// Channel waited on.
-        channel: &'static str,
-        /// Peer that writes it.
-        peer: Role,
-        /// Tick waited for.
-        tick: u64,
-        /// How long it waited.
-        waited_ms: u64,
-    },
-    /// In lockstep, an input arrived for a later tick than expected: the schedule broke.
-    #[error("{role}: '{channel}' message for tick {found} while waiting for tick {expected}")]
-    LockstepSkew {
-        /// This process.
-        role: Role,
-        /// Channel.
-        channel: &'static str,
-        /// Tick waited for.
-        expected: u64,
-        /// Tick received.
-        found: u64,
-    },
     /// Writing the statistics failed.
     #[error("{role}: cannot write {path}: {reason}")]
     Io {

@@ -87,23 +87,7 @@ fn the_whole_catalogue_passes_in_lockstep() {
         .spawn()
         .expect("campaign starts");
     guard.child = Some(child);
-    let child = guard.child.as_mut().unwrap();
-    let t0 = std::time::Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            break s;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(900),
-            "campaign still running after 15 min"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut err);
-    }
+    let (status, err) = wait_child(guard.child.as_mut().unwrap(), Duration::from_secs(900));
     let c: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json"),
     )

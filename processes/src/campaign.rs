@@ -112,6 +112,18 @@ pub struct KindSummary {
     pub worst_error: Option<f64>,
 }
 
+impl KindSummary {
+    fn count(&mut self, r: &CampaignRun) {
+        self.runs += 1;
+        self.passed += r.passed as u64;
+        self.worst_detection_ms = max_opt(
+            self.worst_detection_ms,
+            r.fault["detected_after_ms"].as_f64(),
+        );
+        self.worst_error = max_opt(self.worst_error, r.fault["max_error_during"].as_f64());
+    }
+}
+
 /// Errors of a campaign itself (a failing fault is a result, not an error).
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
@@ -262,11 +274,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
 pub fn summarise(runs: &[CampaignRun]) -> BTreeMap<String, KindSummary> {
     let mut kinds: BTreeMap<String, KindSummary> = BTreeMap::new();
     for r in runs {
-        let k = kinds.entry(r.kind.clone()).or_default();
-        k.runs += 1;
-        k.passed += r.passed as u64;
-        k.worst_detection_ms = max_opt(k.worst_detection_ms, r.fault["detected_after_ms"].as_f64());
-        k.worst_error = max_opt(k.worst_error, r.fault["max_error_during"].as_f64());
+        kinds.entry(r.kind.clone()).or_default().count(r);
     }
     kinds
 }
@@ -308,6 +316,29 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
     for (k, s) in &kinds {
         md.push_str(&format!(
             "| {k} | {} | {} | {} | {} |\n",
+            s.runs,
+            s.passed,
+            fmt(s.worst_detection_ms, 1),
+            fmt(s.worst_error, 4)
+        ));
+    }
+    // Per entry too: a kind mixes targets whose contracts differ (a dead slow loop is noticed
+    // within a plan horizon, a dead fast loop within the watchdog time).
+    let mut by_entry: Vec<(String, KindSummary)> = Vec::new();
+    for r in runs {
+        let pos = match by_entry.iter().position(|(n, _)| *n == r.name) {
+            Some(p) => p,
+            None => {
+                by_entry.push((r.name.clone(), KindSummary::default()));
+                by_entry.len() - 1
+            }
+        };
+        by_entry[pos].1.count(r);
+    }
+    md.push_str("\n| fault | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n");
+    for (name, s) in &by_entry {
+        md.push_str(&format!(
+            "| {name} | {} | {} | {} | {} |\n",
             s.runs,
             s.passed,
             fmt(s.worst_detection_ms, 1),

@@ -241,25 +241,24 @@ fn spawn(
         cmd.arg("--join-epoch-ns").arg(epoch.to_string());
     }
     cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
-    // SAFETY: prctl is async-signal-safe; it only asks the kernel to SIGTERM the child when the
-    // launcher dies, so no process outlives a killed launcher.
-    unsafe {
-        cmd.pre_exec(|| {
-            libc::prctl(
-                libc::PR_SET_PDEATHSIG,
-                libc::SIGTERM as libc::c_ulong,
-                0,
-                0,
-                0,
-            );
-            Ok(())
-        });
-    }
+    die_with_launcher(&mut cmd, libc::SIGTERM);
     cmd.spawn().map_err(|e| LaunchError::Spawn {
         role,
         path: bin.display().to_string(),
         reason: e.to_string(),
     })
+}
+
+/// Ask the kernel to send `signal` to the child when the launcher dies, so no process outlives
+/// a killed launcher.
+fn die_with_launcher(cmd: &mut Command, signal: libc::c_int) {
+    // SAFETY: prctl is async-signal-safe, and it is all the child runs before exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::prctl(libc::PR_SET_PDEATHSIG, signal as libc::c_ulong, 0, 0, 0);
+            Ok(())
+        });
+    }
 }
 
 fn tail(path: &Path, lines: usize) -> String {
@@ -611,19 +610,7 @@ impl Supervision<'_> {
                     .stdin(Stdio::null())
                     .stdout(Stdio::null())
                     .stderr(Stdio::null());
-                // SAFETY: as in `spawn`: only prctl in the child before exec.
-                unsafe {
-                    cmd.pre_exec(|| {
-                        libc::prctl(
-                            libc::PR_SET_PDEATHSIG,
-                            libc::SIGKILL as libc::c_ulong,
-                            0,
-                            0,
-                            0,
-                        );
-                        Ok(())
-                    });
-                }
+                die_with_launcher(&mut cmd, libc::SIGKILL);
                 let child = cmd.spawn().map_err(|e| LaunchError::Spawn {
                     role: Role::Launcher,
                     path: bin.display().to_string(),

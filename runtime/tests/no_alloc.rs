@@ -55,6 +55,15 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (u64, R) {
     (COUNT.with(|c| c.get()), r)
 }
 
+/// Removes a test run's shared memory however the test ends.
+struct Cleanup(u64);
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        clean_run(self.0);
+    }
+}
+
 fn scenario(name: &str) -> Scenario {
     Scenario::load(
         &std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name),
@@ -170,12 +179,6 @@ fn loop_accounting_allocates_nothing() {
 #[test]
 fn receive_allocates_nothing_and_publish_only_iceoryx2s_one_loan_block() {
     let id = 0xA110_C000_0000_0000 | u64::from(std::process::id());
-    struct Cleanup(u64);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            clean_run(self.0);
-        }
-    }
     let _cleanup = Cleanup(id);
     let plant = Endpoint::create(Role::Plant, id).unwrap();
     let fast = Endpoint::create(Role::Fast, id).unwrap();
@@ -261,12 +264,6 @@ fn fault_injection_on_the_hot_paths_allocates_nothing() {
     ])
     .unwrap();
     let id = 0xA110_C100_0000_0000 | u64::from(std::process::id());
-    struct Cleanup(u64);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            clean_run(self.0);
-        }
-    }
     let _cleanup = Cleanup(id);
     let plant = Endpoint::create(Role::Plant, id).unwrap();
     let fast = Endpoint::create(Role::Fast, id).unwrap();

@@ -207,8 +207,9 @@ pub fn start(dir: &Path, duration: &str) -> (RunGuard, Instant) {
     (guard, Instant::now())
 }
 
-pub fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::ExitStatus, String) {
-    let mut child = guard.launcher.take().expect("launcher");
+/// Wait for `child` up to `limit`; returns its status and stderr. Panics (the caller's guard
+/// then cleans up) when it is still running.
+pub fn wait_child(child: &mut Child, limit: Duration) -> (std::process::ExitStatus, String) {
     let t0 = Instant::now();
     loop {
         if let Some(status) = child.try_wait().expect("try_wait") {
@@ -219,10 +220,14 @@ pub fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::Ex
             }
             return (status, err);
         }
-        if t0.elapsed() > limit {
-            guard.launcher = Some(child);
-            panic!("launcher still running after {limit:?}");
-        }
+        assert!(t0.elapsed() <= limit, "still running after {limit:?}");
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+pub fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::ExitStatus, String) {
+    let child = guard.launcher.as_mut().expect("launcher");
+    let r = wait_child(child, limit);
+    guard.launcher = None;
+    r
 }

@@ -7,7 +7,6 @@ mod common;
 use common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 fn default_config() -> PathBuf {
@@ -72,21 +71,15 @@ fn the_whole_catalogue_passes_in_lockstep() {
         dir: dir.clone(),
         child: None,
     };
-    let child = Command::new(LAUNCHER)
-        .args([
-            "fault-campaign",
-            "--seeds",
-            "1",
-            "--config",
-            default_config().to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("campaign starts");
-    guard.child = Some(child);
+    guard.child = Some(spawn_launcher(&[
+        "fault-campaign",
+        "--seeds",
+        "1",
+        "--config",
+        default_config().to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
     let (status, err) = wait_child(guard.child.as_mut().unwrap(), Duration::from_secs(900));
     let c: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json"),

@@ -113,6 +113,17 @@ pub struct KindSummary {
 }
 
 impl KindSummary {
+    /// A Markdown table row: name, runs, passed, worst detection, worst error.
+    fn row(&self, name: &str) -> String {
+        format!(
+            "| {name} | {} | {} | {} | {} |\n",
+            self.runs,
+            self.passed,
+            fmt_opt(self.worst_detection_ms, 1),
+            fmt_opt(self.worst_error, 4)
+        )
+    }
+
     fn count(&mut self, r: &CampaignRun) {
         self.runs += 1;
         self.passed += r.passed as u64;
@@ -139,6 +150,12 @@ pub enum CampaignError {
     /// A run could not start (bad config: nothing was run).
     #[error("run {0}: {1}")]
     Launch(String, launcher::LaunchError),
+}
+
+/// `x` with `digits` decimals, or a dash.
+fn fmt_opt(x: Option<f64>, digits: usize) -> String {
+    x.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "–".into())
 }
 
 fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
@@ -300,10 +317,6 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
         serde_json::to_string_pretty(&summary).unwrap_or_default(),
     )
     .map_err(|e| io(&path, e))?;
-    let fmt = |x: Option<f64>, digits: usize| {
-        x.map(|v| format!("{v:.digits$}"))
-            .unwrap_or_else(|| "–".into())
-    };
     let mut md = format!(
         "# Fault campaign\n\n{} runs, {} passed; clock {}, {} seed(s), {} s each, from {}.\n\n| kind | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n",
         runs.len(),
@@ -314,13 +327,7 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
         req.config.display()
     );
     for (k, s) in &kinds {
-        md.push_str(&format!(
-            "| {k} | {} | {} | {} | {} |\n",
-            s.runs,
-            s.passed,
-            fmt(s.worst_detection_ms, 1),
-            fmt(s.worst_error, 4)
-        ));
+        md.push_str(&s.row(k));
     }
     // Per entry too: a kind mixes targets whose contracts differ (a dead slow loop is noticed
     // within a plan horizon, a dead fast loop within the watchdog time).
@@ -337,13 +344,7 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
     }
     md.push_str("\n| fault | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n");
     for (name, s) in &by_entry {
-        md.push_str(&format!(
-            "| {name} | {} | {} | {} | {} |\n",
-            s.runs,
-            s.passed,
-            fmt(s.worst_detection_ms, 1),
-            fmt(s.worst_error, 4)
-        ));
+        md.push_str(&s.row(name));
     }
     md.push_str("\n| run | seed | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | outcome |\n|---|---|---|---|---|---|---|---|\n");
     for r in runs {
@@ -352,11 +353,11 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
             "| {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
             r.name,
             r.seed,
-            fmt(f["at_s"].as_f64(), 3),
-            fmt(f["detected_after_ms"].as_f64(), 1),
-            fmt(f["recovered_after_ms"].as_f64(), 1),
-            fmt(f["max_error_during"].as_f64(), 4),
-            fmt(f["max_error_before"].as_f64(), 4),
+            fmt_opt(f["at_s"].as_f64(), 3),
+            fmt_opt(f["detected_after_ms"].as_f64(), 1),
+            fmt_opt(f["recovered_after_ms"].as_f64(), 1),
+            fmt_opt(f["max_error_during"].as_f64(), 4),
+            fmt_opt(f["max_error_before"].as_f64(), 4),
             f["violations_during"],
             if r.passed {
                 "pass".to_string()

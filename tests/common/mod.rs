@@ -177,23 +177,17 @@ pub fn assert_all_gone(guard: &RunGuard) {
 pub fn start(dir: &Path, duration: &str) -> (RunGuard, Instant) {
     let mut guard = RunGuard::new(dir);
     let cfg = config();
-    let child = Command::new(LAUNCHER)
-        .args([
-            "run",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--clock",
-            "realtime",
-            "--duration",
-            duration,
-            "--out",
-            dir.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("launcher starts");
-    guard.launcher = Some(child);
+    guard.launcher = Some(spawn_launcher(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "realtime",
+        "--duration",
+        duration,
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
     // Wait until the processes run: their loop statistics begin once the start barrier passed.
     let t0 = Instant::now();
     while guard.process_pids().len() < 4 {
@@ -205,6 +199,16 @@ pub fn start(dir: &Path, duration: &str) -> (RunGuard, Instant) {
     }
     std::thread::sleep(Duration::from_millis(1500));
     (guard, Instant::now())
+}
+
+/// Start the launcher with `args`, stderr captured.
+pub fn spawn_launcher(args: &[&str]) -> Child {
+    Command::new(LAUNCHER)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launcher starts")
 }
 
 /// Wait for `child` up to `limit`; returns its status and stderr. Panics (the caller's guard

@@ -6,6 +6,11 @@
 //! let plan = "\n[[faults]]\nkind = \"kill\"\ntarget = \"slow\"\nat_s = 1.0\nrestart_after_s = 0.5\n";
 //! let s = cadence::config::Scenario::from_toml(&(text.clone() + plan)).unwrap();
 //! assert_eq!(s.faults[0].target, "slow");
+//! // A time drawn in a window is fixed when the scenario loads, from its seed.
+//! let windowed = "\n[[faults]]\nkind = \"pause\"\ntarget = \"fast\"\nwindow_s = [1.0, 2.0]\nduration_s = 0.1\n";
+//! let w = cadence::config::Scenario::from_toml(&(text.clone() + windowed)).unwrap();
+//! let t = w.faults[0].at_s.unwrap();
+//! assert!((1.0..=2.0).contains(&t) && w.faults[0].window_s.is_none());
 //! let bad = text + "\n[[faults]]\nkind = \"kill\"\ntarget = \"plant\"\nat_s = 1.0\n";
 //! let err = cadence::config::Scenario::from_toml(&bad).unwrap_err();
 //! assert!(err.to_string().contains("faults[0].target"));

@@ -488,8 +488,10 @@ fn invalid(
 impl Scenario {
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let mut s: Scenario =
+            toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         s.validate()?;
+        resolve_fault_times(&mut s.faults, s.scenario.seed);
         Ok(s)
     }
 
@@ -521,6 +523,9 @@ impl Scenario {
             n.inline_chain_file(base, "nominal")?;
         }
         s.validate()?;
+        // Fault times drawn in a window are fixed here, from the seed, wherever the scenario
+        // is loaded, so every process and the report agree on them.
+        resolve_fault_times(&mut s.faults, s.scenario.seed);
         Ok(s)
     }
 

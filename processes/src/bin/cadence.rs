@@ -84,7 +84,8 @@ enum Cmd {
     },
     /// Remove shared memory left by dead runs.
     Clean,
-    /// Write one CSV per channel of a run's recording (RUN_DIR/log.mcap) into RUN_DIR/csv/.
+    /// Write one CSV per channel of a run's recording (RUN_DIR/log.mcap) into RUN_DIR/csv/ (a
+    /// restarted logger's segment log.N.mcap into RUN_DIR/csv/log.N/).
     ExportCsv {
         /// The run directory.
         run_dir: PathBuf,
@@ -268,19 +269,31 @@ fn main() -> ExitCode {
             }
         }
         Cmd::ExportCsv { run_dir } => {
-            let log = run_dir.join(cadence::recording::LOG_FILE);
-            match cadence::recording::export_csv(&log, &run_dir.join("csv")) {
-                Ok(rows) => {
-                    for (topic, n) in rows {
-                        eprintln!("cadence: {}/csv/{topic}.csv: {n} rows", run_dir.display());
+            // Segment 0 into csv/, a restarted logger's segment n into csv/log.n/.
+            let segments = cadence::recording::segments(&run_dir);
+            if segments.is_empty() {
+                eprintln!("cadence: no recording (log.mcap) in {}", run_dir.display());
+                return ExitCode::FAILURE;
+            }
+            for (n, log) in segments.iter().enumerate() {
+                let out = if n == 0 {
+                    run_dir.join("csv")
+                } else {
+                    run_dir.join("csv").join(format!("log.{n}"))
+                };
+                match cadence::recording::export_csv(log, &out) {
+                    Ok(rows) => {
+                        for (topic, k) in rows {
+                            eprintln!("cadence: {}/{topic}.csv: {k} rows", out.display());
+                        }
                     }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("cadence: {e}");
-                    ExitCode::FAILURE
+                    Err(e) => {
+                        eprintln!("cadence: {e}");
+                        return ExitCode::FAILURE;
+                    }
                 }
             }
+            ExitCode::SUCCESS
         }
         Cmd::FaultCampaign {
             clock,

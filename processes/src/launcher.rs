@@ -5,10 +5,13 @@
 use crate::fault_driver::{schedule, Action, Applied, Scheduled};
 use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario};
+use cadence::layout;
 use cadence::process::{install_signal_handlers, stop_signalled};
-use cadence::report::{self, ProcessExit, RunInfo, RunRecord, RUN_RECORD_FILE};
+use cadence::report::{self, ProcessExit, RunInfo, RunRecord};
 use cadence::time::monotonic_ns;
-use cadence::wire::{lifecycle_command, process_state, Heartbeat, JointState, Lifecycle, Role};
+use cadence::wire::{
+    lifecycle_command, process_state, Dims, Heartbeat, JointState, Lifecycle, Role,
+};
 use std::collections::BTreeMap;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -125,6 +128,9 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     s.check_faults_for_clock(clock)?;
     // The resolved scenario records the clock it runs on.
     s.scenario.clock = clock;
+    // Every task is built once here, as each process will build it: an unknown law, a missing
+    // table a plug-in needs, or parameters it rejects stop the run before anything starts.
+    cadence::tasks::registry::check(&s)?;
     Ok((s, clock))
 }
 
@@ -217,9 +223,10 @@ fn spawn(
     join_epoch_ns: Option<u64>,
 ) -> Result<Child, LaunchError> {
     let bin = req.bin_dir.join(role.name());
-    let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs).map_err(|e| io_err(&logs, e))?;
-    let log_path = logs.join(format!("{role}.log"));
+    let log_path = layout::process_log(dir, role.name());
+    if let Some(logs) = log_path.parent() {
+        std::fs::create_dir_all(logs).map_err(|e| io_err(logs, e))?;
+    }
     // A restarted process appends to its log, after the lines of the one that died.
     let log = std::fs::OpenOptions::new()
         .create(true)
@@ -230,7 +237,7 @@ fn spawn(
         .map_err(|e| io_err(&log_path, e))?;
     let mut cmd = Command::new(&bin);
     cmd.arg("--config")
-        .arg(dir.join("config.toml"))
+        .arg(dir.join(layout::CONFIG_FILE))
         .arg("--out")
         .arg(dir)
         .arg("--run-id")
@@ -289,7 +296,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     channels::quiet_iceoryx_logging();
     let dir = req.out.clone();
     std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
-    let cfg_path = dir.join("config.toml");
+    let cfg_path = dir.join(layout::CONFIG_FILE);
     std::fs::write(&cfg_path, scenario.to_toml()).map_err(|e| io_err(&cfg_path, e))?;
     for line in clean_stale_runs() {
         say!("cadence: {line}");
@@ -298,7 +305,8 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let run_id = new_run_id();
     let endpoint = Endpoint::create(Role::Launcher, run_id)?;
     let mut lifecycle = endpoint.writer::<Lifecycle>()?;
-    let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, scenario.robot.dof)?;
+    let dims = Dims::new(scenario.robot.dof, scenario.robot.inputs());
+    let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, dims)?;
 
     let mut procs: Vec<Proc> = Vec::new();
     for role in Role::PROCESSES {
@@ -438,7 +446,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     for p in &problems {
         for proc_ in &procs {
             if p.starts_with(proc_.role.name()) {
-                let t = tail(&dir.join("logs").join(format!("{}.log", proc_.role)), 5);
+                let t = tail(&layout::process_log(&dir, proc_.role.name()), 5);
                 if !t.is_empty() {
                     say!("cadence: last lines of {}'s log:\n{t}", proc_.role);
                 }
@@ -480,18 +488,22 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         applied_faults: serde_json::to_value(&applied).unwrap_or_default(),
     };
     write_record(&dir, &record);
+    let reference = cadence::tasks::reference(&scenario);
     let info = RunInfo {
         scenario: &scenario,
         record: &record,
+        reference: &|i, t| reference.sample(i, t).0,
     };
     let written = report::write_reports(&dir, &info).map_err(|e| LaunchError::Io {
         path: e.path,
         reason: e.reason,
     })?;
-    // A fault whose expected outcome failed fails the run: it is named among the problems.
+    // A process that left no statistics, and a fault whose expected outcome failed, fail the
+    // run: each is named among the problems.
+    problems.extend(written.stats_problems);
     problems.extend(written.failed_faults);
     let report = written.json;
-    let report_path = dir.join("report.json");
+    let report_path = dir.join(layout::REPORT_JSON);
     print_summary(&report);
     let outcome = if interrupted {
         RunOutcome::Interrupted
@@ -504,7 +516,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 }
 
 fn write_record(dir: &Path, record: &RunRecord) {
-    let path = dir.join(RUN_RECORD_FILE);
+    let path = dir.join(layout::RUN_RECORD_FILE);
     let tmp = path.with_extension("json.tmp");
     if std::fs::write(
         &tmp,
@@ -529,7 +541,7 @@ fn write_pids(dir: &Path, run_id: u64, procs: &[Proc], burners: &[(usize, Child)
     if !loads.is_empty() {
         pids.insert("cpu_load".into(), loads.into());
     }
-    let pid_path = dir.join("pids.json");
+    let pid_path = dir.join(layout::PIDS_FILE);
     let tmp = pid_path.with_extension("json.tmp");
     if std::fs::write(
         &tmp,
@@ -673,10 +685,10 @@ fn supervise(
     let mut states = if plan.is_empty() {
         None
     } else {
-        Some(
-            ctx.endpoint
-                .reader::<JointState>(ReaderDepth::Control, scenario.robot.dof)?,
-        )
+        Some(ctx.endpoint.reader::<JointState>(
+            ReaderDepth::Control,
+            Dims::new(scenario.robot.dof, scenario.robot.inputs()),
+        )?)
     };
     let mut sim_ns = 0u64;
     let mut stop_sent = false;

@@ -1,11 +1,16 @@
 //! # Cadence runtime
 //!
-//! The library every Cadence process links: the wire contract and its channels (the only code
-//! that knows iceoryx2), clocks and the self-measuring periodic loop, latency histograms,
-//! scenario configuration, robot models, control laws, transport-free tasks, the process shells
-//! that wrap a task with channels and a clock, and the run report.
-//!
-//! See `ARCHITECTURE.md` at the repository root for the processes, channels and rates.
+//! The library every Cadence process links, in parts that import only downward (see
+//! `ARCHITECTURE.md` for the picture and the table of allowed directions):
+//! - contracts: [`dims`], [`wire`], [`stats`], [`layout`], [`time`], [`rng`];
+//! - platform: [`channels`] (the only code that knows iceoryx2), [`loops`], [`metrics`], [`rt`],
+//!   [`recording`];
+//! - config: [`config`], plain data;
+//! - math: [`model`], [`control`], plain numbers;
+//! - tasks: [`tasks`] (the task interface, the registry, one task per role) and [`sim`];
+//! - faults: [`faults`], injection applied by the process driver;
+//! - shells: [`process`], one driver and the wiring of each role;
+//! - report: [`report`], the run's reports and the fault verdicts.
 
 #![warn(missing_docs)]
 // Numeric kernels index joints, rows and columns by number, as the equations do.
@@ -14,7 +19,9 @@
 pub mod channels;
 pub mod config;
 pub mod control;
+pub mod dims;
 pub mod faults;
+pub mod layout;
 pub mod loops;
 pub mod metrics;
 pub mod model;
@@ -24,6 +31,7 @@ pub mod report;
 pub mod rng;
 pub mod rt;
 pub mod sim;
+pub mod stats;
 pub mod tasks;
 pub mod time;
 pub mod wire;

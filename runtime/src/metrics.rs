@@ -4,7 +4,6 @@
 //! and values beyond its range saturate at the top bucket instead of growing it.
 
 use hdrhistogram::Histogram;
-use serde::Serialize;
 use std::fmt::Write as _;
 
 /// Largest value a latency histogram holds before it saturates: 60 s in ns.
@@ -179,28 +178,7 @@ impl LatencyHistogram {
     }
 }
 
-/// Percentiles of a histogram, µs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct Percentiles {
-    /// Median.
-    pub p50: f64,
-    /// 90th percentile.
-    pub p90: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// 99.9th percentile.
-    pub p999: f64,
-    /// Largest value.
-    pub max: f64,
-    /// Mean.
-    pub mean: f64,
-    /// Smallest value.
-    pub min: f64,
-    /// Standard deviation.
-    pub std: f64,
-    /// Values recorded.
-    pub count: u64,
-}
+pub use crate::stats::Percentiles;
 
 #[cfg(test)]
 mod tests {

@@ -2,7 +2,6 @@
 //! latency and timer slack. Each request is reported as granted or refused (with the OS error)
 //! and none is fatal: a machine without the privileges still runs, and the report says so.
 
-use serde::Serialize;
 use std::fs::File;
 use std::io::Write as _;
 
@@ -21,90 +20,21 @@ pub struct RtRequest {
     pub timer_slack_ns: Option<u64>,
 }
 
-/// The outcome of one request.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
-pub enum Grant {
-    /// Not asked for.
-    NotRequested,
-    /// Granted.
-    Granted,
-    /// Refused by the OS.
-    Refused {
-        /// errno.
-        errno: i32,
-        /// The OS's message.
-        error: String,
-    },
-}
+pub use crate::stats::{Grant, RtGrants};
 
-impl Grant {
-    /// True when granted.
-    pub fn granted(&self) -> bool {
-        matches!(self, Grant::Granted)
-    }
-
-    fn from_rc(rc: i32) -> Grant {
-        if rc == 0 {
-            Grant::Granted
-        } else {
-            Grant::last_os_error()
-        }
-    }
-
-    fn last_os_error() -> Grant {
-        let e = std::io::Error::last_os_error();
-        Grant::Refused {
-            errno: e.raw_os_error().unwrap_or(0),
-            error: e.to_string(),
-        }
+fn grant_from_rc(rc: i32) -> Grant {
+    if rc == 0 {
+        Grant::Granted
+    } else {
+        last_os_error()
     }
 }
 
-/// What was granted, per request.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct RtGrants {
-    /// SCHED_FIFO.
-    pub sched_fifo: Grant,
-    /// Priority asked for, if any.
-    pub priority: Option<i32>,
-    /// mlockall.
-    pub mlockall: Grant,
-    /// Core pinning.
-    pub pinned: Grant,
-    /// Core asked for, if any.
-    pub core: Option<usize>,
-    /// /dev/cpu_dma_latency held at 0.
-    pub cpu_dma_latency: Grant,
-    /// Timer slack.
-    pub timer_slack: Grant,
-}
-
-impl RtGrants {
-    /// Scheduling policy in effect, as the report names it.
-    pub fn policy(&self) -> &'static str {
-        if self.sched_fifo.granted() {
-            "SCHED_FIFO"
-        } else {
-            "SCHED_OTHER"
-        }
-    }
-
-    /// One line per refused request, for a loud warning.
-    pub fn refusals(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        for (what, g) in [
-            ("SCHED_FIFO", &self.sched_fifo),
-            ("mlockall", &self.mlockall),
-            ("core pinning", &self.pinned),
-            ("/dev/cpu_dma_latency", &self.cpu_dma_latency),
-            ("timer slack", &self.timer_slack),
-        ] {
-            if let Grant::Refused { errno, error } = g {
-                out.push(format!("{what} refused (errno {errno}: {error})"));
-            }
-        }
-        out
+fn last_os_error() -> Grant {
+    let e = std::io::Error::last_os_error();
+    Grant::Refused {
+        errno: e.raw_os_error().unwrap_or(0),
+        error: e.to_string(),
     }
 }
 
@@ -121,7 +51,7 @@ pub fn apply(req: &RtRequest) -> RtSession {
     let timer_slack = match req.timer_slack_ns {
         None => Grant::NotRequested,
         // SAFETY: PR_SET_TIMERSLACK takes one unsigned long argument.
-        Some(ns) => Grant::from_rc(unsafe {
+        Some(ns) => grant_from_rc(unsafe {
             libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0)
         }),
     };
@@ -140,13 +70,13 @@ pub fn apply(req: &RtRequest) -> RtSession {
             } else if core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
                 Grant::Granted
             } else {
-                Grant::last_os_error()
+                last_os_error()
             }
         }
     };
     let mlockall = if req.mlockall {
         // SAFETY: plain syscall with flag arguments.
-        Grant::from_rc(unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) })
+        grant_from_rc(unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) })
     } else {
         Grant::NotRequested
     };
@@ -155,7 +85,7 @@ pub fn apply(req: &RtRequest) -> RtSession {
         Some(p) => {
             let param = libc::sched_param { sched_priority: p };
             // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
-            Grant::from_rc(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
+            grant_from_rc(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
         }
     };
     let (cpu_dma_latency, file) = if req.cpu_dma_latency {

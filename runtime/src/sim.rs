@@ -1,15 +1,16 @@
-//! The whole closed loop in one process, without IPC: the lockstep rule applied directly.
+//! The whole closed loop in one process, without IPC: the lockstep rule applied directly, to
+//! the same tasks the processes run.
 //!
 //! The rule (the same one the lockstep processes follow): at tick k the plant's state x_k is
-//! read by the slow loop when k is a multiple of the slow ratio (its plan is adopted by the fast
-//! loop at the same tick), then by the fast loop, whose torque the plant holds over
-//! [t_k, t_{k+1}]. States 0..=K are produced, K = duration / plant period.
+//! read by the slow loop when k is a multiple of the slow ratio (its plan is offered to the fast
+//! loop at the same tick), then by the fast loop, whose command the plant is offered and, if it
+//! accepts it, holds over [t_k, t_{k+1}]. States 0..=K are produced, K = duration / plant
+//! period.
 
-use crate::config::{ConfigError, Scenario};
-use crate::control::TrackingSummary;
-use crate::tasks::{
-    Diverged, FastTask, MpcCounters, PlantCounters, PlantTask, SlowTask, Violations,
-};
+use crate::config::{ClockMode, ConfigError, Scenario};
+use crate::stats::{MpcReport, PlantCounters, TrackingSummary, Violations};
+use crate::tasks::{Diverged, FastTask, PlantTask, SlowTask};
+use crate::wire::{JointCommand, JointState, Telemetry};
 use serde::Serialize;
 
 /// What a closed-loop run produced: enough to compare two runs bit for bit.
@@ -23,7 +24,7 @@ pub struct SimOutcome {
     pub final_qd: Vec<f64>,
     /// Fingerprint of every plant state (see [`PlantTask::trajectory_hash`]).
     pub trajectory_hash: u64,
-    /// Tracking statistics of the fast loop.
+    /// Tracking statistics of the fast loop (control effort included).
     pub tracking: TrackingSummary,
     /// Fast-loop cycles on the fallback law.
     pub fallback_cycles: u64,
@@ -31,18 +32,16 @@ pub struct SimOutcome {
     pub plans: u64,
     /// The plant's counters.
     pub plant: PlantCounters,
-    /// Control effort E_c per joint (RMS of v).
-    pub control_effort: Vec<f64>,
     /// Constraint violations.
     pub violations: Violations,
-    /// The MPC's counters, if the slow loop runs one.
-    pub mpc: Option<MpcCounters>,
+    /// The MPC's account, if the slow loop runs one.
+    pub mpc: Option<MpcReport>,
 }
 
 /// Why an in-process run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    /// The scenario's models could not be built.
+    /// The scenario's tasks could not be built.
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// The plant diverged.
@@ -52,38 +51,51 @@ pub enum SimError {
 
 /// Run a validated scenario in-process.
 pub fn simulate(s: &Scenario) -> Result<SimOutcome, SimError> {
+    simulate_observed(s, |_| {})
+}
+
+/// [`simulate`], showing `observe` every measured state the loop computes on.
+pub fn simulate_observed(
+    s: &Scenario,
+    mut observe: impl FnMut(&JointState),
+) -> Result<SimOutcome, SimError> {
     // Simulated time: solver time bounds do not apply (the result must not depend on speed).
     let mut s = s.clone();
-    s.scenario.clock = crate::config::ClockMode::Lockstep;
+    s.scenario.clock = ClockMode::Lockstep;
     let s = &s;
     let mut plant = PlantTask::from_scenario(s)?;
     let mut fast = FastTask::from_scenario(s)?;
     let mut slow = SlowTask::from_scenario(s)?;
     let ticks = s.ticks();
     let ratio = s.slow_ratio();
+    let mut plan: Box<crate::wire::Plan> = Box::default();
+    let mut command = JointCommand::default();
+    let mut telemetry = Telemetry::default();
     for k in 0..=ticks {
         let state = plant.state();
+        observe(&state);
         if k % ratio == 0 {
-            let plan = slow.step(&state);
-            fast.on_plan(&plan);
+            slow.step(&state, &mut plan);
+            fast.accept_plan(&plan);
         }
-        let out = fast.step(&state);
+        fast.step(&state, &mut command, &mut telemetry);
         if k < ticks {
-            plant.advance(Some(&out.command), 1)?;
+            plant.accept(&command);
+            plant.advance(1)?;
         }
     }
+    let f = fast.results();
     Ok(SimOutcome {
         ticks,
         final_q: plant.q().to_vec(),
         final_qd: plant.qd().to_vec(),
         trajectory_hash: plant.trajectory_hash(),
-        tracking: fast.tracking.summary(),
-        fallback_cycles: fast.fallback_cycles,
-        plans: slow.plans,
-        plant: plant.counters,
-        control_effort: fast.control_effort(),
-        violations: fast.violations(),
-        mpc: slow.mpc_counters(),
+        tracking: f.tracking,
+        fallback_cycles: f.fallback_cycles,
+        plans: slow.plans(),
+        plant: plant.counters(),
+        violations: f.constraints,
+        mpc: slow.mpc_report(),
     })
 }
 

@@ -10,7 +10,7 @@ use cadence::config::Scenario;
 use cadence::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
 use cadence::tasks::{FastTask, PlantTask, SlowTask};
 use cadence::time::{monotonic_ns, Monotonic};
-use cadence::wire::{JointCommand, JointState, Plan, Role};
+use cadence::wire::{Dims, JointCommand, JointState, Plan, Role, Telemetry};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -91,18 +91,25 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
         let mut plant = PlantTask::from_scenario(&s).unwrap();
         let mut fast = FastTask::from_scenario(&s).unwrap();
         let mut slow = SlowTask::from_scenario(&s).unwrap();
+        let mut plan = Box::<Plan>::default();
+        let (mut state, mut cmd, mut tel) = (
+            JointState::default(),
+            JointCommand::default(),
+            Telemetry::default(),
+        );
         let (n, _) = allocations(|| {
             for k in 0..200u64 {
-                let state = plant.state();
+                plant.measure(&mut state);
                 if k % 20 == 0 {
-                    let plan = slow.step(&state);
-                    fast.on_plan(&plan);
+                    slow.step(&state, &mut plan);
+                    fast.accept_plan(&plan);
                 }
-                let out = fast.step(&state);
-                plant.advance(Some(&out.command), 1).unwrap();
+                fast.step(&state, &mut cmd, &mut tel);
+                plant.accept(&cmd);
+                plant.advance(1).unwrap();
             }
-            // The watchdog's safe torque too.
-            plant.advance(None, 10).unwrap();
+            // The watchdog's safe torque too (the held command ages out).
+            plant.advance(10).unwrap();
         });
         assert_eq!(n, 0, "{name}: closed-loop steps allocated {n} times");
     }
@@ -115,22 +122,26 @@ fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer
     let mut fast = FastTask::from_scenario(&s).unwrap();
     let mut slow = SlowTask::from_scenario(&s).unwrap();
     // Setup and the first solves (Clarabel sizes its work space) are not the hot path.
+    let mut plan = Box::<Plan>::default();
     let st = plant.state();
-    fast.on_plan(&slow.step(&st));
+    slow.step(&st, &mut plan);
+    fast.accept_plan(&plan);
+    let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
     let mut fast_allocs = 0;
     let mut slow_allocs = 0;
     let mut solves = 0;
     for k in 0..400u64 {
         let st = plant.state();
         if k % 20 == 0 {
-            let (n, plan) = allocations(|| slow.step(&st));
+            let (n, _) = allocations(|| slow.step(&st, &mut plan));
             slow_allocs += n;
             solves += 3;
-            fast.on_plan(&plan);
+            fast.accept_plan(&plan);
         }
-        let (n, out) = allocations(|| fast.step(&st));
+        let (n, _) = allocations(|| fast.step(&st, &mut cmd, &mut tel));
         fast_allocs += n;
-        plant.advance(Some(&out.command), 1).unwrap();
+        plant.accept(&cmd);
+        plant.advance(1).unwrap();
     }
     assert_eq!(
         fast_allocs, 0,
@@ -177,81 +188,83 @@ fn loop_accounting_allocates_nothing() {
 }
 
 #[test]
-fn receive_allocates_nothing_and_publish_only_iceoryx2s_one_loan_block() {
+fn in_place_sends_and_receives_allocate_only_iceoryx2s_one_loan_block() {
     let id = 0xA110_C000_0000_0000 | u64::from(std::process::id());
     let _cleanup = Cleanup(id);
+    let dims = Dims::full(3);
     let plant = Endpoint::create(Role::Plant, id).unwrap();
     let fast = Endpoint::create(Role::Fast, id).unwrap();
     let slow = Endpoint::create(Role::Slow, id).unwrap();
     let mut state_out = plant.writer::<JointState>().unwrap();
-    let mut state_in = fast.reader::<JointState>(ReaderDepth::Control, 3).unwrap();
+    let mut state_in = fast
+        .reader::<JointState>(ReaderDepth::Control, dims)
+        .unwrap();
     let mut cmd_out = fast.writer::<JointCommand>().unwrap();
     let mut cmd_in = plant
-        .reader::<JointCommand>(ReaderDepth::Control, 3)
+        .reader::<JointCommand>(ReaderDepth::Control, dims)
         .unwrap();
     let mut plan_out = slow.writer::<Plan>().unwrap();
-    let mut plan_in = fast.reader::<Plan>(ReaderDepth::Control, 3).unwrap();
+    let mut plan_in = fast.reader::<Plan>(ReaderDepth::Control, dims).unwrap();
+    // Each message written in place in its loaned sample, as the processes do.
+    let mut send_all = || {
+        let mut st = state_out.loan().unwrap();
+        st.dof = 3;
+        st.inputs = 3;
+        state_out.send(st).unwrap();
+        let mut c = cmd_out.loan().unwrap();
+        c.inputs = 3;
+        cmd_out.send(c).unwrap();
+        let mut p = plan_out.loan().unwrap();
+        p.dof = 3;
+        p.steps = 4;
+        p.step_ns = 1_000_000;
+        plan_out.send(p).unwrap();
+    };
     // Warm up: the first send and receive establish the connections (that may allocate).
-    let state = JointState {
-        dof: 3,
-        ..Default::default()
-    };
-    let plan = Plan {
-        dof: 3,
-        steps: 4,
-        step_ns: 1_000_000,
-        ..Default::default()
-    };
-    let cmd = JointCommand {
-        dof: 3,
-        ..Default::default()
-    };
-    state_out.publish(state).unwrap();
-    cmd_out.publish(cmd).unwrap();
-    plan_out.publish(plan).unwrap();
+    send_all();
     state_in.drain_latest().unwrap();
     cmd_in.drain_latest().unwrap();
     plan_in.drain_latest().unwrap();
     // iceoryx2 0.10 allocates one small reference-counted block per loaned sample
     // (`ChunkMutSharedState::new` in `SampleMutUninit::new`) and frees it on send: measured as
-    // exactly one allocation per publish. Receiving allocates nothing. Everything of Cadence's
-    // own around the transport allocates nothing, so the count is pinned exactly.
+    // exactly one allocation per loan. Receiving and reading in place allocate nothing.
+    // Everything of Cadence's own around the transport allocates nothing, so the count is
+    // pinned exactly.
     let (n_pub, _) = allocations(|| {
         for _ in 0..100 {
-            state_out.publish(state).unwrap();
-            cmd_out.publish(cmd).unwrap();
-            plan_out.publish(plan).unwrap();
+            send_all();
         }
     });
     assert_eq!(
         n_pub, 300,
-        "publishing allocated {n_pub} times for 300 samples"
+        "sending allocated {n_pub} times for 300 samples"
     );
     let (n_recv, received) = allocations(|| {
         let mut received = 0;
         for _ in 0..100 {
-            received += state_in.drain_latest().unwrap().is_some() as u32;
+            received += state_in.drain_latest().unwrap().is_some_and(|s| s.dof == 3) as u32;
             received += cmd_in.drain_latest().unwrap().is_some() as u32;
-            received += plan_in.drain_latest().unwrap().is_some() as u32;
-            state_out.publish(state).unwrap();
-            cmd_out.publish(cmd).unwrap();
-            plan_out.publish(plan).unwrap();
+            received += plan_in
+                .drain_latest()
+                .unwrap()
+                .is_some_and(|p| p.steps == 4) as u32;
+            send_all();
         }
         received
     });
     assert_eq!(received, 300);
     assert_eq!(
         n_recv, 300,
-        "receive must add nothing to the one allocation per publish"
+        "receive must add nothing to the one allocation per loan"
     );
 }
 
 #[test]
 fn fault_injection_on_the_hot_paths_allocates_nothing() {
     use cadence::faults::corrupt::Corruptor;
-    use cadence::faults::frozen::FrozenSensorMonitor;
     use cadence::faults::link::{Link, LinkFaults};
     use cadence::faults::local::{ComputeDelay, SensorFaults};
+    use cadence::tasks::fast::FrozenSensorMonitor;
     let mut s = scenario("default.toml");
     s.add_faults(&[
         "kind=drop,target=command,at_s=0,duration_s=1,share=0.3".into(),
@@ -271,7 +284,7 @@ fn fault_injection_on_the_hot_paths_allocates_nothing() {
     let mut state_out = plant.writer::<JointState>().unwrap();
     let mut cmd_in = Link::new(
         plant
-            .reader::<JointCommand>(ReaderDepth::Control, 3)
+            .reader::<JointCommand>(ReaderDepth::Control, Dims::full(3))
             .unwrap(),
         LinkFaults::for_channel(&s, "command"),
     );
@@ -288,7 +301,7 @@ fn fault_injection_on_the_hot_paths_allocates_nothing() {
     // Warm-up: connections.
     cmd_out
         .publish(JointCommand {
-            dof: 3,
+            inputs: 3,
             ..Default::default()
         })
         .unwrap();
@@ -297,41 +310,35 @@ fn fault_injection_on_the_hot_paths_allocates_nothing() {
         let mut delivered = 0;
         let mut extra = 0;
         for k in 1..=500u64 {
-            let cmd = JointCommand {
-                header: at(k),
-                dof: 3,
-                ..Default::default()
-            };
-            corrupt_cmd.publish(&mut cmd_out, cmd).unwrap();
+            let mut cmd = cmd_out.loan().unwrap();
+            cmd.header = at(k);
+            cmd.inputs = 3;
+            corrupt_cmd.send(&mut cmd_out, cmd).unwrap();
             delivered += cmd_in.drain_latest(k * 1_000_000).unwrap().is_some() as u32;
-            let mut st = JointState {
-                header: at(k),
-                dof: 3,
-                ..Default::default()
-            };
+            let mut st = state_out.loan().unwrap();
+            st.header = at(k);
+            st.dof = 3;
+            st.inputs = 3;
             st.q[0] = k as f64 * 1e-3;
             st.qd[0] = 1.0;
             sensor.apply(&mut st);
             monitor.observe(&st, &[0.0; cadence::wire::MAX_DOF]);
-            corrupt_state.publish(&mut state_out, st).unwrap();
+            corrupt_state.send(&mut state_out, st).unwrap();
             extra += delay.extra_ns(k * 1_000_000);
         }
         assert_eq!(extra, 500 * 30_000_000);
         delivered
     });
-    // Exactly iceoryx2's one block per publish (1000 publishes), nothing of the injection's own.
+    // Exactly iceoryx2's one block per loan (1000 loans), nothing of the injection's own.
     assert_eq!(
         n,
         1000,
-        "fault injection allocated {} times beyond the publishes",
+        "fault injection allocated {} times beyond the loans",
         n as i64 - 1000
     );
     assert!(corrupt_cmd.corrupted > 50 && corrupt_state.corrupted > 50);
-    assert!(
-        cmd_in.counters.dropped > 50 && cmd_in.counters.delayed > 20,
-        "{:?}",
-        cmd_in.counters
-    );
+    let c = cmd_in.counters();
+    assert!(c.dropped > 50 && c.delayed > 20, "{c:?}");
     assert!(delivered > 100, "{delivered}");
     assert!(monitor.detections >= 1 && sensor.frozen_samples == 100);
 }

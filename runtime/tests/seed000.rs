@@ -7,8 +7,8 @@
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::config::Scenario;
 use cadence::sim::simulate;
-use cadence::tasks::{FastTask, PlantTask};
-use cadence::wire::{Plan, Reject, Role};
+use cadence::tasks::{FastTask, PlantTask, SlowTask};
+use cadence::wire::{command_flags, Dims, JointCommand, Plan, Reject, Role, Telemetry};
 
 fn scenario(name: &str) -> Scenario {
     Scenario::load(
@@ -59,22 +59,25 @@ fn on_the_uncertainty_free_plant_sigma_stays_in_its_band() {
     // the switching through the exact model): a band of order U_max·T.
     let mut fast = FastTask::from_scenario(&s).unwrap();
     let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).unwrap();
+    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
     for k in 0..=3000u64 {
         let st = plant.state();
         if k % 20 == 0 {
-            fast.on_plan(&slow.step(&st));
+            fast.accept_plan(&slow.plan(&st));
         }
-        let o = fast.step(&st);
-        plant.advance(Some(&o.command), 1).unwrap();
+        fast.step(&st, &mut cmd, &mut tel);
+        plant.accept(&cmd);
+        plant.advance(1).unwrap();
     }
     let gains = &s.fast.ism.as_ref().unwrap().gain;
+    let sigma_abs_max = fast.results().sigma_abs_max;
     for j in 0..3 {
         let band = 2.0 * gains[j] * 1e-3;
         assert!(
-            fast.sigma_abs_max[j] <= band,
+            sigma_abs_max[j] <= band,
             "joint {j}: |σ| max {} > 2·U_max·T = {band}",
-            fast.sigma_abs_max[j]
+            sigma_abs_max[j]
         );
     }
     // The seed's pure sign law on a plant without disturbance settles into a two-cycle whose
@@ -128,14 +131,17 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
     let slow_ep = Endpoint::create(Role::Slow, id).unwrap();
     let fast_ep = Endpoint::create(Role::Fast, id).unwrap();
     let mut out = slow_ep.writer::<Plan>().unwrap();
-    let mut inp = fast_ep.reader::<Plan>(ReaderDepth::Control, 3).unwrap();
+    let mut inp = fast_ep
+        .reader::<Plan>(ReaderDepth::Control, Dims::full(3))
+        .unwrap();
     let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).unwrap();
+    let mut slow = SlowTask::from_scenario(&s).unwrap();
     let mut fast = FastTask::from_scenario(&s).unwrap();
     let st = plant.state();
-    let mut plan = slow.step(&st);
+    let mut plan = out.loan().unwrap();
+    slow.step(&st, &mut plan);
     plan.u[3][1] = f64::NAN;
-    out.publish(plan).unwrap();
+    out.send(plan).unwrap();
     assert!(
         inp.drain_latest().unwrap().is_none(),
         "a NaN plan must never be returned"
@@ -149,12 +155,17 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
         .code()],
         1
     );
-    let o = fast.step(&st);
-    assert!(o.fallback, "no valid plan: terminal law");
-    assert!(o.command.tau[..3].iter().all(|t| t.is_finite()));
+    let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
+    let events = fast.step(&st, &mut cmd, &mut tel);
+    assert_eq!(events.fallback, Some(true), "no valid plan: terminal law");
+    assert!(cmd.flags & command_flags::FALLBACK_LAW != 0);
+    assert!(cmd.tau[..3].iter().all(|t| t.is_finite()));
     // A valid plan afterwards is used.
-    let good = slow.step(&st);
-    out.publish(good).unwrap();
-    fast.on_plan(&inp.drain_latest().unwrap().unwrap());
-    assert!(!fast.step(&st).fallback);
+    let mut good = out.loan().unwrap();
+    slow.step(&st, &mut good);
+    out.send(good).unwrap();
+    assert!(fast.accept_plan(&inp.drain_latest().unwrap().unwrap()));
+    let events = fast.step(&st, &mut cmd, &mut tel);
+    assert_eq!(events.fallback, Some(false));
+    assert_eq!(cmd.flags & command_flags::FALLBACK_LAW, 0);
 }

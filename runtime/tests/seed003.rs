@@ -5,15 +5,15 @@
 // Joint loops index several per-joint arrays at once, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
-use cadence::config::ChainSpec;
+use cadence::config::ChainSection;
 use cadence::model::linalg::{vec_from, ZERO_MAT, ZERO_VEC};
 use cadence::model::{Manipulator, SerialChain};
 use cadence::rng::SplitMix64;
 
 fn prrr() -> SerialChain {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/prrr.toml");
-    let spec: ChainSpec = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    spec.build("robot").unwrap()
+    let spec = ChainSection::from_file(std::path::Path::new(path), "robot.chain_file").unwrap();
+    cadence::tasks::models::chain(&spec, "robot").unwrap()
 }
 
 /// The seed's D(q) as printed (rows/columns d1, θ1, θ2, θ3; c2 = cos θ2, c3 = cos θ3,

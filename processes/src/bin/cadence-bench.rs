@@ -8,7 +8,7 @@ use cadence::model::{JointVec, Manipulator};
 use cadence::rt::{self, RtRequest};
 use cadence::tasks::PlantTask;
 use cadence::time::monotonic_ns;
-use cadence::wire::{JointCommand, JointState, Role};
+use cadence::wire::{Dims, JointCommand, JointState, Role};
 use clap::Parser;
 use serde_json::{json, Map, Value};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -59,12 +59,28 @@ struct Cli {
     /// Internal: run as the echo peer of `ipc_one_way` for this run id.
     #[arg(long, hide = true)]
     echo: Option<String>,
+    /// Internal: the echo peer copies messages in and out instead of working in place.
+    #[arg(long, hide = true)]
+    echo_copy: bool,
+}
+
+/// How a benchmark moves a message through a channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Transfer {
+    /// Loaned and written in place by the sender, read in place by the receiver (the runtime).
+    InPlace,
+    /// Built on the stack and copied into the sample, copied out by the receiver (the runtime
+    /// before it was zero-copy).
+    Copy,
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 9] = [
+const BENCHES: [&str; 12] = [
     "ipc_one_way",
+    "ipc_one_way_copy",
     "plant_period",
+    "plant_cycle",
+    "plant_cycle_copy",
     "mass_matrix",
     "inverse_dynamics",
     "chain_mass_matrix",
@@ -76,25 +92,8 @@ const BENCHES: [&str; 9] = [
 
 /// The states of the default scenario's closed loop (lockstep rule, in-process), every tick.
 fn closed_loop_states(s: &cadence::config::Scenario) -> Result<Vec<JointState>, String> {
-    let mut s = s.clone();
-    s.scenario.clock = cadence::config::ClockMode::Lockstep;
-    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let ratio = s.slow_ratio();
     let mut states = Vec::new();
-    for k in 0..=s.ticks() {
-        let st = plant.state();
-        states.push(st);
-        if k % ratio == 0 {
-            let plan = slow.step(&st);
-            fast.on_plan(&plan);
-        }
-        let out = fast.step(&st);
-        plant
-            .advance(Some(&out.command), 1)
-            .map_err(|e| e.to_string())?;
-    }
+    cadence::sim::simulate_observed(s, |st| states.push(*st)).map_err(|e| e.to_string())?;
     Ok(states)
 }
 
@@ -106,9 +105,10 @@ fn mpc_solve(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let ratio = s.slow_ratio() as usize;
     let at: Vec<JointState> = states.iter().step_by(ratio).copied().collect();
     let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut plan = Box::<cadence::wire::Plan>::default();
     Ok(time_batched(samples.min(5000), 1, |i| {
-        let p = slow.step(black_box(&at[i as usize % at.len()]));
-        black_box(&p);
+        slow.step(black_box(&at[i as usize % at.len()]), &mut plan);
+        black_box(&plan);
     }))
 }
 
@@ -119,14 +119,16 @@ fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let states = closed_loop_states(&s)?;
     let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
     let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let plan = slow.step(&states[0]);
-    fast.on_plan(&plan);
+    let plan = slow.plan(&states[0]);
+    fast.accept_plan(&plan);
     // States inside the first plan's horizon, so the law (not the fallback) is timed.
     let window = (plan.horizon_ns() / (s.plant.timing.period_ns())) as usize;
+    let mut command = cadence::wire::JointCommand::default();
+    let mut telemetry = cadence::wire::Telemetry::default();
     Ok(time_batched(samples, 100, |i| {
         let st = &states[i as usize % window];
-        let out = fast.step(black_box(st));
-        black_box(&out);
+        let events = fast.step(black_box(st), &mut command, &mut telemetry);
+        black_box((&events, &command, &telemetry));
     }))
 }
 
@@ -134,7 +136,7 @@ fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
 /// applies), on the default scenario's MPC instants. The reference u₀ is a tight solve
 /// (tolerance 1e-10, equilibration and iterative refinement on).
 fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
-    use cadence::control::mpc::MpcSolverSettings;
+    use cadence::config::SolverSection as MpcSolverSettings;
     let s = load(dir, "default.toml")?;
     let states = closed_loop_states(&s)?;
     let ratio = s.slow_ratio() as usize;
@@ -158,7 +160,7 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
     let u0_ref: Vec<[f64; 3]> = at
         .iter()
         .map(|st| {
-            let p = reference.step(st);
+            let p = reference.plan(st);
             [p.u[0][0], p.u[0][1], p.u[0][2]]
         })
         .collect();
@@ -216,7 +218,7 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
         for _ in 0..4 {
             for (k, state) in at.iter().enumerate() {
                 let t0 = monotonic_ns();
-                let p = task.step(state);
+                let p = task.plan(state);
                 hist.record(monotonic_ns() - t0);
                 for (j, u_ref) in u0_ref[k].iter().enumerate() {
                     worst = worst.max((p.u[0][j] - u_ref).abs());
@@ -224,13 +226,8 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
             }
         }
         let c = task
-            .mpc_counters()
-            .map(|c| {
-                (
-                    c.iterations_total as f64 / c.solves.max(1) as f64,
-                    c.fallback_plans,
-                )
-            })
+            .mpc_report()
+            .map(|c| (c.iterations.mean, c.fallback_plans))
             .unwrap_or((0.0, 0));
         let sm = hist.summary_us();
         eprintln!("  mpc_settings {name:<40} mean {:>7.1} µs  p99 {:>7.1} µs  max |Δu0| {worst:.2e} rad/s²  iterations {:.1}  fallback plans {}", sm.mean, sm.p99, c.0, c.1);
@@ -290,14 +287,15 @@ fn plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let s = load(dir, "default.toml")?;
     let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
     let mut cmd = JointCommand {
-        dof: 3,
+        inputs: 3,
         ..Default::default()
     };
     cmd.tau[1] = -37.0;
     let mut failure = None;
     let v = time_batched(samples, 1, |_| {
         cmd.header.tick = plant.tick();
-        if let Err(e) = plant.advance(Some(black_box(&cmd)), 1) {
+        plant.accept(black_box(&cmd));
+        if let Err(e) = plant.advance(1) {
             failure = Some(e.to_string());
         }
     });
@@ -305,6 +303,70 @@ fn plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
         Some(e) => Err(e),
         None => Ok(v),
     }
+}
+
+/// One plant cycle of the default scenario as the plant process runs it: a period integrated,
+/// the measured state written to the state channel and sent (a control reader drains it), in
+/// place or through a copy.
+fn plant_cycle(dir: &std::path::Path, samples: u64, transfer: Transfer) -> Result<Value, String> {
+    let s = load(dir, "default.toml")?;
+    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let run_id = 0xBE4D_0000_0000_0000 | (u64::from(std::process::id()) << 8);
+    let dims = Dims::full(3);
+    let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
+    let reader_ep = Endpoint::create(Role::Fast, run_id).map_err(|e| e.to_string())?;
+    let result = (|| {
+        let mut out = ep.writer::<JointState>().map_err(|e| e.to_string())?;
+        let mut inbox = reader_ep
+            .reader::<JointState>(ReaderDepth::Control, dims)
+            .map_err(|e| e.to_string())?;
+        let mut cmd = JointCommand {
+            inputs: 3,
+            ..Default::default()
+        };
+        cmd.tau[1] = -37.0;
+        let mut failure = None;
+        let mut cycle = |plant: &mut PlantTask| -> Result<(), String> {
+            cmd.header.tick = plant.tick();
+            plant.accept(&cmd);
+            plant.advance(1).map_err(|e| e.to_string())?;
+            match transfer {
+                Transfer::InPlace => {
+                    let mut m = out.loan().map_err(|e| e.to_string())?;
+                    plant.measure(&mut m);
+                    out.send(m).map_err(|e| e.to_string())?;
+                    if let Some(r) = inbox.drain_latest().map_err(|e| e.to_string())? {
+                        black_box(r.q[0]);
+                    }
+                }
+                Transfer::Copy => {
+                    let m = plant.state();
+                    out.publish(m).map_err(|e| e.to_string())?;
+                    if let Some(r) = inbox.drain_latest().map_err(|e| e.to_string())? {
+                        let copy: JointState = *r;
+                        black_box(copy.q[0]);
+                    }
+                }
+            }
+            Ok(())
+        };
+        // Warm up: the first send connects the reader.
+        for _ in 0..100 {
+            cycle(&mut plant)?;
+        }
+        let v = time_batched(samples, 1, |_| {
+            if let Err(e) = cycle(&mut plant) {
+                failure = Some(e);
+            }
+        });
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(v),
+        }
+    })();
+    drop((ep, reader_ep));
+    clean_run(run_id);
+    result
 }
 
 fn model_bench(
@@ -315,7 +377,7 @@ fn model_bench(
 ) -> Result<Value, String> {
     let s = load(dir, file)?;
     let model =
-        cadence::model::build::plant_model(&s.robot, s.scenario.seed).map_err(|e| e.to_string())?;
+        cadence::tasks::models::plant(&s.robot, s.scenario.seed).map_err(|e| e.to_string())?;
     let st = states();
     let mut m = [[0.0; cadence::wire::MAX_DOF]; cadence::wire::MAX_DOF];
     let mut tau = [0.0; cadence::wire::MAX_DOF];
@@ -342,7 +404,7 @@ fn summary(h: &LatencyHistogram, allocations: u64) -> Value {
 }
 
 /// The echo peer: pinned to core 1, answers every state with a command stamped when sent.
-fn echo(run_id: u64) -> Result<(), String> {
+fn echo(run_id: u64, transfer: Transfer) -> Result<(), String> {
     let _rt = rt::apply(&RtRequest {
         core: Some(1),
         cpu_dma_latency: true,
@@ -350,29 +412,69 @@ fn echo(run_id: u64) -> Result<(), String> {
     });
     let ep = Endpoint::create(Role::Fast, run_id).map_err(|e| e.to_string())?;
     let mut ping = ep
-        .reader::<JointState>(ReaderDepth::Control, 6)
+        .reader::<JointState>(ReaderDepth::Control, Dims::full(6))
         .map_err(|e| e.to_string())?;
     let mut pong = ep.writer::<JointCommand>().map_err(|e| e.to_string())?;
     loop {
-        match ping.next_valid().map_err(|e| e.to_string())? {
-            Some(s) if s.header.tick == u64::MAX => return Ok(()),
-            Some(s) => {
+        let Some(s) = ping.next_valid().map_err(|e| e.to_string())? else {
+            core::hint::spin_loop();
+            continue;
+        };
+        if s.header.tick == u64::MAX {
+            return Ok(());
+        }
+        match transfer {
+            Transfer::InPlace => {
+                let mut c = pong.loan().map_err(|e| e.to_string())?;
+                c.inputs = 6;
+                c.state_seq = s.header.seq;
+                drop(s);
+                pong.send(c).map_err(|e| e.to_string())?;
+            }
+            Transfer::Copy => {
+                let s: JointState = *s;
                 pong.publish(JointCommand {
-                    dof: 6,
+                    inputs: 6,
                     state_seq: s.header.seq,
                     ..Default::default()
                 })
                 .map_err(|e| e.to_string())?;
             }
-            None => core::hint::spin_loop(),
         }
+    }
+}
+
+/// Send a 6-joint state stamped `tick`, in place or through a copy.
+fn ping_once(
+    ping: &mut cadence::channels::Writer<JointState>,
+    tick: u64,
+    transfer: Transfer,
+) -> Result<cadence::wire::Header, cadence::channels::ChannelError> {
+    match transfer {
+        Transfer::InPlace => {
+            let mut m = ping.loan()?;
+            m.dof = 6;
+            m.inputs = 6;
+            m.header.tick = tick;
+            ping.send(m)
+        }
+        Transfer::Copy => ping.publish(JointState {
+            dof: 6,
+            inputs: 6,
+            header: cadence::wire::Header {
+                tick,
+                ..Default::default()
+            },
+            ..Default::default()
+        }),
     }
 }
 
 /// One-way latency between two processes on different cores: the peer stamps each reply with
 /// CLOCK_MONOTONIC when it publishes; this process records (receive time − stamp) while busy
-/// polling. Messages are state-sized (a 6-joint `JointCommand`/`JointState`).
-fn ipc_one_way(samples: u64) -> Result<Value, String> {
+/// polling. Messages are state-sized (a 6-joint `JointCommand`/`JointState`), moved in place
+/// (loaned and written in shared memory, read there) or through copies in and out.
+fn ipc_one_way(samples: u64, transfer: Transfer) -> Result<Value, String> {
     let run_id = 0xBE4C_0000_0000_0000 | (u64::from(std::process::id()) << 8);
     let _rt = rt::apply(&RtRequest {
         core: Some(0),
@@ -382,12 +484,15 @@ fn ipc_one_way(samples: u64) -> Result<Value, String> {
     let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
     let mut ping = ep.writer::<JointState>().map_err(|e| e.to_string())?;
     let mut pong = ep
-        .reader::<JointCommand>(ReaderDepth::Control, 6)
+        .reader::<JointCommand>(ReaderDepth::Control, Dims::full(6))
         .map_err(|e| e.to_string())?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let mut child = std::process::Command::new(exe)
-        .arg("--echo")
-        .arg(format!("{run_id:016x}"))
+    let mut cmd = std::process::Command::new(exe);
+    cmd.arg("--echo").arg(format!("{run_id:016x}"));
+    if transfer == Transfer::Copy {
+        cmd.arg("--echo-copy");
+    }
+    let mut child = cmd
         .spawn()
         .map_err(|e| format!("cannot start the echo peer: {e}"))?;
     // Handshake: ping every millisecond until the peer's first answer arrives (its ports
@@ -395,10 +500,7 @@ fn ipc_one_way(samples: u64) -> Result<Value, String> {
     let t0 = monotonic_ns();
     let mut connected = false;
     while !connected && monotonic_ns() - t0 < 10_000_000_000 {
-        let _ = ping.publish(JointState {
-            dof: 6,
-            ..Default::default()
-        });
+        let _ = ping_once(&mut ping, 0, transfer);
         let until = monotonic_ns() + 1_000_000;
         while monotonic_ns() < until && !connected {
             connected = matches!(pong.next_valid(), Ok(Some(_)));
@@ -419,14 +521,7 @@ fn ipc_one_way(samples: u64) -> Result<Value, String> {
         if i == warmup {
             allocations = ALLOCATIONS.load(Ordering::Relaxed);
         }
-        let sent = match ping.publish(JointState {
-            dof: 6,
-            header: cadence::wire::Header {
-                tick: i,
-                ..Default::default()
-            },
-            ..Default::default()
-        }) {
+        let sent = match ping_once(&mut ping, i, transfer) {
             Ok(h) => h,
             Err(e) => {
                 result = Err(e.to_string());
@@ -436,14 +531,23 @@ fn ipc_one_way(samples: u64) -> Result<Value, String> {
         let t0 = monotonic_ns();
         loop {
             match pong.next_valid() {
-                Ok(Some(c)) if c.state_seq == sent.seq => {
+                Ok(Some(c)) => {
                     let now = monotonic_ns();
-                    if i >= warmup {
-                        hist.record(now.saturating_sub(c.header.publish_ns));
+                    let (seq, stamp) = match transfer {
+                        Transfer::InPlace => (c.state_seq, c.header.publish_ns),
+                        Transfer::Copy => {
+                            let c: JointCommand = *c;
+                            (c.state_seq, c.header.publish_ns)
+                        }
+                    };
+                    if seq == sent.seq {
+                        if i >= warmup {
+                            hist.record(now.saturating_sub(stamp));
+                        }
+                        break;
                     }
-                    break;
                 }
-                Ok(_) => {}
+                Ok(None) => {}
                 Err(e) => {
                     result = Err(e.to_string());
                     break;
@@ -465,14 +569,7 @@ fn ipc_one_way(samples: u64) -> Result<Value, String> {
         }
     }
     let allocations = ALLOCATIONS.load(Ordering::Relaxed) - allocations;
-    let _ = ping.publish(JointState {
-        dof: 6,
-        header: cadence::wire::Header {
-            tick: u64::MAX,
-            ..Default::default()
-        },
-        ..Default::default()
-    });
+    let _ = ping_once(&mut ping, u64::MAX, transfer);
     let _ = child.wait();
     drop((ping, pong, ep));
     clean_run(run_id);
@@ -491,7 +588,12 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
         };
-        return match echo(id) {
+        let transfer = if cli.echo_copy {
+            Transfer::Copy
+        } else {
+            Transfer::InPlace
+        };
+        return match echo(id, transfer) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("cadence-bench echo: {e}");
@@ -515,8 +617,11 @@ fn main() -> ExitCode {
             continue;
         }
         let r = match name {
-            "ipc_one_way" => ipc_one_way(cli.samples),
+            "ipc_one_way" => ipc_one_way(cli.samples, Transfer::InPlace),
+            "ipc_one_way_copy" => ipc_one_way(cli.samples, Transfer::Copy),
             "plant_period" => plant_period(&cli.config_dir, cli.samples),
+            "plant_cycle" => plant_cycle(&cli.config_dir, cli.samples, Transfer::InPlace),
+            "plant_cycle_copy" => plant_cycle(&cli.config_dir, cli.samples, Transfer::Copy),
             "mass_matrix" | "inverse_dynamics" => {
                 model_bench(&cli.config_dir, "default.toml", name, cli.samples)
             }

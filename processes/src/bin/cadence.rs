@@ -139,7 +139,8 @@ fn model_command(
     qd: &[f64],
     qdd: &[f64],
 ) -> Result<String, String> {
-    use cadence::model::build::{build_model, evaluate, plant_model};
+    use cadence::model::evaluate::evaluate;
+    use cadence::tasks::models;
     let s = cadence::config::Scenario::load(config).map_err(|e| e.to_string())?;
     let n = s.robot.dof;
     for (flag, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
@@ -154,11 +155,11 @@ fn model_command(
         }
     }
     let model = match which {
-        "plant" => plant_model(&s.robot, s.scenario.seed),
-        _ => build_model(s.nominal_model(), "nominal"),
+        "plant" => models::plant(&s.robot, s.scenario.seed),
+        _ => models::nominal(&s),
     }
     .map_err(|e| e.to_string())?;
-    let e = evaluate(&model, q, qd, qdd);
+    let e = evaluate(&*model, q, qd, qdd);
     serde_json::to_string_pretty(&e).map_err(|e| e.to_string())
 }
 
@@ -173,10 +174,12 @@ fn ik_command(config: &std::path::Path, target: &[f64], elbow: &str) -> Result<S
     }
     let ik = s
         .robot
-        .model
         .chain
         .as_ref()
-        .and_then(LiftPlanar3rIk::from_chain)
+        .and_then(|c| {
+            let (convention, links) = cadence::tasks::models::chain_table(c);
+            LiftPlanar3rIk::from_table(convention, &links)
+        })
         .ok_or_else(|| {
             "--ik needs a lift carrying a planar 3R arm (standard D-H, the seed-003 PRRR)"
                 .to_string()
@@ -213,7 +216,9 @@ fn main() -> ExitCode {
     cadence_processes::init_logging();
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Validate { config } => match cadence::config::Scenario::load(&config) {
+        Cmd::Validate { config } => match cadence::config::Scenario::load(&config)
+            .and_then(|s| cadence::tasks::registry::check(&s).map(|()| s))
+        {
             Ok(s) => {
                 print!("{}", s.to_toml());
                 ExitCode::SUCCESS
@@ -270,17 +275,13 @@ fn main() -> ExitCode {
         }
         Cmd::ExportCsv { run_dir } => {
             // Segment 0 into csv/, a restarted logger's segment n into csv/log.n/.
-            let segments = cadence::recording::segments(&run_dir);
+            let segments = cadence::layout::segments(&run_dir);
             if segments.is_empty() {
                 eprintln!("cadence: no recording (log.mcap) in {}", run_dir.display());
                 return ExitCode::FAILURE;
             }
             for (n, log) in segments.iter().enumerate() {
-                let out = if n == 0 {
-                    run_dir.join("csv")
-                } else {
-                    run_dir.join("csv").join(format!("log.{n}"))
-                };
+                let out = cadence::layout::csv_dir(&run_dir, n);
                 match cadence::recording::export_csv(log, &out) {
                     Ok(rows) => {
                         for (topic, k) in rows {
@@ -343,7 +344,11 @@ fn main() -> ExitCode {
         }
         Cmd::Report { run_dir, out } => {
             let to = out.unwrap_or_else(|| run_dir.clone());
-            match cadence::report::rebuild::rebuild(&run_dir, &to) {
+            let reference_of = |s: &cadence::config::Scenario| {
+                let r = cadence::tasks::reference(s);
+                Box::new(move |i: usize, t: f64| r.sample(i, t).0) as Box<dyn Fn(usize, f64) -> f64>
+            };
+            match cadence::report::rebuild::rebuild(&run_dir, &to, &reference_of) {
                 Ok(r) => {
                     eprintln!(
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",

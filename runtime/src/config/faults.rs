@@ -16,7 +16,7 @@
 //! assert!(err.to_string().contains("faults[0].target"));
 //! ```
 
-use super::{invalid, ConfigError};
+use super::error::{invalid, ConfigError};
 use serde::{Deserialize, Serialize};
 
 /// What goes wrong.
@@ -351,22 +351,15 @@ impl FaultSpec {
     }
 }
 
-/// Check every fault of a plan against the scenario's dof and duration.
+/// Check every fault of a plan against the scenario's dof and duration. Whether the plant can
+/// take a fault (a payload step needs a model with a tool point) is the task registry's check.
 pub fn validate_faults(
     faults: &[FaultSpec],
     dof: usize,
     duration_s: f64,
-    serial_chain_plant: bool,
 ) -> Result<(), ConfigError> {
     for (i, fault) in faults.iter().enumerate() {
         fault.validate(i, dof, duration_s)?;
-        if fault.kind == FaultKind::Payload && !serial_chain_plant {
-            return Err(invalid(
-                format!("faults[{i}].kind"),
-                "payload",
-                "a payload step needs a serial-chain plant (robot.model = \"serial_chain\"); the closed forms have no tool kinematics",
-            ));
-        }
     }
     Ok(())
 }
@@ -483,10 +476,6 @@ mod tests {
                 "faults[0].magnitude",
             ),
             (
-                "kind=payload,target=plant,at_s=1,magnitude=[2]",
-                "faults[0].kind",
-            ),
-            (
                 "kind=pause,target=slow,at_s=1,duration_s=1,restart_after_s=1",
                 "faults[0].restart_after_s",
             ),
@@ -496,11 +485,11 @@ mod tests {
             ),
         ];
         for (arg, field) in cases {
-            let err = validate_faults(&[spec(arg)], 3, 5.0, false).unwrap_err();
+            let err = validate_faults(&[spec(arg)], 3, 5.0).unwrap_err();
             assert!(err.to_string().contains(field), "{arg}: {err}");
         }
         let ok = spec("kind=payload,target=plant,at_s=1,magnitude=[2]");
-        validate_faults(&[ok], 3, 5.0, true).unwrap();
+        validate_faults(&[ok], 3, 5.0).unwrap();
     }
 
     #[test]

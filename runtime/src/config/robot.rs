@@ -1,30 +1,69 @@
 //! `[robot]` and `[nominal]`: which model, its parameters, and what makes the plant differ from
 //! the controller's nominal model (parameter perturbation, friction, payload, disturbance,
-//! sensor noise).
+//! sensor noise). Plain data: the models themselves are built by the task registry.
 
-use super::{check_vec, invalid, ConfigError};
-use crate::model::serial_chain::{DhConvention, LinkSpec, SerialChain};
-use crate::wire::MAX_DOF;
+use super::error::{check_optional_vec, check_vec, invalid, ConfigError};
+use crate::dims::MAX_DOF;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Models a config can name.
+/// Which D-H convention a table uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ModelKind {
-    /// n decoupled double integrators `m_i q̈_i = τ_i` (needs `inertia`).
-    DoubleIntegrator,
-    /// Closed-form PUMA 560, joints 1–3 (AKB abbreviated model).
-    #[serde(rename = "puma560_3dof")]
-    Puma5603dof,
-    /// A serial chain from a D-H table (needs `chain` or `chain_file`).
-    SerialChain,
+pub enum DhConvention {
+    /// Spong/Paul: `T = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)`; inertial data in frame i (distal).
+    Standard,
+    /// Craig: `T = Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i) Tz(d_i)`; inertial data in frame i.
+    Modified,
 }
 
-/// A D-H table with inertial data.
+/// Revolute or prismatic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// q is θ (rad).
+    Revolute,
+    /// q is d (m).
+    Prismatic,
+}
+
+/// `[[chain.links]]`: one row of a D-H table plus the link's inertial parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSection {
+    /// Joint type.
+    pub joint: JointKind,
+    /// a (m): a_i (standard) or a_{i−1} (modified).
+    pub a: f64,
+    /// α (rad): α_i (standard) or α_{i−1} (modified).
+    pub alpha: f64,
+    /// d (m); for a prismatic joint, the offset added to q.
+    #[serde(default)]
+    pub d: f64,
+    /// θ offset (rad); for a revolute joint, added to q.
+    #[serde(default)]
+    pub theta: f64,
+    /// Link mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the link's D-H frame (m).
+    #[serde(default)]
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass in the link's D-H frame: Ixx, Iyy, Izz, Ixy, Iyz, Ixz.
+    #[serde(default)]
+    pub inertia: [f64; 6],
+    /// Reflected actuator inertia added to the joint's diagonal of M (kg·m² or kg).
+    #[serde(default)]
+    pub armature: f64,
+    /// The joint is locked at its offset (q = 0): the link is merged rigidly into the previous
+    /// one and the chain has one joint less (a locked wrist, for example).
+    #[serde(default)]
+    pub locked: bool,
+}
+
+/// A D-H table with inertial data (`chain` inline, or the file `chain_file` names).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ChainSpec {
+pub struct ChainSection {
     /// D-H convention of the table.
     pub convention: DhConvention,
     /// Gravity in the base frame, m/s².
@@ -34,43 +73,48 @@ pub struct ChainSpec {
     #[serde(default)]
     pub tool: [f64; 3],
     /// One entry per link, base to tip.
-    pub links: Vec<LinkSpec>,
+    pub links: Vec<LinkSection>,
 }
 
 fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
 }
 
-impl ChainSpec {
-    /// Build the chain (validates the table).
-    pub fn build(&self, field: &str) -> Result<SerialChain, ConfigError> {
-        SerialChain::new(self.convention, &self.links, self.gravity, self.tool).map_err(|e| {
-            ConfigError::Invalid {
-                field: format!("{field}.chain"),
-                value: format!("{} links", self.links.len()),
-                why: e.to_string(),
-            }
-        })
-    }
-
+impl ChainSection {
     /// Joints that move (links not locked).
     pub fn dof(&self) -> usize {
         self.links.iter().filter(|l| !l.locked).count()
     }
+
+    /// Read a chain table from a TOML file.
+    pub fn from_file(path: &Path, field: &str) -> Result<ChainSection, ConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            invalid(
+                field,
+                &shown,
+                format!("cannot read {}: {e}", path.display()),
+            )
+        })?;
+        toml::from_str(&text)
+            .map_err(|e| invalid(field, &shown, format!("not a valid chain table: {e}")))
+    }
 }
 
-/// Which model and its parameters (used by `[robot]` for the plant and `[nominal]` for the
-/// controller).
+/// Which model and its parameters: the fields `[robot]` (the plant) and `[nominal]` (the
+/// controller's model) share.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ModelSpec {
-    /// Which model.
-    pub model: ModelKind,
+    /// The model's name in the task registry (`double_integrator`, `puma560_3dof`,
+    /// `serial_chain`, ...).
+    pub model: String,
     /// Inertia per joint (double integrator), kg·m².
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub inertia: Vec<f64>,
     /// The chain table, inline.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub chain: Option<ChainSpec>,
+    pub chain: Option<ChainSection>,
     /// The chain table in a TOML file, relative to the scenario file (inlined on load).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_file: Option<String>,
@@ -80,64 +124,61 @@ impl ModelSpec {
     /// Read `chain_file` (relative to `base`) into `chain`.
     pub fn inline_chain_file(&mut self, base: &Path, section: &str) -> Result<(), ConfigError> {
         if let Some(file) = self.chain_file.take() {
-            let path = base.join(&file);
-            let text = std::fs::read_to_string(&path).map_err(|e| ConfigError::Invalid {
-                field: format!("{section}.chain_file"),
-                value: format!("{file:?}"),
-                why: format!("cannot read {}: {e}", path.display()),
-            })?;
-            let chain: ChainSpec = toml::from_str(&text).map_err(|e| ConfigError::Invalid {
-                field: format!("{section}.chain_file"),
-                value: format!("{file:?}"),
-                why: format!("not a valid chain table: {e}"),
-            })?;
+            let field = format!("{section}.chain_file");
+            let chain =
+                ChainSection::from_file(&base.join(&file), &field).map_err(|e| match e {
+                    ConfigError::Invalid { field, why, .. } => ConfigError::Invalid {
+                        field,
+                        value: format!("{file:?}"),
+                        why,
+                    },
+                    e => e,
+                })?;
             self.chain = Some(chain);
         }
         Ok(())
     }
 
-    /// Check the model's fields against `dof`.
+    /// Check the fields present against `dof` joints.
     pub fn validate(&self, section: &str, dof: usize) -> Result<(), ConfigError> {
-        match self.model {
-            ModelKind::DoubleIntegrator => check_vec(
-                &format!("{section}.inertia"),
-                &self.inertia,
-                dof,
-                |v| v > 0.0,
-                "> 0",
-            ),
-            ModelKind::Puma5603dof => {
-                if dof != 3 {
-                    return Err(invalid("robot.dof", dof, "puma560_3dof has 3 joints"));
-                }
-                Ok(())
+        if self.model.trim().is_empty() {
+            return Err(invalid(
+                format!("{section}.model"),
+                &self.model,
+                "must name a model",
+            ));
+        }
+        check_optional_vec(
+            &format!("{section}.inertia"),
+            &self.inertia,
+            dof,
+            |v| v > 0.0,
+            "> 0",
+        )?;
+        if self.chain_file.is_some() {
+            return Err(invalid(
+                format!("{section}.chain_file"),
+                &self.chain_file,
+                "was not read (load the scenario from its file)",
+            ));
+        }
+        if let Some(chain) = &self.chain {
+            if chain.links.is_empty() {
+                return Err(invalid(
+                    format!("{section}.chain.links"),
+                    0,
+                    "a chain needs at least one link",
+                ));
             }
-            ModelKind::SerialChain => {
-                if self.chain_file.is_some() {
-                    return Err(invalid(
-                        format!("{section}.chain_file"),
-                        &self.chain_file,
-                        "was not read (load the scenario from its file)",
-                    ));
-                }
-                let chain = self.chain.as_ref().ok_or_else(|| {
-                    invalid(
-                        format!("{section}.chain"),
-                        "missing",
-                        "model = \"serial_chain\" needs [chain] or chain_file",
-                    )
-                })?;
-                chain.build(section)?;
-                if chain.dof() != dof {
-                    return Err(invalid(
-                        format!("{section}.chain.links"),
-                        chain.dof(),
-                        format!("moving joints must equal robot.dof = {dof}"),
-                    ));
-                }
-                Ok(())
+            if chain.dof() != dof {
+                return Err(invalid(
+                    format!("{section}.chain.links"),
+                    chain.dof(),
+                    format!("moving joints must equal robot.dof = {dof} (at most {MAX_DOF})"),
+                ));
             }
         }
+        Ok(())
     }
 }
 
@@ -190,6 +231,17 @@ pub struct DisturbanceSpec {
     pub step_at_s: f64,
 }
 
+impl DisturbanceSpec {
+    /// True when some amplitude is not zero.
+    pub fn acts(&self) -> bool {
+        self.eta_amplitude
+            .iter()
+            .chain(&self.sine_amplitude)
+            .chain(&self.step_amplitude)
+            .any(|a| *a != 0.0)
+    }
+}
+
 /// `[robot.sensor]`: what the measurement adds to the true state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -207,18 +259,31 @@ pub struct SensorSpec {
 
 /// `[robot]`: the plant's model, initial state, limits and imperfections.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RobotSection {
-    /// The model (plant) and its parameters.
-    #[serde(flatten)]
-    pub model: ModelSpec,
-    /// Joints.
+    /// The model's name in the task registry.
+    pub model: String,
+    /// Inertia per joint (double integrator), kg·m².
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inertia: Vec<f64>,
+    /// The chain table, inline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<ChainSection>,
+    /// The chain table in a TOML file, relative to the scenario file (inlined on load).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain_file: Option<String>,
+    /// Generalized coordinates n (joints of a rigid arm).
     pub dof: usize,
+    /// Actuator inputs m (default: `dof`, a fully actuated arm); fewer for an under-actuated
+    /// plant (elastic joints, flexible links), whose model says which coordinates they drive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<usize>,
     /// Initial positions.
     pub q0: Vec<f64>,
     /// Initial velocities (zeros if absent).
     #[serde(default)]
     pub qd0: Vec<f64>,
-    /// Torque limit per joint; commands are saturated to ±tau_max.
+    /// Input limit per actuator; commands are saturated to ±tau_max.
     pub tau_max: Vec<f64>,
     /// Lower joint limits (the arm's stops); absent: none.
     #[serde(default)]
@@ -232,7 +297,7 @@ pub struct RobotSection {
     /// Parameter perturbation (plant only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<UncertaintySpec>,
-    /// Point-mass payload at the tool, kg (serial chains only).
+    /// Point-mass payload at the tool, kg (models with a tool point).
     #[serde(default)]
     pub payload_kg: f64,
     /// Matched disturbances (plant only).
@@ -244,22 +309,52 @@ pub struct RobotSection {
 }
 
 impl RobotSection {
-    /// Check every field; returns the dof.
-    pub fn validate(&self) -> Result<usize, ConfigError> {
+    /// The model fields, as `[nominal]` holds them.
+    pub fn model_spec(&self) -> ModelSpec {
+        ModelSpec {
+            model: self.model.clone(),
+            inertia: self.inertia.clone(),
+            chain: self.chain.clone(),
+            chain_file: self.chain_file.clone(),
+        }
+    }
+
+    /// Actuator inputs m.
+    pub fn inputs(&self) -> usize {
+        self.inputs.unwrap_or(self.dof)
+    }
+
+    /// Read `chain_file` (relative to `base`) into `chain`.
+    pub fn inline_chain_file(&mut self, base: &Path) -> Result<(), ConfigError> {
+        let mut spec = self.model_spec();
+        spec.inline_chain_file(base, "robot")?;
+        self.chain = spec.chain;
+        self.chain_file = None;
+        Ok(())
+    }
+
+    /// Check every field; returns (coordinates, inputs).
+    pub fn validate(&self) -> Result<(usize, usize), ConfigError> {
         if self.dof == 0 || self.dof > MAX_DOF {
             return Err(invalid(
                 "robot.dof",
                 self.dof,
-                format!("must be in 1..={MAX_DOF}"),
+                format!("must be in 1..={MAX_DOF} (MAX_DOF, the wire's capacity)"),
             ));
         }
         let n = self.dof;
-        self.model.validate("robot", n)?;
-        check_vec("robot.q0", &self.q0, n, |_| true, "finite")?;
-        if !self.qd0.is_empty() {
-            check_vec("robot.qd0", &self.qd0, n, |_| true, "finite")?;
+        let m = self.inputs();
+        if m == 0 || m > n {
+            return Err(invalid(
+                "robot.inputs",
+                m,
+                format!("must be in 1..=robot.dof ({n})"),
+            ));
         }
-        check_vec("robot.tau_max", &self.tau_max, n, |v| v > 0.0, "> 0")?;
+        self.model_spec().validate("robot", n)?;
+        check_vec("robot.q0", &self.q0, n, |_| true, "finite")?;
+        check_optional_vec("robot.qd0", &self.qd0, n, |_| true, "finite")?;
+        check_vec("robot.tau_max", &self.tau_max, m, |v| v > 0.0, "> 0")?;
         if !self.q_min.is_empty() || !self.q_max.is_empty() {
             check_vec("robot.q_min", &self.q_min, n, |_| true, "finite")?;
             check_vec("robot.q_max", &self.q_max, n, |_| true, "finite")?;
@@ -304,35 +399,29 @@ impl RobotSection {
                     "must be in [0, 1] (a fraction of the published range)",
                 ));
             }
-            if self.model.model == ModelKind::DoubleIntegrator {
-                return Err(invalid(
-                    "robot.uncertainty",
-                    "set",
-                    "double_integrator has no published parameter ranges",
-                ));
-            }
         }
         if !(self.payload_kg.is_finite() && self.payload_kg >= 0.0) {
             return Err(invalid("robot.payload_kg", self.payload_kg, "must be >= 0"));
         }
-        if self.payload_kg > 0.0 && self.model.model != ModelKind::SerialChain {
-            return Err(invalid("robot.payload_kg", self.payload_kg, "a payload needs model = \"serial_chain\" (the closed forms have no tool kinematics)"));
-        }
         if let Some(d) = &self.disturbance {
+            check_optional_vec(
+                "robot.disturbance.eta_amplitude",
+                &d.eta_amplitude,
+                n,
+                |x| x >= 0.0,
+                ">= 0",
+            )?;
             for (field, v) in [
-                ("eta_amplitude", &d.eta_amplitude),
                 ("sine_amplitude", &d.sine_amplitude),
                 ("step_amplitude", &d.step_amplitude),
             ] {
-                if !v.is_empty() {
-                    check_vec(
-                        &format!("robot.disturbance.{field}"),
-                        v,
-                        n,
-                        |x| x >= 0.0 || field != "eta_amplitude",
-                        "finite (eta: >= 0)",
-                    )?;
-                }
+                check_optional_vec(
+                    &format!("robot.disturbance.{field}"),
+                    v,
+                    n,
+                    |_| true,
+                    "finite",
+                )?;
             }
             if !(d.sine_frequency_hz.is_finite() && d.sine_frequency_hz >= 0.0) {
                 return Err(invalid(
@@ -360,6 +449,6 @@ impl RobotSection {
                 }
             }
         }
-        Ok(n)
+        Ok((n, m))
     }
 }

@@ -1,16 +1,15 @@
-//! Control laws and the reference they follow. Allocation-free after construction.
+//! Control laws and the references they follow: plain numbers in, plain numbers out, no
+//! configuration, transport or wire message. Allocation-free after construction.
 
 pub mod ism;
 pub mod lqr;
 pub mod mpc;
 mod pd;
-mod plan_follower;
 mod quintic;
 mod reference;
-mod tracking;
+mod setpoint;
 
 pub use pd::{inverse_dynamics_torque, ComputedTorquePd};
-pub use plan_follower::{PlanFollower, ReferencePoint};
 pub use quintic::QuinticTrajectory;
 pub use reference::{Reference, Sinusoid};
-pub use tracking::{TrackingStats, TrackingSummary};
+pub use setpoint::ReferencePoint;

@@ -15,47 +15,30 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// Most horizon steps.
-pub const MAX_HORIZON: usize = crate::wire::MAX_PLAN_STEPS;
+pub const MAX_HORIZON: usize = crate::dims::MAX_PLAN_STEPS;
 
-/// The solver settings chosen for the MPC (one plain struct; `Default` is what was measured,
-/// see docs/seed-000.md).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The solver settings of the MPC: one plain struct; `Default` is what was measured (see
+/// docs/seed-000.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MpcSolverSettings {
     /// Absolute and relative gap and feasibility tolerance.
-    #[serde(default = "default_tol")]
     pub tolerance: f64,
     /// Iteration bound.
-    #[serde(default = "default_max_iter")]
     pub max_iter: u32,
-    /// Time bound per solve, ms (realtime clock only: lockstep runs bound iterations alone,
-    /// so their result never depends on the machine's speed).
-    #[serde(default = "default_time_limit_ms")]
+    /// Time bound per solve, ms (infinite: none, so a result never depends on speed).
     pub time_limit_ms: f64,
     /// Ruiz equilibration.
-    #[serde(default)]
     pub equilibrate: bool,
     /// Iterative refinement of the KKT solves.
-    #[serde(default)]
     pub iterative_refinement: bool,
-}
-
-fn default_tol() -> f64 {
-    1e-6
-}
-fn default_max_iter() -> u32 {
-    50
-}
-fn default_time_limit_ms() -> f64 {
-    5.0
 }
 
 impl Default for MpcSolverSettings {
     fn default() -> Self {
         MpcSolverSettings {
-            tolerance: default_tol(),
-            max_iter: default_max_iter(),
-            time_limit_ms: default_time_limit_ms(),
+            tolerance: 1e-6,
+            max_iter: 50,
+            time_limit_ms: 5.0,
             equilibrate: false,
             iterative_refinement: false,
         }

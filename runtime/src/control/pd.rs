@@ -1,7 +1,7 @@
 use super::ReferencePoint;
+use crate::dims::MAX_DOF;
 use crate::model::linalg::{mat_vec, JointMat, JointVec, ZERO_MAT, ZERO_VEC};
-use crate::model::{AnyModel, Manipulator};
-use crate::wire::MAX_DOF;
+use crate::model::Manipulator;
 
 /// Computed-torque PID with the reference acceleration as feedforward, through the nominal
 /// model: `v = u + K_p e + K_d ė + K_i ∫e`, e = q_ref − q, `τ = M̂(q) v + n̂(q, q̇)`. With an
@@ -55,8 +55,8 @@ impl ComputedTorquePd {
 }
 
 /// Inverse dynamics with the nominal model: `τ = M̂(q) v + n̂(q, q̇)`.
-pub fn inverse_dynamics_torque(
-    model: &AnyModel,
+pub fn inverse_dynamics_torque<M: Manipulator + ?Sized>(
+    model: &M,
     q: &JointVec,
     qd: &JointVec,
     v: &JointVec,

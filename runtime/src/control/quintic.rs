@@ -1,4 +1,4 @@
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 
 /// A rest-to-rest quintic move per joint: `q(t) = q0 + (q1 − q0)·s(τ)`, `s = 10τ³ − 15τ⁴ + 6τ⁵`,
 /// `τ = (t − t0)/T` clamped to [0, 1]. Zero velocity and acceleration at both ends.

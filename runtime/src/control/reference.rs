@@ -1,5 +1,5 @@
 use super::QuinticTrajectory;
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 
 /// A per-joint sinusoid `q = offset + A sin(ω t + φ)`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,7 @@
 //! Bad messages on purpose: `corrupt` faults, applied by the sender so that what stops them is
 //! the receivers' validation, across the process boundary, as with a real faulty peer.
 
-use crate::channels::{ChannelError, HasHeaderMut, Topic, Writer};
+use crate::channels::{ChannelError, Loan, Topic, Writer};
 use crate::config::{Corruption, FaultKind, FaultSpec, Scenario};
 use crate::wire::{Header, JointCommand, JointState, Plan};
 
@@ -27,7 +27,7 @@ impl Corruptible for JointCommand {
         &mut self.tau[0]
     }
     fn dof_field(&mut self) -> &mut u32 {
-        &mut self.dof
+        &mut self.inputs
     }
 }
 
@@ -73,26 +73,31 @@ impl Corruptor {
         })
     }
 
-    /// Publish `msg` on `writer`, corrupted if the plan says so. Returns the header as sent.
-    pub fn publish<T>(&mut self, writer: &mut Writer<T>, mut msg: T) -> Result<Header, ChannelError>
+    /// Send the loaned `msg` on `writer`, corrupted in place first if the plan says so.
+    /// Returns the header as sent.
+    pub fn send<T>(
+        &mut self,
+        writer: &mut Writer<T>,
+        mut msg: Loan<T>,
+    ) -> Result<Header, ChannelError>
     where
-        T: Topic + HasHeaderMut + Corruptible,
+        T: Topic + Corruptible,
     {
         let Some(how) = self.pick(msg.header()) else {
-            return writer.publish(msg);
+            return writer.send(msg);
         };
         match how {
             Corruption::Nan => *msg.first_value() = f64::NAN,
             Corruption::Huge => *msg.first_value() = 1e30,
             Corruption::WrongDof => *msg.dof_field() += 1,
             Corruption::StaleSeq => {
-                let (sent, stale) = writer.publish_replayed(msg)?;
+                let (sent, stale) = writer.send_replayed(msg)?;
                 self.corrupted += stale as u64;
                 return Ok(sent);
             }
         }
         self.corrupted += 1;
-        writer.publish(msg)
+        writer.send(msg)
     }
 }
 
@@ -108,7 +113,7 @@ mod tests {
         let expect = Expect {
             run_id: 7,
             source: Some(Role::Fast),
-            dof: 3,
+            dims: crate::wire::Dims::full(3),
         };
         for (how, damage) in [
             (Corruption::Nan, 0),
@@ -117,7 +122,7 @@ mod tests {
         ] {
             let mut c = JointCommand {
                 header: Header::new(Role::Fast, 7),
-                dof: 3,
+                inputs: 3,
                 ..Default::default()
             };
             assert_eq!(c.validate(&expect), Ok(()));

@@ -4,9 +4,9 @@
 //! ([`FaultSpec::hits`]), so every receiver of a channel loses the same messages and a run
 //! repeats. Late messages wait in a preallocated delay line; nothing allocates per message.
 
-use crate::channels::{ChannelError, Reader, Topic};
+use crate::channels::{ChannelError, Reader, Received, Topic};
 use crate::config::{FaultKind, FaultSpec, Scenario};
-use crate::wire::Header;
+use crate::wire::{Header, Reject, RejectCounters};
 
 /// Most link faults on one channel.
 const MAX_RULES: usize = 4;
@@ -79,16 +79,7 @@ impl LinkFaults {
     }
 }
 
-/// Counts of what a link did.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct LinkCounters {
-    /// Messages lost on purpose.
-    pub dropped: u64,
-    /// Messages held back.
-    pub delayed: u64,
-    /// Late messages lost because the delay line was full.
-    pub overflowed: u64,
-}
+pub use crate::stats::LinkCounters;
 
 /// Messages held back until their release time; preallocated, so holding and releasing do
 /// not allocate.
@@ -147,14 +138,47 @@ fn newer<T: Topic>(a: &T, b: &T) -> bool {
     a.header().tick > b.header().tick
 }
 
-/// A validating reader behind the channel's link faults.
+/// A message as a receiver gets it: read in place from the channel, or released from the
+/// link's delay line (a copy a delay fault held back). Either way it reads as a `T`.
+pub enum Delivered<T: Topic> {
+    /// In the channel's shared memory.
+    Channel(Received<T>),
+    /// Released late from the delay line.
+    Released(T),
+}
+
+impl<T: Topic> core::ops::Deref for Delivered<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        match self {
+            Delivered::Channel(r) => r,
+            Delivered::Released(m) => m,
+        }
+    }
+}
+
+impl<T: Topic> core::fmt::Debug for Delivered<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        core::fmt::Debug::fmt(&**self, f)
+    }
+}
+
+/// One valid message taken from the channel, after the link's faults.
+#[derive(Debug)]
+pub struct Arrival<T: Topic> {
+    /// The tick it is stamped with.
+    pub tick: u64,
+    /// The message, or `None` when the link's faults dropped it or held it back.
+    pub message: Option<Delivered<T>>,
+}
+
+/// A validating reader behind the channel's link faults: every message it hands out went
+/// through the faults first, whatever its tick. The reader is the link's own.
 pub struct Link<T: Topic> {
-    /// The reader (validation, reject counts).
-    pub reader: Reader<T>,
+    reader: Reader<T>,
     faults: LinkFaults,
     line: DelayLine<T>,
-    /// What the faults did.
-    pub counters: LinkCounters,
+    counters: LinkCounters,
 }
 
 impl<T: Topic> Link<T> {
@@ -170,7 +194,7 @@ impl<T: Topic> Link<T> {
     }
 
     /// Pass a received message through the faults: `Some` if it arrives now.
-    pub fn admit(&mut self, msg: T) -> Option<T> {
+    fn admit(&mut self, msg: Received<T>) -> Option<Received<T>> {
         match self.faults.fate(msg.header()) {
             Fate::Deliver => Some(msg),
             Fate::Drop => {
@@ -178,7 +202,7 @@ impl<T: Topic> Link<T> {
                 None
             }
             Fate::DelayUntil(release) => {
-                if self.line.hold(release, msg) {
+                if self.line.hold(release, *msg) {
                     self.counters.delayed += 1;
                 } else {
                     self.counters.overflowed += 1;
@@ -188,27 +212,61 @@ impl<T: Topic> Link<T> {
         }
     }
 
+    /// The next valid message of the channel through the faults, or `None` when nothing is
+    /// pending. Rejected messages are counted by the reader and skipped.
+    pub fn next_arrival(&mut self) -> Result<Option<Arrival<T>>, ChannelError> {
+        let Some(msg) = self.reader.next_valid()? else {
+            return Ok(None);
+        };
+        let tick = msg.header().tick;
+        Ok(Some(Arrival {
+            tick,
+            message: self.admit(msg).map(Delivered::Channel),
+        }))
+    }
+
     /// The newest held-back message due at simulated time `now_ns` (older due ones are
     /// superseded by it and released too).
     pub fn release_due(&mut self, now_ns: u64) -> Option<T> {
         self.line.release_due(now_ns, newer)
     }
 
-    /// Drain the reader and return the newest message that arrives by `now_ns` (released late
+    /// Drain the channel and return the newest message that arrives by `now_ns` (released late
     /// ones included), if any.
-    pub fn drain_latest(&mut self, now_ns: u64) -> Result<Option<T>, ChannelError> {
+    pub fn drain_latest(&mut self, now_ns: u64) -> Result<Option<Delivered<T>>, ChannelError> {
         let mut newest = None;
         while let Some(msg) = self.reader.next_valid()? {
             if let Some(m) = self.admit(msg) {
                 newest = Some(m);
             }
         }
-        if let Some(late) = self.release_due(now_ns) {
-            if newest.as_ref().is_none_or(|n| newer(&late, n)) {
-                newest = Some(late);
-            }
-        }
-        Ok(newest)
+        let late = self.release_due(now_ns);
+        Ok(match (newest, late) {
+            (Some(n), Some(l)) if newer(&l, &n) => Some(Delivered::Released(l)),
+            (None, Some(l)) => Some(Delivered::Released(l)),
+            (n, _) => n.map(Delivered::Channel),
+        })
+    }
+
+    /// The tick stamped on the last message validation rejected (see
+    /// [`Reader::last_rejected_tick`]).
+    pub fn last_rejected_tick(&self) -> Option<u64> {
+        self.reader.last_rejected_tick()
+    }
+
+    /// Rejects since the last call, with the most recent reason.
+    pub fn take_new_rejects(&mut self) -> Option<(u64, Reject)> {
+        self.reader.take_new_rejects()
+    }
+
+    /// Rejects per kind so far.
+    pub fn rejects(&self) -> &RejectCounters {
+        self.reader.rejects()
+    }
+
+    /// What the faults did so far.
+    pub fn counters(&self) -> LinkCounters {
+        self.counters
     }
 }
 

@@ -1,5 +1,4 @@
-use crate::metrics::{IntervalSeries, LatencyHistogram, Percentiles};
-use serde::Serialize;
+use crate::metrics::{IntervalSeries, LatencyHistogram};
 
 /// The four instants of one cycle, ns on the loop's clock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -121,27 +120,4 @@ impl LoopMetrics {
     }
 }
 
-/// A loop's totals and percentiles, as written to the report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LoopSummary {
-    /// Period, µs.
-    pub period_us: f64,
-    /// Deadline, µs.
-    pub deadline_us: f64,
-    /// Cycles run.
-    pub cycles: u64,
-    /// Cycles with response > deadline.
-    pub deadline_misses: u64,
-    /// Cycles that ended past the next release.
-    pub overruns: u64,
-    /// Releases skipped after overruns.
-    pub skipped_releases: u64,
-    /// Wake-up latency.
-    pub wakeup_latency_us: Percentiles,
-    /// Compute time.
-    pub compute_us: Percentiles,
-    /// Response time.
-    pub response_us: Percentiles,
-    /// Age of the newest primary input.
-    pub input_age_us: Percentiles,
-}
+pub use crate::stats::LoopSummary;

@@ -1,6 +1,6 @@
 use super::linalg::{JointMat, JointVec};
 use super::Manipulator;
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 
 /// n decoupled double integrators `m_i q̈_i = τ_i`: what inverse dynamics turns an ideal arm
 /// into, and the smallest plant that exercises the whole runtime.

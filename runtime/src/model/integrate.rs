@@ -1,5 +1,5 @@
 use super::linalg::JointVec;
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 
 /// Forward dynamics `q̈ = f(q, q̇, τ)` of whatever is integrated (a model plus friction and
 /// disturbances in the plant). Must not allocate.

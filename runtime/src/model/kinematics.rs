@@ -92,13 +92,15 @@ pub fn kinematics_report(chain: &SerialChain, q: &JointVec) -> KinematicsReport 
 }
 
 impl LiftPlanar3rIk {
-    /// The IK of a chain spec if it is a lift (prismatic, α = 0) carrying three revolute joints
+    /// The IK of a D-H table if it is a lift (prismatic, α = 0) carrying three revolute joints
     /// about parallel axes (α = 0), standard D-H; `None` otherwise.
-    pub fn from_chain(spec: &crate::config::ChainSpec) -> Option<Self> {
+    pub fn from_table(
+        convention: super::serial_chain::DhConvention,
+        links: &[super::serial_chain::LinkSpec],
+    ) -> Option<Self> {
         use super::serial_chain::DhConvention;
-        let l = &spec.links;
-        let moving: Vec<_> = l.iter().filter(|x| !x.locked).collect();
-        let shape = spec.convention == DhConvention::Standard
+        let moving: Vec<_> = links.iter().filter(|x| !x.locked).collect();
+        let shape = convention == DhConvention::Standard
             && moving.len() == 4
             && moving[0].joint == JointKind::Prismatic
             && moving.iter().all(|x| x.alpha == 0.0)
@@ -204,14 +206,50 @@ impl LiftPlanar3rIk {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ChainSpec;
     use crate::model::linalg::vec_from;
+    use crate::model::serial_chain::{DhConvention, LinkSpec};
     use crate::rng::SplitMix64;
 
+    /// Seed 003's PRRR arm as `config/robots/prrr.toml` has it (standard D-H).
+    fn prrr_table() -> Vec<LinkSpec> {
+        let link = |joint, a: f64, mass: f64, izz: f64| LinkSpec {
+            joint,
+            a,
+            alpha: 0.0,
+            d: 0.0,
+            theta: 0.0,
+            mass,
+            com: [-a / 2.0, 0.0, 0.0],
+            inertia: [0.0, 0.0, izz, 0.0, 0.0, 0.0],
+            armature: 0.0,
+            locked: false,
+        };
+        vec![
+            link(JointKind::Prismatic, 0.0, 1.0, 0.0),
+            link(JointKind::Revolute, 0.8, 1.2, 0.256),
+            link(JointKind::Revolute, 0.8, 1.0, 0.213),
+            link(JointKind::Revolute, 0.5, 0.6, 0.05),
+        ]
+    }
+
     fn prrr() -> SerialChain {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/prrr.toml");
-        let spec: ChainSpec = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        spec.build("robot").unwrap()
+        SerialChain::new(
+            DhConvention::Standard,
+            &prrr_table(),
+            [0.0, 0.0, -9.81],
+            [0.0; 3],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_lift_planar_3r_shape_is_recognised_and_others_are_not() {
+        let ik = LiftPlanar3rIk::from_table(DhConvention::Standard, &prrr_table()).unwrap();
+        assert_eq!(ik.l, [0.8, 0.8, 0.5]);
+        assert!(LiftPlanar3rIk::from_table(DhConvention::Modified, &prrr_table()).is_none());
+        let mut twisted = prrr_table();
+        twisted[2].alpha = 0.3;
+        assert!(LiftPlanar3rIk::from_table(DhConvention::Standard, &twisted).is_none());
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Small dense linear algebra on fixed-capacity joint arrays: no heap, no dimension generics.
 //! Only the leading `n × n` block is touched.
 
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 
 /// A joint-space vector on the stack (the first `dof` entries are used).
 pub type JointVec = [f64; MAX_DOF];

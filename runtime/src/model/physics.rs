@@ -1,11 +1,11 @@
-//! The plant's physics beyond its rigid-body model: joint friction and matched disturbances.
+//! The plant's physics beyond its mechanical model: friction on each coordinate and matched
+//! disturbances.
 
 use super::integrate::ForwardDynamics;
 use super::linalg::{JointVec, ZERO_VEC};
-use super::{AnyModel, Manipulator};
-use crate::config::{DisturbanceSpec, FrictionSpec};
+use super::{Manipulator, Model};
+use crate::dims::MAX_DOF;
 use crate::rng::SplitMix64;
-use crate::wire::MAX_DOF;
 
 /// Viscous + Coulomb friction with a smooth sign: `τ_f = F_v q̇ + F_c tanh(q̇/ε)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,20 +16,15 @@ pub struct Friction {
 }
 
 impl Friction {
-    /// From config.
-    pub fn new(spec: &FrictionSpec) -> Self {
+    /// Viscous coefficients, Coulomb levels (per coordinate) and the velocity scale ε of the
+    /// smooth sign.
+    pub fn new(viscous: &[f64], coulomb: &[f64], smoothing: f64) -> Self {
         let mut f = Friction {
             viscous: ZERO_VEC,
             coulomb: ZERO_VEC,
-            smoothing: spec.smoothing,
+            smoothing,
         };
-        for (i, (v, c)) in spec
-            .viscous
-            .iter()
-            .zip(&spec.coulomb)
-            .enumerate()
-            .take(MAX_DOF)
-        {
+        for (i, (v, c)) in viscous.iter().zip(coulomb).enumerate().take(MAX_DOF) {
             f.viscous[i] = *v;
             f.coulomb[i] = *c;
         }
@@ -41,6 +36,21 @@ impl Friction {
     pub fn torque(&self, i: usize, qd: f64) -> f64 {
         self.viscous[i] * qd + self.coulomb[i] * (qd / self.smoothing).tanh()
     }
+}
+
+/// The disturbances a plant is given, per coordinate (rad/s²; empty slices are zero).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DisturbanceProfile<'a> {
+    /// Seed-000 η amplitude a_i: η_i = 0.5 a sin q + 0.2 a clamp(q̇, −1, 1) + 0.3 a w.
+    pub eta_amplitude: &'a [f64],
+    /// Sinusoid amplitude.
+    pub sine_amplitude: &'a [f64],
+    /// Sinusoid frequency, Hz.
+    pub sine_frequency_hz: f64,
+    /// Step amplitude.
+    pub step_amplitude: &'a [f64],
+    /// Step time, s.
+    pub step_at_s: f64,
 }
 
 /// Matched disturbances on q̈: the seed-000 η, a sinusoid and a step.
@@ -59,8 +69,8 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
-    /// From config (zero where a spec is absent).
-    pub fn new(spec: Option<&DisturbanceSpec>, seed: u64, stream: u64) -> Self {
+    /// The disturbances of `profile` (none for `None`), the η noise drawn from `(seed, stream)`.
+    pub fn new(profile: Option<&DisturbanceProfile<'_>>, seed: u64, stream: u64) -> Self {
         let mut d = Disturbance {
             eta: ZERO_VEC,
             sine: ZERO_VEC,
@@ -71,11 +81,11 @@ impl Disturbance {
             w: ZERO_VEC,
             rng: SplitMix64::new(seed, stream),
         };
-        if let Some(s) = spec {
+        if let Some(s) = profile {
             for (dst, src) in [
-                (&mut d.eta, &s.eta_amplitude),
-                (&mut d.sine, &s.sine_amplitude),
-                (&mut d.step, &s.step_amplitude),
+                (&mut d.eta, s.eta_amplitude),
+                (&mut d.sine, s.sine_amplitude),
+                (&mut d.step, s.step_amplitude),
             ] {
                 for (a, b) in dst.iter_mut().zip(src.iter()) {
                     *a = *b;
@@ -133,11 +143,10 @@ impl Disturbance {
     }
 }
 
-/// What the plant integrates: `q̈ = M⁻¹(τ − n − τ_f) + d(t, q, q̇)`.
-#[derive(Debug, Clone)]
+/// What the plant integrates: `q̈ = M⁻¹(B u − n − K q − τ_f) + d(t, q, q̇)`.
 pub struct PlantPhysics {
-    /// The (perturbed) rigid-body model.
-    pub model: AnyModel,
+    /// The (perturbed) mechanical model.
+    pub model: Model,
     /// Joint friction, if any.
     pub friction: Option<Friction>,
     /// Matched disturbances.
@@ -151,15 +160,20 @@ impl ForwardDynamics for PlantPhysics {
         self.model.dof()
     }
 
-    fn accel(&self, q: &JointVec, qd: &JointVec, tau: &JointVec, qdd: &mut JointVec) {
+    fn accel(&self, q: &JointVec, qd: &JointVec, u: &JointVec, qdd: &mut JointVec) {
         let n = self.model.dof();
-        let mut t_net = *tau;
+        let mut f_net = ZERO_VEC;
+        self.model.generalized_force(u, &mut f_net);
         if let Some(f) = &self.friction {
             for i in 0..n {
-                t_net[i] -= f.torque(i, qd[i]);
+                f_net[i] -= f.torque(i, qd[i]);
             }
         }
-        if self.model.forward_dynamics(q, qd, &t_net, qdd).is_err() {
+        if self
+            .model
+            .forward_dynamics_generalized(q, qd, &f_net, qdd)
+            .is_err()
+        {
             // M not positive definite: the state is meaningless; the plant reports divergence.
             for x in qdd.iter_mut().take(n) {
                 *x = f64::NAN;

@@ -9,12 +9,11 @@
 
 use super::linalg::{JointMat, JointVec};
 use super::Manipulator;
-use crate::wire::MAX_DOF;
+use crate::dims::MAX_DOF;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Which D-H convention a table uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DhConvention {
     /// Spong/Paul: `T = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)`; inertial data in frame i (distal).
     Standard,
@@ -23,8 +22,7 @@ pub enum DhConvention {
 }
 
 /// Revolute or prismatic.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
     /// q is θ (rad).
     Revolute,
@@ -33,8 +31,7 @@ pub enum JointKind {
 }
 
 /// One row of the table plus the link's inertial parameters.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkSpec {
     /// Joint type.
     pub joint: JointKind,
@@ -43,25 +40,19 @@ pub struct LinkSpec {
     /// α (rad): α_i (standard) or α_{i−1} (modified).
     pub alpha: f64,
     /// d (m); for a prismatic joint, the offset added to q.
-    #[serde(default)]
     pub d: f64,
     /// θ offset (rad); for a revolute joint, added to q.
-    #[serde(default)]
     pub theta: f64,
     /// Link mass (kg).
     pub mass: f64,
     /// Centre of mass in the link's D-H frame (m).
-    #[serde(default)]
     pub com: [f64; 3],
     /// Inertia about the centre of mass in the link's D-H frame: Ixx, Iyy, Izz, Ixy, Iyz, Ixz.
-    #[serde(default)]
     pub inertia: [f64; 6],
     /// Reflected actuator inertia added to the joint's diagonal of M (kg·m² or kg).
-    #[serde(default)]
     pub armature: f64,
     /// The joint is locked at its offset (q = 0): the link is merged rigidly into the previous
     /// one and the chain has one joint less (a locked wrist, for example).
-    #[serde(default)]
     pub locked: bool,
 }
 
@@ -612,6 +603,15 @@ impl Manipulator for SerialChain {
 
     fn inverse_dynamics(&self, q: &JointVec, qd: &JointVec, qdd: &JointVec, tau: &mut JointVec) {
         self.rnea(q, qd, qdd, true, tau);
+    }
+
+    fn set_payload(&mut self, kg: f64) -> bool {
+        SerialChain::set_payload(self, kg);
+        true
+    }
+
+    fn kinematics(&self, q: &JointVec) -> Option<super::kinematics::KinematicsReport> {
+        Some(super::kinematics::kinematics_report(self, q))
     }
 
     fn potential_energy(&self, q: &JointVec) -> f64 {

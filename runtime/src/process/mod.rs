@@ -1,23 +1,26 @@
-//! Process shells: each wraps one task with its channels and a clock.
+//! Process shells: one driver ([`driver`]) and the wiring of each role.
 //!
-//! A shell opens its channels, announces itself with heartbeats, waits at the start barrier for
-//! the run epoch, applies its real-time requests (realtime clock), runs its loop, and on exit
-//! writes its statistics and histograms into the run directory for the launcher's report.
+//! The driver opens a role's channels and task, announces the process with heartbeats, waits at
+//! the start barrier for the run epoch, applies its real-time requests (realtime clock), runs
+//! its loop, and on exit writes its typed statistics and histograms into the run directory for
+//! the launcher's report. A role's shell ([`plant`], [`fast`], [`slow`], [`logger`]) holds only
+//! its channels, its task and the faults that act on them: the control policy is the task's.
 //!
 //! Clocks: in `realtime` every loop sleeps to its absolute releases and reads its inputs by
 //! polling latest-value mailboxes at its phase; in `lockstep` the plant is the master and each
-//! tick waits (with a timeout) for the inputs stamped with that tick, following the rule of
-//! [`crate::sim`], so the result is bit-identical to the in-process run.
+//! tick waits (with a timeout) for the inputs stamped with that tick ([`lockstep`]), following
+//! the rule of [`crate::sim`], so the result is bit-identical to the in-process run.
 
-mod fast;
-mod logger;
-mod plant;
+pub mod driver;
+pub mod fast;
+pub mod lockstep;
+pub mod logger;
+pub mod outputs;
+pub mod plant;
 mod session;
-mod slow;
-mod stats;
+pub mod slow;
 
-pub use session::{install_signal_handlers, stop_signalled, Arrival, ProcessArgs, Session};
-pub use stats::{ProcessStats, HGRM_DIR, STATS_DIR};
+pub use session::{install_signal_handlers, stop_signalled, ProcessArgs, Session};
 
 use crate::channels::ChannelError;
 use crate::config::ConfigError;
@@ -26,7 +29,7 @@ use crate::wire::Role;
 /// Why a process stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum ProcessError {
-    /// The scenario did not load.
+    /// The scenario did not load, or its tasks could not be built.
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// A channel operation failed.
@@ -40,7 +43,7 @@ pub enum ProcessError {
         /// How long it waited.
         waited_ms: u64,
     },
-    /// Writing the statistics failed.
+    /// Writing a file of the run failed.
     #[error("{role}: cannot write {path}: {reason}")]
     Io {
         /// This process.
@@ -66,31 +69,11 @@ pub fn run(role: Role, args: &ProcessArgs) -> Result<(), ProcessError> {
     install_signal_handlers();
     crate::channels::quiet_iceoryx_logging();
     let mut session = Session::open(role, args)?;
-    let result = match role {
-        Role::Plant => plant::run(&mut session),
-        Role::Fast => fast::run(&mut session),
-        Role::Slow => slow::run(&mut session),
-        Role::Logger => logger::run(&mut session),
-        Role::Launcher => Ok(ProcessStats::new(role)),
-    };
-    match result {
-        Ok(stats) => {
-            session.finish(stats)?;
-            Ok(())
-        }
-        Err((err, stats)) => {
-            let mut stats = *stats;
-            stats.complete = false;
-            stats.error = Some(err.to_string());
-            // Keep what was measured; the original error is the one to report.
-            let _ = session.finish(stats);
-            match err {
-                ProcessError::Stopped { .. } => Ok(()),
-                e => Err(e),
-            }
-        }
+    match role {
+        Role::Plant => driver::run::<plant::PlantShell>(&mut session),
+        Role::Fast => driver::run::<fast::FastShell>(&mut session),
+        Role::Slow => driver::run::<slow::SlowShell>(&mut session),
+        Role::Logger => driver::run::<logger::LoggerShell>(&mut session),
+        Role::Launcher => Ok(()),
     }
 }
-
-/// A loop's result: its statistics, or the error with the statistics gathered until then.
-pub(crate) type LoopResult = Result<ProcessStats, (ProcessError, Box<ProcessStats>)>;

@@ -1,272 +1,226 @@
-use super::{Arrival, LoopResult, ProcessError, ProcessStats, Session};
-use crate::channels::Writer;
-use crate::config::ClockMode;
+//! The slow process: the slow task wired to its channels (states in, plans out) and to the
+//! faults that act on them, the lockstep emulation of a delayed solve included.
+
+use super::driver::{Cycle, Shell, Step};
+use super::lockstep::{ClockInput, Lockstep};
+use super::outputs::{rejects_by_name, Histograms};
+use super::{ProcessError, Session};
+use crate::channels::{Loan, Writer};
+use crate::config::{LoopTiming, Scenario};
 use crate::faults::corrupt::Corruptor;
+use crate::faults::late_solve::{LateSolve, SolveSlot};
 use crate::faults::link::Link;
 use crate::faults::local::ComputeDelay;
-use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
 use crate::metrics::LatencyHistogram;
+use crate::stats::SlowResults;
 use crate::tasks::SlowTask;
-use crate::time::{monotonic_ns, Monotonic};
-use crate::wire::{plan_status, Header, JointState, Plan, Role};
+use crate::time::monotonic_ns;
+use crate::wire::{plan_status, JointState, Plan, Role};
+use std::collections::BTreeMap;
 
-const STATS_EVERY: u64 = 50;
-
-struct Slow {
+/// The slow loop's wiring.
+pub struct SlowShell {
     task: SlowTask,
     solve: LatencyHistogram,
     state_in: Link<JointState>,
     plan_out: Writer<Plan>,
     corruptor: Corruptor,
     delay: ComputeDelay,
-    /// Lockstep emulation of a late solve: the plan and the simulated time it comes out.
-    in_flight: Option<(Plan, u64)>,
-    /// Cycles that published no plan because the solve was still running (lockstep).
-    busy_cycles: u64,
-    /// Late plans not published because a fresh one came out in the same cycle (lockstep).
-    superseded_plans: u64,
+    late: LateSolve<Loan<Plan>>,
     cycles_without_state: u64,
-    metrics: LoopMetrics,
+    last_seq: Option<u64>,
 }
 
-impl Slow {
+impl SlowShell {
+    /// Plan from `state` in place in a loaned sample; returns it and the solve time, ns.
+    fn plan(&mut self, state: &JointState) -> Result<(Loan<Plan>, u64), ProcessError> {
+        let mut plan = self.plan_out.loan()?;
+        let t0 = monotonic_ns();
+        self.task.step(state, &mut plan);
+        let solve_ns = monotonic_ns() - t0;
+        self.solve.record(solve_ns);
+        Ok((plan, solve_ns))
+    }
+
     /// Lockstep: no new plan for the cycle at tick `k`.
     fn hold(&mut self, s: &Session, k: u64) -> Result<(), ProcessError> {
-        self.plan_out.publish(Plan {
-            header: Header {
-                tick: k,
-                sample_time_ns: k * s.scenario.plant.timing.period_ns(),
-                ..Default::default()
-            },
-            dof: s.dof() as u32,
-            steps: 1,
-            step_ns: s.scenario.slow.timing.period_ns(),
-            status: plan_status::HOLD,
-            ..Default::default()
-        })?;
+        let mut p = self.plan_out.loan()?;
+        p.header.tick = k;
+        p.header.sample_time_ns = k * s.scenario.plant.timing.period_ns();
+        p.dof = s.scenario.robot.dof as u32;
+        p.steps = 1;
+        p.step_ns = s.scenario.slow.timing.period_ns();
+        p.status = plan_status::HOLD;
+        self.plan_out.send(p)?;
         Ok(())
     }
 
-    fn stats(&self) -> ProcessStats {
-        let mut st = ProcessStats::new(Role::Slow).with_loop(&self.metrics);
-        st.add_rejects(self.state_in.reader.rejects());
-        st.put("state_link", self.state_in.counters);
-        st.put("plan_corrupted_sent", self.corruptor.corrupted);
-        st.put("delayed_cycles", self.delay.delayed_cycles);
-        st.put("busy_cycles", self.busy_cycles);
-        st.put("superseded_plans", self.superseded_plans);
-        st.put("plans_published", self.task.plans);
-        if let Some(m) = self.task.mpc_counters() {
-            let iterations_mean = m.iterations_total as f64 / m.solves.max(1) as f64;
-            st.put(
-                "mpc",
-                serde_json::json!({
-                    "solve_us": self.solve.summary_us(),
-                    "iterations": {"mean": iterations_mean, "max": m.iterations_max},
-                    "status": m.status,
-                    "fallback_plans": m.fallback_plans,
-                    "solves": m.solves,
-                    "terminal_level": m.terminal_level,
-                }),
-            );
-            st.histograms.push(("mpc_solve".into(), self.solve.clone()));
+    /// Lockstep: the cycle's one plan message, a late plan coming out now or a HOLD.
+    fn late_or_hold(
+        &mut self,
+        s: &Session,
+        k: u64,
+        late: Option<Loan<Plan>>,
+    ) -> Result<(), ProcessError> {
+        match late {
+            Some(p) => self.corruptor.send(&mut self.plan_out, p).map(|_| ())?,
+            None => self.hold(s, k)?,
         }
-        st.put("cycles_without_state", self.cycles_without_state);
-        st
+        Ok(())
     }
 }
 
-pub(super) fn run(s: &mut Session) -> LoopResult {
-    let timing = s.scenario.slow.timing;
-    let open = || -> Result<Slow, ProcessError> {
-        Ok(Slow {
+impl Shell for SlowShell {
+    const ROLE: Role = Role::Slow;
+    type Results = SlowResults;
+
+    fn open(s: &Session) -> Result<Self, ProcessError> {
+        Ok(SlowShell {
             task: SlowTask::from_scenario(&s.scenario)?,
             state_in: s.link()?,
             plan_out: s.writer()?,
             corruptor: Corruptor::for_channel(&s.scenario, "plan"),
             delay: ComputeDelay::for_loop(&s.scenario, "slow"),
-            in_flight: None,
-            busy_cycles: 0,
-            superseded_plans: 0,
+            late: LateSolve::default(),
             cycles_without_state: 0,
             solve: LatencyHistogram::new(),
-            metrics: LoopMetrics::new(timing.period_ns(), timing.deadline_ns()),
+            last_seq: None,
         })
-    };
-    let mut w = open().map_err(|e| (e, Box::new(ProcessStats::new(Role::Slow))))?;
-    s.apply_realtime(&timing);
-    let result = (|| {
-        let epoch = s.wait_for_start()?;
-        w.plan_out.set_epoch(epoch);
-        let last_cycle = s.scenario.ticks() / s.scenario.slow_ratio();
-        match s.args.clock {
-            ClockMode::Realtime => {
-                let schedule = ReleaseSchedule {
-                    epoch_ns: epoch,
-                    phase_ns: timing.phase_ns(),
-                    period_ns: timing.period_ns(),
-                };
-                let clock = Monotonic {
-                    spin_ns: s.scenario.realtime.spin_us * 1000,
-                };
-                let mut lp = PeriodicLoop::new(clock, schedule, timing.deadline_ns());
-                let (interval_ns, intervals) = s.interval_plan();
-                lp.metrics.enable_intervals(interval_ns, intervals);
-                let r = realtime_cycles(s, &mut w, &mut lp, epoch, last_cycle);
-                w.metrics = lp.metrics;
-                r
-            }
-            ClockMode::Lockstep => lockstep(s, &mut w, epoch, last_cycle),
-        }
-    })();
-    let mut stats = w.stats();
-    match result {
-        Ok(()) => {
-            stats.complete = true;
-            Ok(stats)
-        }
-        Err(e) => Err((e, Box::new(stats))),
     }
-}
 
-fn realtime_cycles(
-    s: &mut Session,
-    w: &mut Slow,
-    lp: &mut PeriodicLoop<Monotonic>,
-    epoch: u64,
-    last_cycle: u64,
-) -> Result<(), ProcessError> {
-    let mut last_seq = None;
-    while lp.next_k() <= last_cycle {
-        let release = lp.wait_release();
-        if s.stop_requested() {
-            return Err(ProcessError::Stopped { role: Role::Slow });
-        }
-        let start = lp.now_ns();
-        let now_sim = release.k * s.scenario.slow.timing.period_ns();
-        match w.state_in.drain_latest(now_sim)? {
-            Some(state) if Some(state.header.seq) != last_seq => {
-                last_seq = Some(state.header.seq);
-                lp.metrics.record_input_age(
-                    start
-                        .saturating_sub(epoch)
-                        .saturating_sub(state.header.publish_ns),
-                );
-                let t0 = monotonic_ns();
-                let mut plan = w.task.step(&state);
-                let solve_ns = monotonic_ns() - t0;
-                w.solve.record(solve_ns);
-                let extra = w.delay.extra_ns(state.header.sample_time_ns);
-                w.delay.burn(extra);
+    fn timing(s: &Scenario) -> LoopTiming {
+        s.slow.timing
+    }
+
+    fn ticks_per_cycle(s: &Scenario) -> u64 {
+        s.slow_ratio()
+    }
+
+    fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError> {
+        self.plan_out.set_epoch(epoch_ns);
+        Ok(())
+    }
+
+    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        match self.state_in.drain_latest(cx.sim_ns())? {
+            Some(state) if Some(state.header.seq) != self.last_seq => {
+                self.last_seq = Some(state.header.seq);
+                cx.metrics
+                    .record_input_age(cx.now_rel().saturating_sub(state.header.publish_ns));
+                let (mut plan, solve_ns) = self.plan(&state)?;
+                let extra = self.delay.extra_ns(state.header.sample_time_ns);
+                self.delay.burn(extra);
                 plan.solve_ns = solve_ns + extra;
-                w.corruptor.publish(&mut w.plan_out, plan)?;
+                self.corruptor.send(&mut self.plan_out, plan)?;
             }
             // Stale state: no new plan (the fast loop keeps the last one while it is valid).
-            _ => w.cycles_without_state += 1,
+            _ => self.cycles_without_state += 1,
         }
-        lp.finish(&release, start);
-        if release.k.is_multiple_of(STATS_EVERY) {
-            s.publish_loop_stats(&lp.metrics, w.state_in.reader.rejects().total())?;
-            s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))?;
-        }
+        Ok(())
     }
-    s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))
-}
 
-fn lockstep(
-    s: &mut Session,
-    w: &mut Slow,
-    epoch: u64,
-    last_cycle: u64,
-) -> Result<(), ProcessError> {
-    let ratio = s.scenario.slow_ratio();
-    let period_ns = s.scenario.slow.timing.period_ns();
-    let tick_ns = s.scenario.plant.timing.period_ns();
-    let mut j = 0;
-    while j <= last_cycle {
-        s.pace(period_ns);
-        let k = j * ratio;
-        let state = match s.await_tick(&mut w.state_in, k, Role::Plant)? {
-            Arrival::Fresh(st) => Some(st),
+    fn lockstep_cycle(
+        &mut self,
+        cx: &mut Cycle<'_>,
+        ls: &mut Lockstep,
+    ) -> Result<Step, ProcessError> {
+        let ratio = cx.s.scenario.slow_ratio();
+        let (j, state) = match ls.clock_input(cx.s, &mut self.state_in, cx.k, Role::Plant)? {
+            ClockInput::At(state) => (cx.j, state),
             // Behind the plant (paused, or joining): resume at the next cycle boundary.
-            Arrival::Later(st) if st.header.tick % ratio == 0 => {
-                j = st.header.tick / ratio;
-                w.state_in.admit(st)
+            ClockInput::Behind { tick, message } if tick.is_multiple_of(ratio) => {
+                (tick / ratio, message)
             }
-            Arrival::Later(st) => {
-                j = st.header.tick.div_ceil(ratio);
-                continue;
+            ClockInput::Behind { tick, .. } => {
+                return Ok(Step::Retry {
+                    cycle: tick.div_ceil(ratio),
+                })
             }
-            Arrival::Earlier(_) => continue,
-            Arrival::Unusable | Arrival::Absent => None,
         };
         let k = j * ratio;
-        let now_sim = k * tick_ns;
-        // A solve still running (delay fault): nothing new this cycle, a missed release.
-        // Exactly one plan message per cycle: the fast loop's mailbox holds one, so a second
-        // one in the same step could overwrite the first before it is read.
-        let mut late = None;
-        if let Some((plan, out_at)) = w.in_flight {
-            if out_at > now_sim {
-                w.busy_cycles += 1;
-                w.metrics.deadline_misses += 1;
-                w.hold(s, k)?;
-                j += 1;
-                continue;
+        let now_sim = k * cx.s.scenario.plant.timing.period_ns();
+        // Exactly one plan message per cycle: the fast loop's mailbox holds one, so a second one
+        // in the same step could overwrite the first before it is read.
+        let late = match self.late.poll(now_sim) {
+            // A solve still running (delay fault): nothing new this cycle, a missed release.
+            SolveSlot::Busy => {
+                cx.metrics.deadline_misses += 1;
+                self.hold(cx.s, k)?;
+                return Ok(Step::Ran {
+                    cycle: j,
+                    compute: None,
+                });
             }
-            w.in_flight = None;
-            // Stamped with the cycle it comes out in (the lockstep step it answers); its
-            // sample time stays the state it was planned from, so the fast loop follows the
-            // part of it that is still ahead.
-            let mut p = plan;
-            p.header.tick = k;
-            late = Some(p);
-        }
+            SolveSlot::Free(late) => late.map(|mut p| {
+                p.header.tick = k;
+                p
+            }),
+        };
         let Some(state) = state else {
-            w.cycles_without_state += 1;
-            match late {
-                Some(p) => w.corruptor.publish(&mut w.plan_out, p).map(|_| ())?,
-                None => w.hold(s, k)?,
-            }
-            j += 1;
-            continue;
+            self.cycles_without_state += 1;
+            self.late_or_hold(cx.s, k, late)?;
+            return Ok(Step::Ran {
+                cycle: j,
+                compute: None,
+            });
         };
         // The next solve starts in the same cycle, as a periodic loop's next release after an
         // overrun.
         let start = monotonic_ns();
-        w.metrics.record_input_age(
+        cx.metrics.record_input_age(
             start
-                .saturating_sub(epoch)
+                .saturating_sub(cx.epoch)
                 .saturating_sub(state.header.publish_ns),
         );
-        let mut plan = w.task.step(&state);
-        let solve_ns = monotonic_ns() - start;
-        w.solve.record(solve_ns);
-        let extra = w.delay.extra_ns(state.header.sample_time_ns);
+        let (mut plan, solve_ns) = self.plan(&state)?;
+        let extra = self.delay.extra_ns(state.header.sample_time_ns);
         plan.solve_ns = solve_ns + extra;
+        drop(state);
         if extra > 0 {
-            w.delay.delayed_cycles += 1;
-            w.in_flight = Some((plan, now_sim + extra));
-            match late {
-                Some(p) => w.corruptor.publish(&mut w.plan_out, p).map(|_| ())?,
-                None => w.hold(s, k)?,
-            }
+            self.delay.delayed_cycles += 1;
+            self.late.start(plan, now_sim + extra);
+            self.late_or_hold(cx.s, k, late)?;
         } else {
             // A fresh plan supersedes a late one coming out in the same cycle.
-            w.superseded_plans += late.is_some() as u64;
-            w.corruptor.publish(&mut w.plan_out, plan)?;
+            if late.is_some() {
+                self.late.supersede();
+            }
+            drop(late);
+            self.corruptor.send(&mut self.plan_out, plan)?;
         }
-        let end = monotonic_ns();
-        w.metrics.record(&CycleTimes {
-            release_ns: start,
-            wake_ns: start,
-            start_ns: start,
-            end_ns: end + extra,
-        });
-        if j % STATS_EVERY == 0 {
-            s.publish_loop_stats(&w.metrics, w.state_in.reader.rejects().total())?;
-        }
-        j += 1;
+        Ok(Step::Ran {
+            cycle: j,
+            compute: Some((start, monotonic_ns() + extra)),
+        })
     }
-    s.report_rejects(&mut w.state_in.reader, Some(Role::Plant))
+
+    fn rejects_total(&self) -> u64 {
+        self.state_in.rejects().total()
+    }
+
+    fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError> {
+        s.report_rejects("state", self.state_in.take_new_rejects(), Some(Role::Plant))
+    }
+
+    fn finish(&self, h: &mut Histograms) -> (SlowResults, BTreeMap<String, u64>) {
+        let mpc = self.task.mpc_report().map(|mut m| {
+            m.solve_us = self.solve.summary_us();
+            m
+        });
+        if mpc.is_some() {
+            h.add("mpc_solve", &self.solve);
+        }
+        let results = SlowResults {
+            planner: self.task.planner_name().to_string(),
+            state_link: self.state_in.counters(),
+            plan_corrupted_sent: self.corruptor.corrupted,
+            delayed_cycles: self.delay.delayed_cycles,
+            busy_cycles: self.late.busy_cycles,
+            superseded_plans: self.late.superseded_plans,
+            plans_published: self.task.plans(),
+            mpc,
+            cycles_without_state: self.cycles_without_state,
+        };
+        (results, rejects_by_name(&[self.state_in.rejects()]))
+    }
 }

@@ -59,13 +59,14 @@ fn dof(n: u32) -> usize {
 impl LogRecord for JointState {
     const SCHEMA_NAME: &'static str = "cadence.JointState";
     fn to_json(&self) -> Value {
-        let n = dof(self.dof);
-        json!({"header": header(&self.header), "dof": self.dof, "flags": self.flags,
-               "q": cut(&self.q, n), "qd": cut(&self.qd, n), "tau_applied": cut(&self.tau_applied, n)})
+        let (n, m) = (dof(self.dof), dof(self.inputs));
+        json!({"header": header(&self.header), "dof": self.dof, "inputs": self.inputs, "flags": self.flags,
+               "q": cut(&self.q, n), "qd": cut(&self.qd, n), "tau_applied": cut(&self.tau_applied, m)})
     }
     fn schema() -> Value {
         object(&[
             ("dof", integer()),
+            ("inputs", integer()),
             ("flags", integer()),
             ("q", numbers()),
             ("qd", numbers()),
@@ -77,12 +78,12 @@ impl LogRecord for JointState {
 impl LogRecord for JointCommand {
     const SCHEMA_NAME: &'static str = "cadence.JointCommand";
     fn to_json(&self) -> Value {
-        let n = dof(self.dof);
-        json!({"header": header(&self.header), "dof": self.dof, "flags": self.flags, "state_seq": self.state_seq, "tau": cut(&self.tau, n)})
+        let m = dof(self.inputs);
+        json!({"header": header(&self.header), "inputs": self.inputs, "flags": self.flags, "state_seq": self.state_seq, "tau": cut(&self.tau, m)})
     }
     fn schema() -> Value {
         object(&[
-            ("dof", integer()),
+            ("inputs", integer()),
             ("flags", integer()),
             ("state_seq", integer()),
             ("tau", numbers()),

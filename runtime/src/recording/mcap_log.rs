@@ -6,27 +6,6 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-/// File name of the recording in the run directory.
-pub const LOG_FILE: &str = "log.mcap";
-
-/// Segment `n` of a run's log: `log.mcap` for the first logger, `log.<n>.mcap` for the logger
-/// restarted the n-th time.
-pub fn segment_path(dir: &std::path::Path, n: usize) -> std::path::PathBuf {
-    if n == 0 {
-        dir.join(LOG_FILE)
-    } else {
-        dir.join(format!("log.{n}.mcap"))
-    }
-}
-
-/// Every log segment of a run directory, in order.
-pub fn segments(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
-    (0..)
-        .map(|n| segment_path(dir, n))
-        .take_while(|p| p.exists())
-        .collect()
-}
-
 /// Failures of the recording.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {

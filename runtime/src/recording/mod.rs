@@ -10,7 +10,6 @@ pub mod series;
 
 pub use json::LogRecord;
 pub use mcap_log::{
-    export_csv, read_attachments, read_messages, segment_path, segments, LoggedMessage, McapLog,
-    RecordingError, LOG_FILE,
+    export_csv, read_attachments, read_messages, LoggedMessage, McapLog, RecordingError,
 };
 pub use series::RunSeries;

@@ -1,7 +1,8 @@
 //! A run's recording as time series: what the fault judgement and the plots read. Every
 //! segment of the log (a restarted logger writes a new one) is read, in order.
 
-use super::mcap_log::{read_messages, segments};
+use super::mcap_log::read_messages;
+use crate::layout::segments;
 use serde::Serialize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -7,7 +7,6 @@
 //! headless browser can tell a rendered page from a broken one.
 
 use super::plots::{render, Line, Plot};
-use crate::config::Scenario;
 use crate::recording::RunSeries;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -125,7 +124,8 @@ fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
 }
 
 /// The page for the report `r` of the run in `dir`, with its recording `series`.
-pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
+pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path) -> String {
+    let s = info.scenario;
     let name = r["scenario"].as_str().unwrap_or("?");
     let mut body = String::new();
     let _ = write!(
@@ -254,7 +254,7 @@ pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
         count: 0,
     };
     let dof = s.robot.dof;
-    let reference = crate::tasks::reference(s);
+    let reference = info.reference;
     let st = &series.states;
     let tl = &series.telemetry;
     for i in 0..dof {
@@ -262,10 +262,7 @@ pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
             .iter()
             .filter_map(|x| Some((x.t, *x.q.get(i)?)))
             .collect();
-        let q_ref: Vec<(f64, f64)> = st
-            .iter()
-            .map(|x| (x.t, reference.sample(i, x.t).0))
-            .collect();
+        let q_ref: Vec<(f64, f64)> = st.iter().map(|x| (x.t, reference(i, x.t))).collect();
         figs.add(
             &format!("tracking-{}", i + 1),
             &plot(
@@ -281,7 +278,7 @@ pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
             line(
                 format!("joint {}", i + 1),
                 st.iter()
-                    .filter_map(|x| Some((x.t, x.q.get(i)? - reference.sample(i, x.t).0)))
+                    .filter_map(|x| Some((x.t, x.q.get(i)? - reference(i, x.t))))
                     .collect(),
             )
         })
@@ -350,9 +347,7 @@ pub fn page(r: &Value, s: &Scenario, series: &RunSeries, dir: &Path) -> String {
     for loop_name in ["plant", "fast", "slow", "logger"] {
         let mut lines = Vec::new();
         for metric in ["wakeup_latency", "compute", "response"] {
-            let path = dir
-                .join(crate::process::HGRM_DIR)
-                .join(format!("{loop_name}_{metric}.hgrm"));
+            let path = crate::layout::hgrm_file(dir, loop_name, metric);
             if let Ok(text) = std::fs::read_to_string(&path) {
                 let pts = read_hgrm(&text);
                 if !pts.is_empty() {

@@ -1,4 +1,5 @@
-//! The run report: `report.json` assembled from what each process left in `stats/`.
+//! The run report: `report.json` assembled from what each process left in `stats/` (read back
+//! with its types), `report.md` and `report.html`, and the verdict on every fault of the plan.
 //!
 //! Keys are stable (`schema` says which layout): scenario, clock, duration, the machine and what
 //! it granted, per-loop timing percentiles and counts, IPC latency, tracking, and each process's
@@ -7,14 +8,18 @@
 pub mod html;
 pub mod plots;
 pub mod rebuild;
+mod run_stats;
+pub mod verdicts;
+
+pub use run_stats::RunStats;
 
 use crate::config::{ClockMode, Scenario};
-use crate::faults::evaluate::{evaluate, Evidence};
-use crate::process::STATS_DIR;
+use crate::layout;
 use crate::recording::RunSeries;
 use crate::wire::Role;
 use serde_json::{json, Map, Value};
 use std::path::Path;
+use verdicts::{evaluate, Evidence};
 
 /// Layout version of `report.json`.
 pub const REPORT_SCHEMA: u32 = 1;
@@ -83,9 +88,6 @@ pub struct RunRecord {
     pub applied_faults: Value,
 }
 
-/// File name of the [`RunRecord`] in a run directory.
-pub const RUN_RECORD_FILE: &str = "run.json";
-
 /// A report could not be written.
 #[derive(Debug, thiserror::Error)]
 #[error("cannot write {path}: {reason}")]
@@ -103,6 +105,9 @@ pub struct Reports {
     pub json: Value,
     /// One line per fault whose expected outcome failed (each also among `problems`).
     pub failed_faults: Vec<String>,
+    /// Statistics files missing (a process ended without writing its own) or unreadable (each
+    /// also among `problems`).
+    pub stats_problems: Vec<String>,
 }
 
 /// Assemble the reports of the run in `dir` (its `stats/`, `hgrm/` and recording) and write
@@ -110,7 +115,9 @@ pub struct Reports {
 /// is added to the problems. The launcher calls this at the end of a run; `cadence report`
 /// calls it on a directory rebuilt from the recording alone.
 pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportError> {
-    let mut r = assemble(dir, info);
+    let stats = RunStats::load(dir);
+    let stats_problems = stats_problems(&stats, info.record);
+    let mut r = assemble(dir, info, &stats);
     let failed_faults: Vec<String> = r["faults"]
         .as_array()
         .map(|a| {
@@ -130,7 +137,11 @@ pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportEr
         .unwrap_or_default();
     r["faults_passed"] = json!(failed_faults.is_empty());
     let mut problems = info.record.problems.clone();
+    problems.extend(stats_problems.iter().cloned());
     problems.extend(failed_faults.iter().cloned());
+    if !stats_problems.is_empty() {
+        r["complete"] = json!(false);
+    }
     r["problems"] = json!(problems);
     let write = |name: &str, text: String| {
         let path = dir.join(name);
@@ -140,17 +151,45 @@ pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportEr
         })
     };
     write(
-        "report.json",
+        layout::REPORT_JSON,
         serde_json::to_string_pretty(&r).unwrap_or_default(),
     )?;
-    write("report.md", markdown(&r))?;
+    write(layout::REPORT_MD, markdown(&r))?;
     let series = RunSeries::load(dir);
-    write("report.html", html::page(&r, info.scenario, &series, dir))?;
+    write(layout::REPORT_HTML, html::page(&r, info, &series, dir))?;
     Ok(Reports {
         json: r,
         failed_faults,
+        stats_problems,
     })
 }
+
+/// The processes that left no statistics, other than one the fault plan killed for good, and
+/// the statistics files that did not parse.
+fn stats_problems(stats: &RunStats, record: &RunRecord) -> Vec<String> {
+    let killed_for_good = |role: Role| {
+        let last = record.exits.iter().rfind(|e| e.role == role);
+        let applied = record.applied_faults.as_array();
+        last.zip(applied).is_some_and(|(e, a)| {
+            a.iter()
+                .any(|x| x["action"] == "kill" && x["pid"].as_u64() == Some(e.pid as u64))
+        })
+    };
+    let mut out = stats.problems.clone();
+    for role in &stats.missing {
+        if !killed_for_good(*role) {
+            out.push(format!(
+                "{role} left no statistics ({} missing): it ended without writing them, so the report lacks its results",
+                layout::stats_name(role.name())
+            ));
+        }
+    }
+    out
+}
+
+/// The reference trajectory a run tracks: q_ref of joint `i` at `t` s. The launcher passes the
+/// scenario's (the task layer evaluates it); the report only reads it.
+pub type ReferenceFn<'a> = &'a dyn Fn(usize, f64) -> f64;
 
 /// What a report is assembled from.
 pub struct RunInfo<'a> {
@@ -158,11 +197,8 @@ pub struct RunInfo<'a> {
     pub scenario: &'a Scenario,
     /// The launcher's record.
     pub record: &'a RunRecord,
-}
-
-fn read_stats(dir: &Path, role: Role) -> Option<Value> {
-    let text = std::fs::read_to_string(dir.join(STATS_DIR).join(format!("{role}.json"))).ok()?;
-    serde_json::from_str(&text).ok()
+    /// The reference the run tracks.
+    pub reference: ReferenceFn<'a>,
 }
 
 fn kernel() -> String {
@@ -218,35 +254,21 @@ fn percentiles(v: &Value) -> Value {
     Value::Object(m)
 }
 
-fn mpc_section(m: &Value) -> Value {
-    if m.is_null() {
-        return Value::Null;
-    }
-    json!({
-        "solve_us": m["solve_us"],
-        "iterations": m["iterations"],
-        "status": m["status"],
-        "fallback_plans": m["fallback_plans"],
-        "solves": m["solves"],
-        "terminal_level": m["terminal_level"],
-    })
-}
-
-/// Build `report.json` for the run in `dir`.
-pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
+/// Build `report.json` for the run in `dir` from its statistics.
+pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let s = info.scenario;
-    let mut stats = Vec::new();
+    let mut envelopes = Vec::new();
     let mut loops = Map::new();
     let mut processes = Map::new();
     for role in Role::PROCESSES {
-        let st = read_stats(dir, role);
+        let st = stats.envelope(role);
         let exit = info.record.exits.iter().rfind(|e| e.role == role);
         processes.insert(
             role.name().into(),
             json!({
                 "pid": exit.map(|e| e.pid),
                 "exit": exit.map(|e| e.describe()),
-                "stats_written": st.is_some(),
+                "stats_written": stats.written(role),
                 "complete": st.as_ref().map(|v| v["complete"].clone()),
                 "error": st.as_ref().map(|v| v["error"].clone()),
             }),
@@ -279,27 +301,25 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
                 "rejects": st["rejects"],
             }),
         );
-        stats.push(st);
+        envelopes.push(st);
     }
-    let by_role = |r: Role| stats.iter().find(|v| v["role"] == r.name());
-    let plant = by_role(Role::Plant);
-    let fast = by_role(Role::Fast);
-    let tracking = fast
-        .map(|f| f["extra"]["tracking"].clone())
-        .unwrap_or(Value::Null);
     let faults = if s.faults.is_empty() {
         Value::Array(Vec::new())
     } else {
         let series = RunSeries::load(dir);
-        let stats_of = |r: Role| by_role(r).cloned().unwrap_or(Value::Null);
         json!(evaluate(&Evidence {
             scenario: s,
             series: &series,
-            stats: &stats_of,
+            stats,
             applied: &info.record.applied_faults,
             dir,
+            reference: info.reference,
         }))
     };
+    let value = |v: Option<Value>| v.unwrap_or(Value::Null);
+    let plant = stats.plant.as_ref().map(|p| &p.results);
+    let fast = stats.fast.as_ref().map(|f| &f.results);
+    let slow = stats.slow.as_ref().map(|f| &f.results);
     json!({
         "schema": REPORT_SCHEMA,
         "scenario": s.scenario.name,
@@ -313,26 +333,26 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>) -> Value {
         "machine": {
             "kernel": kernel(),
             "cpus": cpus(),
-            "sched_fifo": grant_summary(&stats, "sched_fifo"),
-            "mlockall": grant_summary(&stats, "mlockall"),
-            "cpu_dma_latency": grant_summary(&stats, "cpu_dma_latency"),
-            "pinning": grant_summary(&stats, "pinned"),
+            "sched_fifo": grant_summary(&envelopes, "sched_fifo"),
+            "mlockall": grant_summary(&envelopes, "mlockall"),
+            "cpu_dma_latency": grant_summary(&envelopes, "cpu_dma_latency"),
+            "pinning": grant_summary(&envelopes, "pinned"),
         },
         "loops": loops,
         "ipc": {
-            "sense_to_actuate_us": plant.map(|p| percentiles(&p["extra"]["sense_to_actuate_us"])).unwrap_or(Value::Null),
+            "sense_to_actuate_us": value(plant.map(|p| percentiles(&json!(p.sense_to_actuate_us)))),
         },
-        "tracking": tracking,
-        "constraints": fast.map(|f| f["extra"]["constraints"].clone()).unwrap_or(Value::Null),
-        "mpc": by_role(Role::Slow).map(|p| mpc_section(&p["extra"]["mpc"])).unwrap_or(Value::Null),
-        "ism": fast.map(|f| json!({
-            "step_us": f["extra"]["law_step_us"],
-            "sigma_abs_max": f["extra"]["sigma_abs_max"],
-        })).unwrap_or(Value::Null),
-        "plant": plant.map(|p| p["extra"].clone()).unwrap_or(Value::Null),
-        "fast": fast.map(|p| p["extra"].clone()).unwrap_or(Value::Null),
-        "slow": by_role(Role::Slow).map(|p| p["extra"].clone()).unwrap_or(Value::Null),
-        "logger": by_role(Role::Logger).map(|p| p["extra"].clone()).unwrap_or(Value::Null),
+        "tracking": value(fast.map(|f| json!(f.tracking))),
+        "constraints": value(fast.map(|f| json!(f.constraints))),
+        "mpc": value(slow.and_then(|p| p.mpc.as_ref()).map(|m| json!(m))),
+        "ism": value(fast.map(|f| json!({
+            "step_us": f.law_step_us,
+            "sigma_abs_max": f.sigma_abs_max,
+        }))),
+        "plant": value(plant.map(|p| json!(p))),
+        "fast": value(fast.map(|p| json!(p))),
+        "slow": value(slow.map(|p| json!(p))),
+        "logger": value(stats.logger.as_ref().map(|p| json!(p.results))),
         "processes": processes,
         "faults": faults,
         "fault_actions": info.record.applied_faults,

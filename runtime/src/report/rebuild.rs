@@ -3,9 +3,10 @@
 //! this writes them back and renders the reports again, from the same code as at the end of a
 //! run.
 
-use super::{write_reports, Reports, RunInfo, RunRecord, RUN_RECORD_FILE};
+use super::{write_reports, Reports, RunInfo, RunRecord};
 use crate::config::Scenario;
-use crate::recording::{read_attachments, segments};
+use crate::layout::{segments, CONFIG_FILE, RUN_RECORD_FILE};
+use crate::recording::read_attachments;
 use std::path::{Component, Path};
 
 /// Why the reports could not be rebuilt.
@@ -37,9 +38,17 @@ pub enum RebuildError {
     },
 }
 
+/// The reference trajectory of a scenario, as the report reads it (joint, t → q_ref). The caller
+/// gives it: evaluating a scenario's reference is the task layer's part.
+pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
+
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
-pub fn rebuild(from: &Path, to: &Path) -> Result<Reports, RebuildError> {
+pub fn rebuild(
+    from: &Path,
+    to: &Path,
+    reference_of: &ReferenceOf,
+) -> Result<Reports, RebuildError> {
     let segs = segments(from);
     if segs.is_empty() {
         return Err(RebuildError::NoRecording(from.display().to_string()));
@@ -104,9 +113,9 @@ pub fn rebuild(from: &Path, to: &Path) -> Result<Reports, RebuildError> {
                 why: "missing".into(),
             })
     };
-    let config = String::from_utf8_lossy(get("config.toml")?).into_owned();
+    let config = String::from_utf8_lossy(get(CONFIG_FILE)?).into_owned();
     let scenario = Scenario::from_toml(&config).map_err(|e| RebuildError::Attachment {
-        name: "config.toml".into(),
+        name: CONFIG_FILE.into(),
         log: log_name.clone(),
         why: e.to_string(),
     })?;
@@ -116,11 +125,13 @@ pub fn rebuild(from: &Path, to: &Path) -> Result<Reports, RebuildError> {
             log: log_name.clone(),
             why: e.to_string(),
         })?;
+    let reference = reference_of(&scenario);
     write_reports(
         to,
         &RunInfo {
             scenario: &scenario,
             record: &record,
+            reference: &*reference,
         },
     )
     .map_err(|e| RebuildError::Io {

@@ -1,27 +1,18 @@
-use super::Fingerprint;
-use crate::config::{ConfigError, Scenario, SensorSpec};
-use crate::model::build::{build_model, plant_model, streams};
-use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
-use crate::model::physics::{Disturbance, Friction, PlantPhysics};
-use crate::model::{rk4_step_with_power, AnyModel, Manipulator};
-use crate::rng::SplitMix64;
-use crate::wire::{state_flags, Header, JointCommand, JointState};
-use serde::Serialize;
+//! The plant task: integrates the robot's physics over each period with the held input, and
+//! owns the plant's safety policy: which commands it accepts, input saturation, the watchdog's
+//! safe torque when commands stop, joint-limit flags, and the measured state.
 
-/// The plant's counters, as reported.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct PlantCounters {
-    /// Periods in which some joint's torque was saturated.
-    pub saturations: u64,
-    /// Periods run on the safe torque (no fresh command).
-    pub watchdog_periods: u64,
-    /// Times the watchdog engaged.
-    pub watchdog_engagements: u64,
-    /// Periods ended with a joint outside its limits.
-    pub limit_periods: u64,
-    /// Times a joint left its limits.
-    pub limit_entries: u64,
-}
+use super::{models, Fingerprint};
+use crate::config::{ConfigError, Scenario, SensorSpec};
+use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
+use crate::model::physics::PlantPhysics;
+use crate::model::{rk4_step_with_power, Manipulator, Model};
+use crate::rng::SplitMix64;
+use crate::stats::{EnergyReport, PlantCounters};
+use crate::wire::{command_flags, state_flags, JointCommand, JointState, MAX_DOF};
+
+/// Watchdog engagement times kept for the report (preallocated; later ones are counted only).
+pub const ENTRIES_KEPT: usize = 64;
 
 /// The plant's state diverged (a NaN or an infinity): the run cannot go on meaningfully.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -35,16 +26,27 @@ pub struct Diverged {
     pub value: f64,
 }
 
-/// The plant: integrates the robot's physics over each period with the held torque, saturates
-/// torques, falls back to a safe torque when commands stop, flags joint-limit violations and
-/// produces the measured state. Allocation-free after construction.
-#[derive(Debug, Clone)]
+/// The plant's energy books: `E(t) − E(0)` against `∫(B u)·q̇ dt − ∫τ_f·q̇ dt`, both integrated
+/// by the same RK4 stages, so they agree to integration accuracy when no disturbance acts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyBalance {
+    /// Mechanical energy at the start, J.
+    pub initial: f64,
+    /// Work of the inputs, J.
+    pub input_work: f64,
+    /// Energy dissipated by friction, J.
+    pub friction_loss: f64,
+}
+
+/// The plant of a scenario. Allocation-free after construction.
 pub struct PlantTask {
     physics: PlantPhysics,
-    nominal: AnyModel,
+    nominal: Model,
     dof: usize,
+    inputs: usize,
     q: JointVec,
     qd: JointVec,
+    held: Option<JointCommand>,
     tau_applied: JointVec,
     tau_max: JointVec,
     q_min: JointVec,
@@ -57,96 +59,75 @@ pub struct PlantTask {
     sensor: SensorSpec,
     sensor_rng: SplitMix64,
     flags: u32,
-    /// Counters for the report.
-    pub counters: PlantCounters,
-    /// Energy bookkeeping.
-    pub energy: EnergyBalance,
+    counters: PlantCounters,
+    energy: EnergyBalance,
     disturbed: bool,
     fingerprint: Fingerprint,
+    commands_applied: u64,
+    watchdog_entries: Vec<f64>,
 }
 
-/// The plant's energy books: `E(t) − E(0)` against `∫τ·q̇ dt − ∫τ_f·q̇ dt`, both integrated by
-/// the same RK4 stages, so they agree to integration accuracy when no disturbance acts.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct EnergyBalance {
-    /// Mechanical energy ½q̇ᵀMq̇ + V at the start, J.
-    pub initial: f64,
-    /// Work of the applied torques, J.
-    pub input_work: f64,
-    /// Energy dissipated by friction, J.
-    pub friction_loss: f64,
-}
-
-/// The energy books at a point in the run, as reported.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct EnergyReport {
-    /// E(0), J.
-    pub initial: f64,
-    /// E(now), J.
-    pub current: f64,
-    /// ∫τ·q̇ dt, J.
-    pub input_work: f64,
-    /// ∫τ_f·q̇ dt, J.
-    pub friction_loss: f64,
-    /// (E(now) − E(0)) − (input_work − friction_loss), J.
-    pub residual: f64,
-    /// |residual| / max(|E(0)|, |E(now)|, input_work magnitude, 1 J).
-    pub relative_residual: f64,
-    /// A disturbance acts on the plant: its work is not booked, the balance does not close.
-    pub disturbance_active: bool,
+impl core::fmt::Debug for PlantTask {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("PlantTask")
+            .field("dof", &self.dof)
+            .field("inputs", &self.inputs)
+            .field("tick", &self.tick)
+            .field("q", &&self.q[..self.dof])
+            .finish_non_exhaustive()
+    }
 }
 
 impl PlantTask {
     /// The plant of a (validated) scenario, at tick 0 in its initial state.
     pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
         let r = &s.robot;
-        let dof = r.dof;
-        let seed = s.scenario.seed;
-        let physics = PlantPhysics {
-            model: plant_model(r, seed)?,
-            friction: r.friction.as_ref().map(Friction::new),
-            disturbance: Disturbance::new(r.disturbance.as_ref(), seed, streams::DISTURBANCE),
-            t: 0.0,
-        };
+        let physics = models::physics(s)?;
+        let (dof, inputs) = (physics.model.dof(), physics.model.inputs());
+        if dof != r.dof || inputs != r.inputs() {
+            return Err(ConfigError::invalid(
+                "robot.inputs",
+                r.inputs(),
+                format!(
+                    "{} has {dof} coordinates and {inputs} inputs (robot.dof = {}, robot.inputs = {})",
+                    r.model,
+                    r.dof,
+                    r.inputs()
+                ),
+            ));
+        }
         let (q_min, q_max) = if r.q_min.is_empty() {
-            (
-                [f64::NEG_INFINITY; crate::wire::MAX_DOF],
-                [f64::INFINITY; crate::wire::MAX_DOF],
-            )
+            ([f64::NEG_INFINITY; MAX_DOF], [f64::INFINITY; MAX_DOF])
         } else {
             (vec_from(&r.q_min), vec_from(&r.q_max))
         };
         let period_ns = s.plant.timing.period_ns();
         let mut p = PlantTask {
             physics,
-            nominal: build_model(s.nominal_model(), "nominal")?,
+            nominal: models::nominal(s)?,
             dof,
+            inputs,
             q: vec_from(&r.q0),
             qd: vec_from(&s.qd0()),
+            held: None,
             tau_applied: ZERO_VEC,
             tau_max: vec_from(&r.tau_max),
             q_min,
             q_max,
-            damping: vec_from(&s.safe_damping()),
+            damping: vec_from(&s.plant.safe_damping(dof)),
             substeps: s.plant.substeps,
             period_ns,
-            watchdog_ticks: ((s.plant.watchdog_ms * 1e6) / period_ns as f64)
-                .ceil()
-                .max(1.0) as u64,
+            watchdog_ticks: s.plant.watchdog_ticks(),
             tick: 0,
             sensor: r.sensor.unwrap_or_default(),
-            sensor_rng: SplitMix64::new(seed, streams::SENSOR),
+            sensor_rng: SplitMix64::new(s.scenario.seed, models::streams::SENSOR),
             flags: 0,
             counters: PlantCounters::default(),
             energy: EnergyBalance::default(),
-            disturbed: r.disturbance.as_ref().is_some_and(|d| {
-                d.eta_amplitude
-                    .iter()
-                    .chain(&d.sine_amplitude)
-                    .chain(&d.step_amplitude)
-                    .any(|a| *a != 0.0)
-            }),
+            disturbed: r.disturbance.as_ref().is_some_and(|d| d.acts()),
             fingerprint: Fingerprint::default(),
+            commands_applied: 0,
+            watchdog_entries: Vec::with_capacity(ENTRIES_KEPT),
         };
         p.energy.initial = p.physics.model.energy(&p.q, &p.qd);
         p.check_limits();
@@ -175,12 +156,40 @@ impl PlantTask {
         }
     }
 
+    /// Offer a validated command; returns whether it is adopted (held from now on). Not
+    /// adopted: a lockstep HOLD (no new command), one computed on a sensor the fast loop judges
+    /// frozen (the held command ages and the watchdog's safe torque takes over), or one older
+    /// than the command held.
+    pub fn accept(&mut self, cmd: &JointCommand) -> bool {
+        if cmd.flags & (command_flags::HOLD | command_flags::SENSOR_FROZEN) != 0
+            || self
+                .held
+                .as_ref()
+                .is_some_and(|h| h.header.tick > cmd.header.tick)
+        {
+            return false;
+        }
+        self.held = Some(*cmd);
+        self.commands_applied += 1;
+        true
+    }
+
+    /// The command held, if any.
+    pub fn held(&self) -> Option<&JointCommand> {
+        self.held.as_ref()
+    }
+
     /// Tick of the current state.
     pub fn tick(&self) -> u64 {
         self.tick
     }
 
-    /// Joints.
+    /// Simulated time of the current state, ns.
+    pub fn time_ns(&self) -> u64 {
+        self.tick * self.period_ns
+    }
+
+    /// Generalized coordinates.
     pub fn dof(&self) -> usize {
         self.dof
     }
@@ -190,18 +199,14 @@ impl PlantTask {
         self.flags & state_flags::WATCHDOG != 0
     }
 
-    /// The measured state (true state plus sensor noise and quantisation) as a message.
-    pub fn state(&mut self) -> JointState {
-        let mut s = JointState {
-            header: Header {
-                tick: self.tick,
-                sample_time_ns: self.tick * self.period_ns,
-                ..Default::default()
-            },
-            dof: self.dof as u32,
-            flags: self.flags,
-            ..Default::default()
-        };
+    /// The measured state (true state plus sensor noise and quantisation), written into `s`
+    /// (every field but the header's stamps).
+    pub fn measure(&mut self, s: &mut JointState) {
+        s.header.tick = self.tick;
+        s.header.sample_time_ns = self.tick * self.period_ns;
+        s.dof = self.dof as u32;
+        s.inputs = self.inputs as u32;
+        s.flags = self.flags;
         let sn = self.sensor;
         for i in 0..self.dof {
             let mut q = self.q[i];
@@ -219,36 +224,64 @@ impl PlantTask {
             s.qd[i] = qd;
         }
         s.tau_applied = self.tau_applied;
+    }
+
+    /// The measured state as a new message.
+    pub fn state(&mut self) -> JointState {
+        let mut s = JointState::default();
+        self.measure(&mut s);
         s
     }
 
-    /// The torque for the coming period: the command if fresh (computed from a state at most
-    /// the watchdog time old), else the safe torque ĝ(q) − D q̇; saturated to ±tau_max.
-    fn torque_for_period(&mut self, command: Option<&JointCommand>) -> JointVec {
-        let fresh = command.filter(|c| {
+    /// The safe input: nominal gravity compensation plus damping, `ĝ(q) − D q̇`, through the
+    /// input map (what the actuators can do of it).
+    fn safe_input(&self) -> JointVec {
+        let mut f = ZERO_VEC;
+        self.nominal.gravity(&self.q, &mut f);
+        for i in 0..self.dof {
+            f[i] -= self.damping[i] * self.qd[i];
+        }
+        match self.physics.model.input_matrix() {
+            None => f,
+            Some(b) => {
+                let mut u = ZERO_VEC;
+                for j in 0..self.inputs {
+                    u[j] = (0..self.dof).map(|i| b[i][j] * f[i]).sum();
+                }
+                u
+            }
+        }
+    }
+
+    /// The input for the coming period: the held command if fresh (computed from a state at
+    /// most the watchdog time old), else the safe input; saturated to ±tau_max.
+    fn input_for_period(&mut self) -> JointVec {
+        let inputs = self.inputs;
+        let fresh = self.held.filter(|c| {
             self.tick <= c.header.tick + self.watchdog_ticks
-                && c.tau.iter().take(self.dof).all(|t| t.is_finite())
+                && c.tau.iter().take(inputs).all(|t| t.is_finite())
         });
-        let mut tau = ZERO_VEC;
-        match fresh {
+        let mut tau = match fresh {
             Some(c) => {
-                tau = c.tau;
                 self.flags &= !state_flags::WATCHDOG;
+                c.tau
             }
             None => {
-                self.nominal.gravity(&self.q, &mut tau);
-                for i in 0..self.dof {
-                    tau[i] -= self.damping[i] * self.qd[i];
-                }
+                let u = self.safe_input();
                 if self.flags & state_flags::WATCHDOG == 0 {
                     self.counters.watchdog_engagements += 1;
+                    if self.watchdog_entries.len() < ENTRIES_KEPT {
+                        self.watchdog_entries
+                            .push(self.tick as f64 * self.period_ns as f64 * 1e-9);
+                    }
                 }
                 self.flags |= state_flags::WATCHDOG;
                 self.counters.watchdog_periods += 1;
+                u
             }
-        }
+        };
         let mut saturated = false;
-        for i in 0..self.dof {
+        for i in 0..inputs {
             let lim = self.tau_max[i];
             let t = tau[i].clamp(-lim, lim);
             saturated |= t != tau[i];
@@ -263,24 +296,22 @@ impl PlantTask {
         tau
     }
 
-    /// Integrate `periods` plant periods holding the newest command (zero-order hold), or the
-    /// safe torque when it is stale or absent, and advance the tick.
-    pub fn advance(
-        &mut self,
-        command: Option<&JointCommand>,
-        periods: u64,
-    ) -> Result<(), Diverged> {
+    /// Integrate `periods` plant periods holding the input (zero-order hold) and advance the
+    /// tick.
+    pub fn advance(&mut self, periods: u64) -> Result<(), Diverged> {
         let dt = self.period_ns as f64 * 1e-9 / self.substeps as f64;
         for _ in 0..periods {
-            let tau = self.torque_for_period(command);
+            let tau = self.input_for_period();
             self.tau_applied = tau;
+            let mut force = ZERO_VEC;
+            self.physics.model.generalized_force(&tau, &mut force);
             self.physics.disturbance.resample(self.dof);
             let t0 = self.tick as f64 * self.period_ns as f64 * 1e-9;
             let n = self.dof;
             let friction = self.physics.friction;
             for s in 0..self.substeps {
                 self.physics.t = t0 + s as f64 * dt;
-                // Input power τ·q̇ and friction power τ_f·q̇, integrated with the state.
+                // Input power (B u)·q̇ and friction power τ_f·q̇, integrated with the state.
                 let w = rk4_step_with_power(
                     &self.physics,
                     &mut self.q,
@@ -291,7 +322,7 @@ impl PlantTask {
                         let mut p_in = 0.0;
                         let mut p_f = 0.0;
                         for i in 0..n {
-                            p_in += tau[i] * v[i];
+                            p_in += force[i] * v[i];
                             if let Some(f) = &friction {
                                 p_f += f.torque(i, v[i]) * v[i];
                             }
@@ -335,6 +366,11 @@ impl PlantTask {
         self.disturbed = true;
     }
 
+    /// Set the payload (models with a tool point); false if the model has none.
+    pub fn set_payload(&mut self, kg: f64) -> bool {
+        self.physics.model.set_payload(kg)
+    }
+
     /// True positions now.
     pub fn q(&self) -> &[f64] {
         &self.q[..self.dof]
@@ -345,11 +381,19 @@ impl PlantTask {
         &self.qd[..self.dof]
     }
 
-    /// Set the payload (serial-chain plants; ignored otherwise). For payload-step faults.
-    pub fn set_payload(&mut self, kg: f64) {
-        if let AnyModel::SerialChain(c) = &mut self.physics.model {
-            c.set_payload(kg);
-        }
+    /// Saturation, watchdog and limit counters.
+    pub fn counters(&self) -> PlantCounters {
+        self.counters
+    }
+
+    /// Commands adopted so far.
+    pub fn commands_applied(&self) -> u64 {
+        self.commands_applied
+    }
+
+    /// Simulated times the watchdog engaged, s (the first [`ENTRIES_KEPT`]).
+    pub fn watchdog_entries_s(&self) -> &[f64] {
+        &self.watchdog_entries
     }
 
     /// The energy books now.
@@ -383,7 +427,6 @@ impl PlantTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wire::MAX_DOF;
 
     fn scenario() -> Scenario {
         Scenario::load(std::path::Path::new(concat!(
@@ -395,7 +438,7 @@ mod tests {
 
     fn command(tick: u64, tau: [f64; 3]) -> JointCommand {
         let mut c = JointCommand {
-            dof: 3,
+            inputs: 3,
             ..Default::default()
         };
         c.header.tick = tick;
@@ -403,14 +446,21 @@ mod tests {
         c
     }
 
+    /// Hold `cmd` and integrate `periods`.
+    fn drive(p: &mut PlantTask, cmd: &JointCommand, periods: u64) {
+        assert!(p.accept(cmd));
+        p.advance(periods).unwrap();
+    }
+
     #[test]
     fn without_commands_the_watchdog_holds_the_arm_and_releases_on_a_fresh_one() {
         let s = scenario();
         let mut p = PlantTask::from_scenario(&s).unwrap();
-        p.advance(None, 1000).unwrap();
+        p.advance(1000).unwrap();
         assert!(p.watchdog_active());
-        assert_eq!(p.counters.watchdog_engagements, 1);
-        assert_eq!(p.counters.watchdog_periods, 1000);
+        assert_eq!(p.counters().watchdog_engagements, 1);
+        assert_eq!(p.counters().watchdog_periods, 1000);
+        assert_eq!(p.watchdog_entries_s(), &[0.0]);
         assert!(p.state().flags & state_flags::WATCHDOG != 0);
         // Nominal gravity compensation plus damping against the perturbed, disturbed arm: it
         // drifts slowly instead of falling (falling from q2 = 0 under 37 N·m moves it by radians).
@@ -421,36 +471,49 @@ mod tests {
             );
         }
         let tick = p.tick();
-        p.advance(Some(&command(tick, [0.0, -40.0, 0.0])), 1)
-            .unwrap();
+        drive(&mut p, &command(tick, [0.0, -40.0, 0.0]), 1);
         assert!(!p.watchdog_active());
-        assert_eq!(p.counters.watchdog_engagements, 1);
+        assert_eq!(p.counters().watchdog_engagements, 1);
     }
 
     #[test]
     fn a_command_older_than_the_watchdog_time_is_not_applied() {
         let s = scenario();
         let mut p = PlantTask::from_scenario(&s).unwrap();
-        let c = command(0, [0.0, 0.0, 0.0]);
-        p.advance(Some(&c), 5).unwrap(); // ages 0..4 ticks: fresh (5 ms watchdog)
+        drive(&mut p, &command(0, [0.0, 0.0, 0.0]), 5); // ages 0..4 ticks: fresh (5 ms)
         assert!(!p.watchdog_active());
-        p.advance(Some(&c), 2).unwrap(); // 5 ms old, then 6: stale
+        p.advance(2).unwrap(); // 5 ms old, then 6: stale
         assert!(p.watchdog_active());
-        assert_eq!(p.counters.watchdog_periods, 1);
+        assert_eq!(p.counters().watchdog_periods, 1);
+    }
+
+    #[test]
+    fn holds_frozen_sensor_and_older_commands_are_not_adopted() {
+        let s = scenario();
+        let mut p = PlantTask::from_scenario(&s).unwrap();
+        assert!(p.accept(&command(5, [1.0, 0.0, 0.0])));
+        let mut older = command(4, [2.0, 0.0, 0.0]);
+        assert!(!p.accept(&older), "older than the one held");
+        older.header.tick = 6;
+        older.flags = command_flags::HOLD;
+        assert!(!p.accept(&older), "a lockstep HOLD is no command");
+        older.flags = command_flags::SENSOR_FROZEN;
+        assert!(!p.accept(&older), "computed on a frozen sensor");
+        assert_eq!(p.held().unwrap().tau[0], 1.0);
+        assert_eq!(p.commands_applied(), 1);
     }
 
     #[test]
     fn torques_are_saturated_and_counted_and_non_finite_ones_never_applied() {
         let s = scenario();
         let mut p = PlantTask::from_scenario(&s).unwrap();
-        p.advance(Some(&command(0, [1e4, 0.0, -1e4])), 1).unwrap();
+        drive(&mut p, &command(0, [1e4, 0.0, -1e4]), 1);
         let st = p.state();
         assert_eq!(st.tau_applied[0], 600.0);
         assert_eq!(st.tau_applied[2], -300.0);
         assert!(st.flags & state_flags::SATURATED != 0);
-        assert_eq!(p.counters.saturations, 1);
-        p.advance(Some(&command(1, [f64::NAN, 0.0, 0.0])), 1)
-            .unwrap();
+        assert_eq!(p.counters().saturations, 1);
+        drive(&mut p, &command(1, [f64::NAN, 0.0, 0.0]), 1);
         assert!(
             p.watchdog_active(),
             "a NaN command falls back to the safe torque"
@@ -465,12 +528,12 @@ mod tests {
         let mut p = PlantTask::from_scenario(&s).unwrap();
         // Push joint 3 up against gravity for 0.3 s.
         for k in 0..300 {
-            p.advance(Some(&command(k, [0.0, -40.0, 80.0])), 1).unwrap();
+            drive(&mut p, &command(k, [0.0, -40.0, 80.0]), 1);
         }
         assert!(p.q()[2] > 0.05, "{:?}", p.q());
         assert!(p.state().flags & state_flags::LIMIT != 0);
-        assert_eq!(p.counters.limit_entries, 1);
-        assert!(p.counters.limit_periods > 0);
+        assert_eq!(p.counters().limit_entries, 1);
+        assert!(p.counters().limit_periods > 0);
     }
 
     #[test]
@@ -479,7 +542,7 @@ mod tests {
         let run = |s: &Scenario| {
             let mut p = PlantTask::from_scenario(s).unwrap();
             for k in 0..100 {
-                p.advance(Some(&command(k, [0.0, -37.0, 0.0])), 1).unwrap();
+                drive(&mut p, &command(k, [0.0, -37.0, 0.0]), 1);
             }
             p.trajectory_hash()
         };
@@ -487,6 +550,5 @@ mod tests {
         let mut t = s.clone();
         t.scenario.seed += 1;
         assert_ne!(run(&s), run(&t));
-        let _ = MAX_DOF;
     }
 }

@@ -1,11 +1,34 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
-pub const SCHEMA_VERSION: u32 = 3;
-/// Joints a message can carry.
-pub const MAX_DOF: usize = 16;
-/// Input steps a plan can carry (it carries one more predicted state than steps).
-pub const MAX_PLAN_STEPS: usize = 32;
+pub const SCHEMA_VERSION: u32 = 4;
+pub use crate::dims::{MAX_DOF, MAX_PLAN_STEPS};
+
+/// How many entries of a run's messages are in use: `coordinates` generalized coordinates (q,
+/// q̇, plans, telemetry) and `inputs` actuator inputs (commands, applied torques). A fully
+/// actuated arm has as many of each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Dims {
+    /// Generalized coordinates n.
+    pub coordinates: u32,
+    /// Actuator inputs m (≤ n).
+    pub inputs: u32,
+}
+
+impl Dims {
+    /// n coordinates and m inputs.
+    pub fn new(coordinates: usize, inputs: usize) -> Self {
+        Dims {
+            coordinates: coordinates as u32,
+            inputs: inputs as u32,
+        }
+    }
+
+    /// A fully actuated system of n joints.
+    pub fn full(n: usize) -> Self {
+        Dims::new(n, n)
+    }
+}
 
 /// Which process published a message.
 #[derive(
@@ -122,19 +145,23 @@ pub mod state_flags {
 /// Measured joint state, published by the plant every plant period.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.JointState.v1")]
+#[type_name("cadence.JointState.v2")]
 pub struct JointState {
     /// Common header; `tick` is the plant tick of the measurement.
     pub header: Header,
-    /// Joints in use (the first `dof` entries of each array).
+    /// Generalized coordinates in use (the first `dof` entries of `q` and `qd`).
     pub dof: u32,
     /// [`state_flags`] bits.
     pub flags: u32,
+    /// Actuator inputs in use (the first `inputs` entries of `tau_applied`).
+    pub inputs: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
     /// Joint positions, rad (or m for prismatic joints).
     pub q: [f64; MAX_DOF],
     /// Joint velocities.
     pub qd: [f64; MAX_DOF],
-    /// Torque the plant applied over the previous period (after saturation).
+    /// Input the plant applied over the previous period (after saturation).
     pub tau_applied: [f64; MAX_DOF],
 }
 
@@ -144,6 +171,8 @@ impl Default for JointState {
             header: Header::default(),
             dof: 0,
             flags: 0,
+            inputs: 0,
+            reserved: 0,
             q: [0.0; MAX_DOF],
             qd: [0.0; MAX_DOF],
             tau_applied: [0.0; MAX_DOF],
@@ -165,17 +194,17 @@ pub mod command_flags {
 /// Joint torque command, published by the fast loop every fast period.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.JointCommand.v1")]
+#[type_name("cadence.JointCommand.v2")]
 pub struct JointCommand {
     /// Common header; `tick` is the plant tick of the state it was computed from.
     pub header: Header,
-    /// Joints in use.
-    pub dof: u32,
+    /// Actuator inputs in use (the first `inputs` entries of `tau`).
+    pub inputs: u32,
     /// [`command_flags`] bits.
     pub flags: u32,
     /// Sequence number of the state this command was computed from.
     pub state_seq: u64,
-    /// Joint torques (forces for prismatic joints).
+    /// Actuator inputs: joint torques (forces for prismatic joints).
     pub tau: [f64; MAX_DOF],
 }
 
@@ -183,7 +212,7 @@ impl Default for JointCommand {
     fn default() -> Self {
         JointCommand {
             header: Header::default(),
-            dof: 0,
+            inputs: 0,
             flags: 0,
             state_seq: 0,
             tau: [0.0; MAX_DOF],

@@ -33,8 +33,8 @@ pub enum Reject {
         /// Expected source code.
         expected: u32,
     },
-    /// Joint count differs from the configured one.
-    #[error("dof {found}, expected {expected}")]
+    /// A count of coordinates or inputs differs from the configured one.
+    #[error("count {found}, expected {expected}")]
     Dof {
         /// Dof in the message.
         found: u32,
@@ -155,8 +155,8 @@ pub struct Expect {
     pub run_id: u64,
     /// Role that writes the channel, or `None` for channels any role writes.
     pub source: Option<Role>,
-    /// Configured dof, for payloads that carry joints.
-    pub dof: u32,
+    /// Configured coordinates and inputs, for payloads that carry them.
+    pub dims: super::Dims,
 }
 
 /// A payload a receiver can check.
@@ -193,14 +193,15 @@ pub trait Validate {
     }
 }
 
-fn check_dof(found: u32, expect: &Expect) -> Result<usize, Reject> {
-    if found != expect.dof || found as usize > MAX_DOF || found == 0 {
-        return Err(Reject::Dof {
-            found,
-            expected: expect.dof,
-        });
+fn check_count(found: u32, expected: u32) -> Result<usize, Reject> {
+    if found != expected || found as usize > MAX_DOF || found == 0 {
+        return Err(Reject::Dof { found, expected });
     }
     Ok(found as usize)
+}
+
+fn check_dof(found: u32, expect: &Expect) -> Result<usize, Reject> {
+    check_count(found, expect.dims.coordinates)
 }
 
 /// Check the first `n` values of a field: finite and within [`MAX_ABS_VALUE`].
@@ -230,9 +231,10 @@ impl Validate for JointState {
     }
     fn validate_payload(&self, expect: &Expect) -> Result<(), Reject> {
         let n = check_dof(self.dof, expect)?;
+        let m = check_count(self.inputs, expect.dims.inputs)?;
         check_values("q", &self.q, n)?;
         check_values("qd", &self.qd, n)?;
-        check_values("tau_applied", &self.tau_applied, n)
+        check_values("tau_applied", &self.tau_applied, m)
     }
 }
 
@@ -241,8 +243,8 @@ impl Validate for JointCommand {
         &self.header
     }
     fn validate_payload(&self, expect: &Expect) -> Result<(), Reject> {
-        let n = check_dof(self.dof, expect)?;
-        check_values("tau", &self.tau, n)
+        let m = check_count(self.inputs, expect.dims.inputs)?;
+        check_values("tau", &self.tau, m)
     }
 }
 
@@ -365,7 +367,7 @@ mod tests {
         Expect {
             run_id: RUN,
             source: Some(Role::Plant),
-            dof: 3,
+            dims: crate::wire::Dims::full(3),
         }
     }
 
@@ -373,6 +375,7 @@ mod tests {
         let mut s = JointState {
             header: Header::new(Role::Plant, RUN),
             dof: 3,
+            inputs: 3,
             ..Default::default()
         };
         s.q[..3].copy_from_slice(&[0.1, 0.2, 0.3]);
@@ -470,7 +473,7 @@ mod tests {
         };
         let mut c = JointCommand {
             header: Header::new(Role::Fast, RUN),
-            dof: 3,
+            inputs: 3,
             ..Default::default()
         };
         assert_eq!(c.validate(&e), Ok(()));

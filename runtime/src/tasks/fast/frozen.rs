@@ -1,6 +1,6 @@
-//! The fast loop's frozen-sensor monitor: a measurement that does not change while the arm
-//! must be moving (a joint with velocity, or a commanded acceleration) is physically
-//! impossible, so after a few such samples the sensor is judged frozen and flagged.
+//! The frozen-sensor monitor, a safety function of the fast task: a measurement that does not
+//! change while the arm must be moving (a joint with velocity, or a commanded acceleration) is
+//! physically impossible, so after a few such samples the sensor is judged frozen and flagged.
 
 use crate::wire::{JointState, MAX_DOF};
 

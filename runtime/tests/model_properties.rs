@@ -1,15 +1,20 @@
 //! Properties every model must have, checked over seeded random states, and the PUMA 560 check
 //! values of `spec/puma560.md`.
 
-use super::linalg::{is_spd, mat_vec, vec_from, JointMat, JointVec, ZERO_MAT, ZERO_VEC};
-use super::*;
-use crate::config::ChainSpec;
-use crate::rng::SplitMix64;
+// Joint loops index several per-joint arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
+use cadence::config::ChainSection;
+use cadence::model::linalg::{is_spd, mat_vec, vec_from, JointMat, JointVec, ZERO_MAT, ZERO_VEC};
+use cadence::model::*;
+use cadence::rng::SplitMix64;
+
+type AnyModel = Model;
 
 fn chain(file: &str) -> SerialChain {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/").to_string() + file;
-    let spec: ChainSpec = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    spec.build("robot").unwrap()
+    let spec = ChainSection::from_file(std::path::Path::new(&path), "chain_file").unwrap();
+    cadence::tasks::models::chain(&spec, "robot").unwrap()
 }
 
 fn perturbed_puma(seed: u64) -> Puma560 {
@@ -25,21 +30,12 @@ fn models() -> Vec<(&'static str, AnyModel)> {
     vec![
         (
             "double_integrator",
-            AnyModel::DoubleIntegrator(DoubleIntegrator::new(&[1.0, 2.0, 0.5])),
+            Box::new(DoubleIntegrator::new(&[1.0, 2.0, 0.5])) as Model,
         ),
-        ("puma560_3dof", AnyModel::Puma560(Puma560::default())),
-        (
-            "puma560_3dof perturbed",
-            AnyModel::Puma560(perturbed_puma(3)),
-        ),
-        (
-            "puma560 AKB chain",
-            AnyModel::SerialChain(Box::new(chain("puma560-akb.toml"))),
-        ),
-        (
-            "prrr chain",
-            AnyModel::SerialChain(Box::new(chain("prrr.toml"))),
-        ),
+        ("puma560_3dof", Box::new(Puma560::default())),
+        ("puma560_3dof perturbed", Box::new(perturbed_puma(3))),
+        ("puma560 AKB chain", Box::new(chain("puma560-akb.toml"))),
+        ("prrr chain", Box::new(chain("prrr.toml"))),
     ]
 }
 

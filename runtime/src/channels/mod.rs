@@ -10,33 +10,43 @@
 //! Service names and the iceoryx2 file prefix both carry the run id: two runs never see each
 //! other, and a dead run's files can be found and removed by its id.
 //!
+//! Messages are zero-copy: a writer loans a sample in the service's shared memory, the task
+//! writes the message there in place ([`Writer::loan`], [`Writer::send`]), and a reader
+//! validates and reads it where it lies ([`Reader::next_valid`] returns a [`Received`] that
+//! borrows the sample). Whoever must keep a message beyond the cycle copies it out.
+//!
 //! ```no_run
 //! use cadence::channels::{Endpoint, ReaderDepth};
-//! use cadence::wire::{JointState, Role};
+//! use cadence::wire::{Dims, JointState, Role};
 //! # fn main() -> Result<(), cadence::channels::ChannelError> {
 //! let run_id = 0x1234;
 //! let plant = Endpoint::create(Role::Plant, run_id)?;
 //! let fast = Endpoint::create(Role::Fast, run_id)?;
 //! let mut state_out = plant.writer::<JointState>()?;
-//! let mut state_in = fast.reader::<JointState>(ReaderDepth::Control, 3)?;
-//! state_out.publish(JointState { dof: 3, ..Default::default() })?;
+//! let mut state_in = fast.reader::<JointState>(ReaderDepth::Control, Dims::full(3))?;
+//! let mut state = state_out.loan()?;
+//! state.dof = 3;
+//! state.inputs = 3;
+//! state_out.send(state)?;
 //! let newest = state_in.drain_latest()?;
 //! assert!(newest.is_some());
 //! # Ok(()) }
 //! ```
 
-use crate::time::monotonic_ns;
+mod cleanup;
+mod reader;
+mod writer;
+
+pub use cleanup::{clean_run, resource_files, runs_with_resources, CleanOutcome};
+pub use reader::{Reader, Received};
+pub use writer::{HasHeaderMut, Loan, Writer, ZeroValid};
+
 use crate::wire::validate::{Expect, SeqTracker};
 use crate::wire::*;
 use core::fmt::Debug;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
-use std::path::{Path, PathBuf};
 
-/// Root directory of iceoryx2's management files (its default).
-pub const ICEORYX_ROOT: &str = "/tmp/iceoryx2";
-/// Where iceoryx2 puts shared memory on Linux.
-pub const SHM_ROOT: &str = "/dev/shm";
 /// Most publishers one service accepts (one writer per role, plus restarts and tools).
 const MAX_PUBLISHERS: usize = 8;
 /// Most subscribers one service accepts (the readers of a run plus tools).
@@ -45,7 +55,9 @@ const MAX_SUBSCRIBERS: usize = 8;
 const MAX_NODES: usize = 16;
 
 /// A message type that travels on its own channel.
-pub trait Topic: Validate + ZeroCopySend + Copy + Debug + Default + 'static {
+pub trait Topic:
+    Validate + ZeroCopySend + ZeroValid + HasHeaderMut + Copy + Debug + Default + 'static
+{
     /// Channel name inside the run's namespace.
     const NAME: &'static str;
     /// Role that writes the channel; `None` when every process writes it.
@@ -119,6 +131,14 @@ pub enum ChannelError {
         channel: &'static str,
         /// iceoryx2's reason.
         reason: String,
+    },
+    /// No sample could be loaned (the service's memory or loan limit is exhausted).
+    #[error("cannot loan a sample on channel '{channel}': {reason:?}")]
+    Loan {
+        /// Channel name.
+        channel: &'static str,
+        /// iceoryx2's reason.
+        reason: iceoryx2::port::LoanError,
     },
     /// Sending failed.
     #[error("cannot send on channel '{channel}': {reason:?}")]
@@ -240,11 +260,12 @@ impl Endpoint {
         })
     }
 
-    /// A validating reader for topic `T`; `dof` is checked on payloads that carry joints.
+    /// A validating reader for topic `T`; `dims` are checked on payloads that carry
+    /// coordinates or inputs.
     pub fn reader<T: Topic>(
         &self,
         depth: ReaderDepth,
-        dof: usize,
+        dims: Dims,
     ) -> Result<Reader<T>, ChannelError> {
         let service = self.service::<T>()?;
         let buffer = match depth {
@@ -265,7 +286,7 @@ impl Endpoint {
             expect: Expect {
                 run_id: self.run_id,
                 source: T::WRITER,
-                dof: dof as u32,
+                dims,
             },
             seq: SeqTracker::default(),
             rejects: RejectCounters::default(),
@@ -282,269 +303,6 @@ impl Endpoint {
         let state = self.node.try_cleanup_dead_nodes();
         state.cleanups as usize
     }
-}
-
-/// Publishes one topic. Stamps schema, source, pid, run id, sequence number and publish time.
-pub struct Writer<T: Topic> {
-    _service: PubSubFactory<ipc::Service, T, ()>,
-    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>,
-    header: Header,
-    epoch_ns: u64,
-}
-
-impl<T: Topic> Writer<T> {
-    /// Set the run epoch (absolute CLOCK_MONOTONIC ns) that publish times are relative to.
-    pub fn set_epoch(&mut self, epoch_ns: u64) {
-        self.epoch_ns = epoch_ns;
-    }
-
-    /// Sequence number the next message will carry.
-    pub fn next_seq(&self) -> u64 {
-        self.header.seq
-    }
-
-    /// Publish `msg`. Its header's `tick` and `sample_time_ns` are kept; everything else is
-    /// stamped here. Returns the header as sent. Does not allocate.
-    pub fn publish(&mut self, mut msg: T) -> Result<Header, ChannelError>
-    where
-        T: HasHeaderMut,
-    {
-        let h = msg.header_mut();
-        let (tick, sample) = (h.tick, h.sample_time_ns);
-        *h = self.header;
-        h.tick = tick;
-        h.sample_time_ns = sample;
-        h.publish_ns = monotonic_ns().saturating_sub(self.epoch_ns);
-        let sent = *h;
-        self.publisher
-            .send_copy(msg)
-            .map_err(|reason| ChannelError::Send {
-                channel: T::NAME,
-                reason,
-            })?;
-        self.header.seq += 1;
-        Ok(sent)
-    }
-
-    /// Publish `msg` again under the previous sequence number: a replayed, stale message (fault
-    /// injection). Receivers must reject it. Returns the header as sent and whether a previous
-    /// number existed (the very first message cannot be stale).
-    pub fn publish_replayed(&mut self, msg: T) -> Result<(Header, bool), ChannelError>
-    where
-        T: HasHeaderMut,
-    {
-        if self.header.seq == 0 {
-            return Ok((self.publish(msg)?, false));
-        }
-        self.header.seq -= 1;
-        Ok((self.publish(msg)?, true))
-    }
-}
-
-/// Mutable access to a payload's header (every wire type has one).
-pub trait HasHeaderMut {
-    /// The header.
-    fn header_mut(&mut self) -> &mut Header;
-}
-
-macro_rules! has_header {
-    ($($t:ty),*) => {$(
-        impl HasHeaderMut for $t {
-            fn header_mut(&mut self) -> &mut Header {
-                &mut self.header
-            }
-        }
-    )*};
-}
-has_header!(
-    JointState,
-    JointCommand,
-    Plan,
-    Telemetry,
-    LoopStats,
-    Heartbeat,
-    FaultEvent,
-    Lifecycle
-);
-
-/// Reads one topic and validates every sample: schema, run id, writer role, dof, finite and
-/// bounded values, sequence order. Rejected samples are counted per kind and never returned.
-pub struct Reader<T: Topic> {
-    _service: PubSubFactory<ipc::Service, T, ()>,
-    subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>,
-    expect: Expect,
-    seq: SeqTracker,
-    rejects: RejectCounters,
-    last_reject: Option<Reject>,
-    unreported_rejects: u64,
-    accepted: u64,
-    gaps: u64,
-    last_rejected_tick: Option<u64>,
-}
-
-impl<T: Topic> Reader<T> {
-    /// The tick stamped on the last rejected message (as written, it may be corrupt too); a
-    /// lockstep receiver uses it to know that its input for a tick came and was unusable.
-    pub fn last_rejected_tick(&self) -> Option<u64> {
-        self.last_rejected_tick
-    }
-
-    /// Next valid sample in arrival order, skipping (and counting) invalid ones.
-    pub fn next_valid(&mut self) -> Result<Option<T>, ChannelError> {
-        loop {
-            let sample = self
-                .subscriber
-                .receive()
-                .map_err(|reason| ChannelError::Receive {
-                    channel: T::NAME,
-                    reason,
-                })?;
-            let Some(sample) = sample else {
-                return Ok(None);
-            };
-            let msg = *sample.payload();
-            drop(sample);
-            match msg
-                .validate(&self.expect)
-                .and_then(|_| self.seq.accept(msg.header()))
-            {
-                Ok(gap) => {
-                    self.accepted += 1;
-                    self.gaps += gap;
-                    return Ok(Some(msg));
-                }
-                Err(reject) => {
-                    self.last_rejected_tick = Some(msg.header().tick);
-                    self.rejects.count(&reject);
-                    self.last_reject = Some(reject);
-                    self.unreported_rejects += 1;
-                }
-            }
-        }
-    }
-
-    /// Drain everything pending and return the newest valid sample, if any arrived.
-    pub fn drain_latest(&mut self) -> Result<Option<T>, ChannelError> {
-        let mut newest = None;
-        while let Some(msg) = self.next_valid()? {
-            newest = Some(msg);
-        }
-        Ok(newest)
-    }
-
-    /// Rejects per kind so far.
-    pub fn rejects(&self) -> &RejectCounters {
-        &self.rejects
-    }
-
-    /// Rejects since the last call, with the most recent reason (for a fault event and a log
-    /// line outside the hot path).
-    pub fn take_new_rejects(&mut self) -> Option<(u64, Reject)> {
-        if self.unreported_rejects == 0 {
-            return None;
-        }
-        let n = core::mem::take(&mut self.unreported_rejects);
-        self.last_reject.map(|r| (n, r))
-    }
-
-    /// Valid samples returned so far.
-    pub fn accepted(&self) -> u64 {
-        self.accepted
-    }
-
-    /// Sequence numbers skipped by the writer's stream as this reader saw it (overwritten in a
-    /// full queue, or never delivered). For a logging reader this is its loss count.
-    pub fn gaps(&self) -> u64 {
-        self.gaps
-    }
-}
-
-/// The run ids of every iceoryx2 resource left in the system by Cadence runs.
-pub fn runs_with_resources() -> Vec<u64> {
-    let mut ids: Vec<u64> = Vec::new();
-    for file in resource_files(None) {
-        let name = file
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        if let Some(hex) = name.find("cadence_").and_then(|i| name.get(i + 8..i + 24)) {
-            if let Ok(id) = u64::from_str_radix(hex, 16) {
-                if !ids.contains(&id) {
-                    ids.push(id);
-                }
-            }
-        }
-    }
-    ids.sort_unstable();
-    ids
-}
-
-/// Files of iceoryx2 resources of one run (or of every Cadence run with `None`), under
-/// [`SHM_ROOT`] and [`ICEORYX_ROOT`].
-pub fn resource_files(run_id: Option<u64>) -> Vec<PathBuf> {
-    let needle = match run_id {
-        Some(id) => run_prefix(id),
-        None => "cadence_".to_string(),
-    };
-    let mut out = Vec::new();
-    for root in [Path::new(SHM_ROOT), Path::new(ICEORYX_ROOT)] {
-        collect_matching(root, &needle, &mut out, 0);
-    }
-    out.sort();
-    out
-}
-
-fn collect_matching(dir: &Path, needle: &str, out: &mut Vec<PathBuf>, depth: usize) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let path = entry.path();
-        let is_dir = entry.file_type().map(|t| t.is_dir()).unwrap_or(false);
-        if is_dir && depth < 4 {
-            collect_matching(&path, needle, out, depth + 1);
-        } else if entry.file_name().to_string_lossy().contains(needle) {
-            out.push(path);
-        }
-    }
-}
-
-/// What [`clean_run`] found and did.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct CleanOutcome {
-    /// Nodes of the run whose process is still alive (nothing of theirs is touched).
-    pub alive_nodes: usize,
-    /// Dead nodes whose resources iceoryx2 removed.
-    pub dead_nodes_cleaned: usize,
-    /// Files removed after all nodes were gone (services nobody owns any more).
-    pub files_removed: usize,
-}
-
-/// Remove what a run left behind, if none of its processes is alive: first through iceoryx2's
-/// dead-node cleanup, then any file with the run's prefix that no live node can still use.
-pub fn clean_run(run_id: u64) -> CleanOutcome {
-    let config = iceoryx_config(run_id);
-    let mut outcome = CleanOutcome::default();
-    let _ = Node::<ipc::Service>::list(&config, |state| {
-        match state {
-            NodeState::Alive(_) => outcome.alive_nodes += 1,
-            NodeState::Dead(view) => {
-                if view.try_remove_stale_resources().is_ok() {
-                    outcome.dead_nodes_cleaned += 1;
-                }
-            }
-            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
-        }
-        CallbackProgression::Continue
-    });
-    if outcome.alive_nodes == 0 {
-        for file in resource_files(Some(run_id)) {
-            if std::fs::remove_file(&file).is_ok() {
-                outcome.files_removed += 1;
-            }
-        }
-    }
-    outcome
 }
 
 #[cfg(test)]
@@ -573,16 +331,19 @@ mod tests {
         let plant = Endpoint::create(Role::Plant, id).unwrap();
         let fast = Endpoint::create(Role::Fast, id).unwrap();
         let mut w = plant.writer::<JointState>().unwrap();
-        let mut control = fast.reader::<JointState>(ReaderDepth::Control, 2).unwrap();
-        let mut log = fast.reader::<JointState>(ReaderDepth::Log, 2).unwrap();
+        let mut control = fast
+            .reader::<JointState>(ReaderDepth::Control, Dims::full(2))
+            .unwrap();
+        let mut log = fast
+            .reader::<JointState>(ReaderDepth::Log, Dims::full(2))
+            .unwrap();
         for k in 0..10u64 {
-            let mut s = JointState {
-                dof: 2,
-                ..Default::default()
-            };
+            let mut s = w.loan().unwrap();
+            s.dof = 2;
+            s.inputs = 2;
             s.header.tick = k;
             s.q[0] = k as f64;
-            let sent = w.publish(s).unwrap();
+            let sent = w.send(s).unwrap();
             assert_eq!(sent.seq, k);
             assert_eq!(sent.run_id, id);
         }
@@ -595,7 +356,8 @@ mod tests {
         }
         assert_eq!(n, 10);
         assert_eq!(log.gaps(), 0);
-        drop((w, control, log, plant, fast));
+        // A received sample keeps its node alive: it goes too.
+        drop((newest, w, control, log, plant, fast));
         // iceoryx2 keeps one global management segment per prefix after the last node is
         // gone; clean_run removes it, and then nothing of the run is left.
         let outcome = clean_run(id);
@@ -616,15 +378,19 @@ mod tests {
         let fast = Endpoint::create(Role::Fast, id).unwrap();
         let mut bad_writer = imposter.writer::<JointState>().unwrap();
         let mut good_writer = plant.writer::<JointState>().unwrap();
-        let mut r = fast.reader::<JointState>(ReaderDepth::Log, 1).unwrap();
+        let mut r = fast
+            .reader::<JointState>(ReaderDepth::Log, Dims::full(1))
+            .unwrap();
         bad_writer
             .publish(JointState {
                 dof: 1,
+                inputs: 1,
                 ..Default::default()
             })
             .unwrap();
         let mut nan = JointState {
             dof: 1,
+            inputs: 1,
             ..Default::default()
         };
         nan.q[0] = f64::NAN;
@@ -632,6 +398,7 @@ mod tests {
         good_writer
             .publish(JointState {
                 dof: 1,
+                inputs: 1,
                 ..Default::default()
             })
             .unwrap();
@@ -653,15 +420,52 @@ mod tests {
     }
 
     #[test]
+    fn a_loan_starts_zeroed_even_over_a_reused_sample_and_a_replay_reuses_the_last_seq() {
+        let id = run_id();
+        let _cleanup = Cleanup(id);
+        let plant = Endpoint::create(Role::Plant, id).unwrap();
+        let fast = Endpoint::create(Role::Fast, id).unwrap();
+        let mut w = plant.writer::<JointState>().unwrap();
+        let mut r = fast
+            .reader::<JointState>(ReaderDepth::Log, Dims::full(2))
+            .unwrap();
+        for k in 0..8u64 {
+            let m = w.loan().unwrap();
+            // Shared memory is reused sample after sample: every loan must start at Default.
+            assert_eq!(*m, JointState::default(), "loan {k}");
+            let mut m = m;
+            m.dof = 2;
+            m.inputs = 2;
+            m.q = [k as f64 + 1.0; crate::wire::MAX_DOF];
+            m.tau_applied[15] = 7.0;
+            w.send(m).unwrap();
+            let got = r.next_valid().unwrap().unwrap();
+            assert_eq!((got.q[1], got.tau_applied[15]), (k as f64 + 1.0, 7.0));
+        }
+        let mut m = w.loan().unwrap();
+        m.dof = 2;
+        m.inputs = 2;
+        let (sent, stale) = w.send_replayed(m).unwrap();
+        assert!(stale && sent.seq == 7);
+        assert!(r.next_valid().unwrap().is_none(), "a replay is rejected");
+        let stale_code = Reject::StaleSeq { found: 0, last: 0 }.code();
+        assert_eq!(r.rejects().by_kind[stale_code], 1);
+        assert_eq!(w.next_seq(), 8);
+    }
+
+    #[test]
     fn two_runs_do_not_see_each_other() {
         let (a, b) = (run_id(), run_id());
         let _cleanup = (Cleanup(a), Cleanup(b));
         let pa = Endpoint::create(Role::Plant, a).unwrap();
         let fb = Endpoint::create(Role::Fast, b).unwrap();
         let mut w = pa.writer::<JointState>().unwrap();
-        let mut r = fb.reader::<JointState>(ReaderDepth::Log, 1).unwrap();
+        let mut r = fb
+            .reader::<JointState>(ReaderDepth::Log, Dims::full(1))
+            .unwrap();
         w.publish(JointState {
             dof: 1,
+            inputs: 1,
             ..Default::default()
         })
         .unwrap();

@@ -1,7 +1,10 @@
-use crate::wire::MAX_DOF;
-use serde::Serialize;
+//! Running tracking statistics of the fast loop: e = q − q_ref and the control effort, per
+//! joint, allocation-free.
 
-/// Running tracking-error statistics per joint: e = q − q_ref.
+use crate::dims::MAX_DOF;
+use crate::stats::TrackingSummary;
+
+/// Running tracking-error and effort statistics per joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingStats {
     dof: usize,
@@ -9,6 +12,7 @@ pub struct TrackingStats {
     sum_sq: [f64; MAX_DOF],
     max_abs: [f64; MAX_DOF],
     last: [f64; MAX_DOF],
+    effort_sq: [f64; MAX_DOF],
 }
 
 impl TrackingStats {
@@ -20,6 +24,7 @@ impl TrackingStats {
             sum_sq: [0.0; MAX_DOF],
             max_abs: [0.0; MAX_DOF],
             last: [0.0; MAX_DOF],
+            effort_sq: [0.0; MAX_DOF],
         }
     }
 
@@ -28,19 +33,20 @@ impl TrackingStats {
         self.dof
     }
 
-    /// Add one sample.
+    /// Add one sample: positions, reference positions and commanded accelerations.
     #[inline]
-    pub fn record(&mut self, q: &[f64], q_ref: &[f64]) {
+    pub fn record(&mut self, q: &[f64], q_ref: &[f64], v: &[f64]) {
         for i in 0..self.dof {
             let e = q[i] - q_ref[i];
             self.sum_sq[i] += e * e;
             self.max_abs[i] = self.max_abs[i].max(e.abs());
             self.last[i] = e;
+            self.effort_sq[i] += v[i] * v[i];
         }
         self.samples += 1;
     }
 
-    /// Per-joint RMS, max |e| and final e.
+    /// Per-joint RMS, max |e|, final e and E_c = RMS(v).
     pub fn summary(&self) -> TrackingSummary {
         let n = self.samples.max(1) as f64;
         TrackingSummary {
@@ -48,21 +54,11 @@ impl TrackingStats {
             rms_error: (0..self.dof).map(|i| (self.sum_sq[i] / n).sqrt()).collect(),
             max_abs_error: self.max_abs[..self.dof].to_vec(),
             final_error: self.last[..self.dof].to_vec(),
+            control_effort: (0..self.dof)
+                .map(|i| (self.effort_sq[i] / n).sqrt())
+                .collect(),
         }
     }
-}
-
-/// Tracking results per joint, as written to the report.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
-pub struct TrackingSummary {
-    /// Samples (fast-loop cycles) included.
-    pub samples: u64,
-    /// RMS of e per joint.
-    pub rms_error: Vec<f64>,
-    /// Largest |e| per joint.
-    pub max_abs_error: Vec<f64>,
-    /// e at the last sample per joint.
-    pub final_error: Vec<f64>,
 }
 
 #[cfg(test)]
@@ -70,14 +66,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rms_max_and_final_per_joint() {
+    fn rms_max_final_and_effort_per_joint() {
         let mut t = TrackingStats::new(2);
-        t.record(&[1.0, 0.0], &[0.0, 0.0]);
-        t.record(&[-1.0, 0.0], &[0.0, 0.5]);
+        t.record(&[1.0, 0.0], &[0.0, 0.0], &[3.0, 0.0]);
+        t.record(&[-1.0, 0.0], &[0.0, 0.5], &[-3.0, 4.0]);
         let s = t.summary();
         assert_eq!(s.samples, 2);
         assert_eq!(s.rms_error, vec![1.0, (0.125f64).sqrt()]);
         assert_eq!(s.max_abs_error, vec![1.0, 0.5]);
         assert_eq!(s.final_error, vec![-1.0, -0.5]);
+        assert_eq!(s.control_effort, vec![3.0, 8f64.sqrt()]);
     }
 }

@@ -1,0 +1,252 @@
+//! The one process driver: it opens a role's wiring, applies the real-time requests, waits at
+//! the start barrier, runs the realtime cycle or the lockstep tick, publishes the loop's running
+//! statistics, and writes what the process leaves for the report. A role supplies only its
+//! [`Shell`]: its channels, its task, and what one cycle does with them.
+
+use super::lockstep::Lockstep;
+use super::outputs::{self, Histograms};
+use super::{ProcessError, Session};
+use crate::config::{ClockMode, LoopTiming, Scenario};
+use crate::loops::{CycleTimes, LoopMetrics, PeriodicLoop, ReleaseSchedule};
+use crate::stats::ProcessStats;
+use crate::time::Monotonic;
+use crate::wire::Role;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One cycle's context: the session, the loop's accounting, and where in the run it is.
+pub struct Cycle<'a> {
+    /// The process's session.
+    pub s: &'a mut Session,
+    /// The loop's accounting (input age is the shell's to record).
+    pub metrics: &'a mut LoopMetrics,
+    /// Cycle index (release k of this loop).
+    pub j: u64,
+    /// Plant tick of the cycle: `j` × ticks per cycle.
+    pub k: u64,
+    /// The run epoch, absolute CLOCK_MONOTONIC ns.
+    pub epoch: u64,
+}
+
+impl Cycle<'_> {
+    /// Simulated time of the cycle, ns.
+    pub fn sim_ns(&self) -> u64 {
+        self.k * self.s.scenario.plant.timing.period_ns()
+    }
+
+    /// Now, ns since the run epoch.
+    pub fn now_rel(&self) -> u64 {
+        crate::time::monotonic_ns().saturating_sub(self.epoch)
+    }
+}
+
+/// How a lockstep cycle went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    /// Cycle `cycle` ran (a process that was behind ran a later one than asked); it computed
+    /// from `start` to `end` (CLOCK_MONOTONIC ns) if it had something to compute on.
+    Ran {
+        /// The cycle that ran.
+        cycle: u64,
+        /// Compute start and end.
+        compute: Option<(u64, u64)>,
+    },
+    /// Start over at cycle `cycle` (this process was behind and the peer is between cycles).
+    Retry {
+        /// The cycle to run next.
+        cycle: u64,
+    },
+}
+
+/// A role's wiring: its channels and task, and one cycle of each clock.
+pub trait Shell: Sized {
+    /// The role.
+    const ROLE: Role;
+    /// The loop runs on the wall clock in both clocks until the launcher says stop (the logger).
+    const UNTIL_STOP: bool = false;
+    /// What the role leaves in `stats/<role>.json` beside the common envelope.
+    type Results: Serialize;
+
+    /// Open the role's channels and build its task.
+    fn open(s: &Session) -> Result<Self, ProcessError>;
+    /// The loop's timing section.
+    fn timing(s: &Scenario) -> LoopTiming;
+    /// Plant ticks per cycle (1 but for the slow loop).
+    fn ticks_per_cycle(_s: &Scenario) -> u64 {
+        1
+    }
+    /// The run epoch is known (publish times count from it; the logger opens its recording).
+    fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError>;
+    /// One realtime cycle (inputs read by polling at the loop's phase).
+    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError>;
+    /// After the last realtime cycle (or the stop, for the logger).
+    fn realtime_end(&mut self, _cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        Ok(())
+    }
+    /// One lockstep cycle at `cx.j` (paced by the driver).
+    fn lockstep_cycle(
+        &mut self,
+        cx: &mut Cycle<'_>,
+        ls: &mut Lockstep,
+    ) -> Result<Step, ProcessError>;
+    /// Input messages rejected so far.
+    fn rejects_total(&self) -> u64;
+    /// Report the rejects since the last call (fault events, log lines).
+    fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError>;
+    /// The role's results, its rejects by kind, and its own histograms.
+    fn finish(&self, h: &mut Histograms) -> (Self::Results, BTreeMap<String, u64>);
+    /// The process's own files, just before they are written (the logger attaches them).
+    fn before_write(&mut self, _s: &Session, _files: &[(String, Vec<u8>)]) {}
+}
+
+/// Run `S` in the session to the end of the run (or its stop), then write its statistics.
+pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
+    let mut shell = S::open(s)?;
+    let timing = S::timing(&s.scenario);
+    s.apply_realtime(&timing);
+    let mut metrics = LoopMetrics::new(timing.period_ns(), timing.deadline_ns());
+    let result = cycles(s, &mut shell, &timing, &mut metrics);
+    let normal_end = match &result {
+        Ok(()) => true,
+        Err(ProcessError::Stopped { .. }) => S::UNTIL_STOP,
+        Err(_) => false,
+    };
+    let mut h = Histograms::default();
+    h.add_loop(S::ROLE, &metrics);
+    let (results, rejects) = shell.finish(&mut h);
+    let mut stats = ProcessStats::new(S::ROLE, results);
+    stats.complete = normal_end;
+    stats.error = (!normal_end).then(|| match &result {
+        Err(e) => e.to_string(),
+        Ok(()) => String::new(),
+    });
+    if let Some(g) = s.grants() {
+        stats.policy = g.policy().to_string();
+        stats.core = g.core;
+        stats.grants = Some(g.clone());
+    }
+    stats.loop_summary = Some(metrics.summary());
+    stats.rejects = rejects;
+    let _ = s.beat(crate::wire::process_state::STOPPING);
+    let files = outputs::files(&stats, &h);
+    shell.before_write(s, &files);
+    let written = outputs::write_files(S::ROLE, &s.args.out, &files);
+    match result {
+        Err(ProcessError::Stopped { .. }) => written,
+        Err(e) => Err(e),
+        Ok(()) => written,
+    }
+}
+
+fn cycles<S: Shell>(
+    s: &mut Session,
+    shell: &mut S,
+    timing: &LoopTiming,
+    metrics: &mut LoopMetrics,
+) -> Result<(), ProcessError> {
+    let epoch = s.wait_for_start()?;
+    shell.start(epoch)?;
+    let per_cycle = S::ticks_per_cycle(&s.scenario);
+    let last = s.scenario.ticks() / per_cycle;
+    let stats_every = (1_000_000 / timing.period_us).max(1);
+    let wall_clock = S::UNTIL_STOP || s.args.clock == ClockMode::Realtime;
+    if wall_clock {
+        let schedule = ReleaseSchedule {
+            epoch_ns: epoch,
+            phase_ns: timing.phase_ns(),
+            period_ns: timing.period_ns(),
+        };
+        let spin_ns = match S::UNTIL_STOP {
+            true => 0,
+            false => s.scenario.realtime.spin_us * 1000,
+        };
+        let mut lp = PeriodicLoop::new(Monotonic { spin_ns }, schedule, timing.deadline_ns());
+        let (interval_ns, intervals) = s.interval_plan();
+        lp.metrics.enable_intervals(interval_ns, intervals);
+        let r = realtime(s, shell, &mut lp, epoch, per_cycle, last, stats_every);
+        *metrics = lp.metrics;
+        return r;
+    }
+    let mut ls = Lockstep::new(
+        s.scenario.lockstep.timeout_ms,
+        s.scenario.plant.timing.period_ns(),
+    );
+    let mut j = 0;
+    while j <= last {
+        ls.pace(timing.period_ns());
+        let mut cx = Cycle {
+            s,
+            metrics,
+            j,
+            k: j * per_cycle,
+            epoch,
+        };
+        match shell.lockstep_cycle(&mut cx, &mut ls)? {
+            Step::Retry { cycle } => j = cycle,
+            Step::Ran { cycle, compute } => {
+                if let Some((start, end)) = compute {
+                    // Simulated time has no wake-up: the cycle starts when its inputs are in.
+                    metrics.record(&CycleTimes {
+                        release_ns: start,
+                        wake_ns: start,
+                        start_ns: start,
+                        end_ns: end,
+                    });
+                    if cycle.is_multiple_of(stats_every) {
+                        s.publish_loop_stats(metrics, shell.rejects_total())?;
+                    }
+                }
+                j = cycle + 1;
+            }
+        }
+    }
+    shell.report_rejects(s)
+}
+
+fn realtime<S: Shell>(
+    s: &mut Session,
+    shell: &mut S,
+    lp: &mut PeriodicLoop<Monotonic>,
+    epoch: u64,
+    per_cycle: u64,
+    last: u64,
+    stats_every: u64,
+) -> Result<(), ProcessError> {
+    loop {
+        if !S::UNTIL_STOP && lp.next_k() > last {
+            break;
+        }
+        let release = lp.wait_release();
+        let stop = s.stop_requested();
+        if stop && !S::UNTIL_STOP {
+            return Err(ProcessError::Stopped { role: S::ROLE });
+        }
+        let start = lp.now_ns();
+        let mut cx = Cycle {
+            s,
+            metrics: &mut lp.metrics,
+            j: release.k,
+            k: release.k * per_cycle,
+            epoch,
+        };
+        shell.realtime_cycle(&mut cx)?;
+        lp.finish(&release, start);
+        if release.k.is_multiple_of(stats_every) {
+            s.publish_loop_stats(&lp.metrics, shell.rejects_total())?;
+            shell.report_rejects(s)?;
+        }
+        if stop {
+            break;
+        }
+    }
+    let k = lp.next_k().min(last + 1).saturating_sub(1) * per_cycle;
+    let mut cx = Cycle {
+        s,
+        metrics: &mut lp.metrics,
+        j: k / per_cycle,
+        k,
+        epoch,
+    };
+    shell.realtime_end(&mut cx)?;
+    shell.report_rejects(s)
+}

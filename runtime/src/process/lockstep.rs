@@ -1,0 +1,235 @@
+//! The lockstep rules: how a process waits for the input stamped with its tick, when a peer is
+//! absent, how it paces itself while one is, and what each arrival class means for a clock
+//! input (the state that defines a tick) and for a side input (a command or a plan).
+
+use super::{ProcessError, Session};
+use crate::channels::Topic;
+use crate::faults::link::{Delivered, Link};
+use crate::time::monotonic_ns;
+use crate::wire::{fault_kind, Role};
+use core::cmp::Ordering;
+
+/// What a lockstep wait for the peer's message of one tick found.
+#[derive(Debug)]
+pub enum Answer<T: Topic> {
+    /// A message of the peer stamped `tick`, ordered against the tick awaited (`Less`: an
+    /// earlier one, a peer catching up; `Greater`: a later one, this process is behind).
+    /// `message` is `None` when the link's faults dropped or held it back, or when validation
+    /// rejected the message of the awaited tick.
+    Message {
+        /// Against the awaited tick.
+        order: Ordering,
+        /// Its tick.
+        tick: u64,
+        /// The message, through the link's faults.
+        message: Option<Delivered<T>>,
+    },
+    /// Nothing came within the wait: the peer is absent (dead, paused, or still joining).
+    Absent,
+}
+
+/// A clock input (the state a fast or slow cycle computes on) at the awaited tick.
+#[derive(Debug)]
+pub enum ClockInput<T: Topic> {
+    /// The cycle runs at the awaited tick, on this state if one is usable.
+    At(Option<Delivered<T>>),
+    /// This process is behind: the peer is already at `tick`; resynchronise to it (with the
+    /// state of that tick if it is usable).
+    Behind {
+        /// The peer's tick.
+        tick: u64,
+        /// Its state, through the link's faults.
+        message: Option<Delivered<T>>,
+    },
+}
+
+/// Pacing and peer absence of one lockstep process.
+#[derive(Debug)]
+pub struct Lockstep {
+    timeout_ns: u64,
+    tick_ns: u64,
+    /// Peers (bit per role code) whose input stopped arriving.
+    absent: u32,
+    pace_deadline_ns: u64,
+}
+
+impl Lockstep {
+    /// Rules with the scenario's `lockstep.timeout_ms`; `tick_ns` is the plant period (fault
+    /// events carry the simulated time of the tick).
+    pub fn new(timeout_ms: u64, tick_ns: u64) -> Self {
+        Lockstep {
+            timeout_ns: timeout_ms * 1_000_000,
+            tick_ns,
+            absent: 0,
+            pace_deadline_ns: 0,
+        }
+    }
+
+    /// Pacing: while a peer is absent, every cycle takes `period_ns` of wall time, so that an
+    /// outage, a restart and a rejoin happen at the rates they would in real time. Called once
+    /// at the start of every lockstep cycle; free when every peer is present.
+    pub fn pace(&mut self, period_ns: u64) {
+        if self.absent == 0 {
+            self.pace_deadline_ns = 0;
+            return;
+        }
+        let now = monotonic_ns();
+        if self.pace_deadline_ns == 0 || self.pace_deadline_ns + period_ns < now {
+            self.pace_deadline_ns = now;
+        } else {
+            crate::time::sleep_until(self.pace_deadline_ns, 0);
+        }
+        self.pace_deadline_ns += period_ns;
+    }
+
+    /// True while `peer`'s input is absent.
+    pub fn is_absent(&self, peer: Role) -> bool {
+        self.absent & (1 << peer.code()) != 0
+    }
+
+    fn set_absent(
+        &mut self,
+        s: &mut Session,
+        peer: Role,
+        absent: bool,
+        tick: u64,
+    ) -> Result<(), ProcessError> {
+        if self.is_absent(peer) == absent {
+            return Ok(());
+        }
+        self.absent ^= 1 << peer.code();
+        let t = tick as f64 * self.tick_ns as f64 * 1e-9;
+        if absent {
+            tracing::warn!(role = %s.role, %peer, "no input from {peer} for tick {tick}: going on without it (lockstep paced at real time while it is absent)");
+        } else {
+            tracing::info!(role = %s.role, %peer, "input from {peer} again at tick {tick}");
+        }
+        s.fault(fault_kind::PEER_ABSENT, absent as u32, Some(peer), t)
+    }
+
+    /// Wait for `peer`'s message stamped `tick` on `link`. A present peer is waited for up to
+    /// `lockstep.timeout_ms` (wall clock); after that it is absent, and an absent peer is waited
+    /// for until the end of this cycle's paced slot only. Every message is taken through the
+    /// link's faults, whatever its tick; rejected ones are counted and reported.
+    pub fn answer<T: Topic>(
+        &mut self,
+        s: &mut Session,
+        link: &mut Link<T>,
+        tick: u64,
+        peer: Role,
+    ) -> Result<Answer<T>, ProcessError> {
+        let t0 = monotonic_ns();
+        let deadline = if self.is_absent(peer) {
+            self.pace_deadline_ns.max(t0)
+        } else {
+            t0 + self.timeout_ns
+        };
+        let mut backoff = Backoff::default();
+        loop {
+            if let Some(arrival) = link.next_arrival()? {
+                self.set_absent(s, peer, false, tick)?;
+                return Ok(Answer::Message {
+                    order: arrival.tick.cmp(&tick),
+                    tick: arrival.tick,
+                    message: arrival.message,
+                });
+            }
+            if link.last_rejected_tick() == Some(tick) {
+                s.report_rejects(T::NAME, link.take_new_rejects(), Some(peer))?;
+                self.set_absent(s, peer, false, tick)?;
+                return Ok(Answer::Message {
+                    order: Ordering::Equal,
+                    tick,
+                    message: None,
+                });
+            }
+            if backoff.polls % 256 == 0 && s.stop_requested() {
+                return Err(ProcessError::Stopped { role: s.role });
+            }
+            if monotonic_ns() > deadline {
+                self.set_absent(s, peer, true, tick)?;
+                return Ok(Answer::Absent);
+            }
+            backoff.snooze();
+        }
+    }
+
+    /// The clock input of a cycle at `tick`: earlier states are stale and skipped; a later one
+    /// means this process is behind (it was paused, or it is joining) and resynchronises.
+    pub fn clock_input<T: Topic>(
+        &mut self,
+        s: &mut Session,
+        link: &mut Link<T>,
+        tick: u64,
+        peer: Role,
+    ) -> Result<ClockInput<T>, ProcessError> {
+        loop {
+            match self.answer(s, link, tick, peer)? {
+                Answer::Message {
+                    order: Ordering::Less,
+                    ..
+                } => {}
+                Answer::Message {
+                    order: Ordering::Equal,
+                    message,
+                    ..
+                } => return Ok(ClockInput::At(message)),
+                Answer::Message {
+                    order: Ordering::Greater,
+                    tick,
+                    message,
+                } => return Ok(ClockInput::Behind { tick, message }),
+                Answer::Absent => return Ok(ClockInput::At(None)),
+            }
+        }
+    }
+
+    /// A side input at `tick`: every message that gets through is offered to `take` with its
+    /// order against the tick (the task's acceptance decides); earlier ones keep the wait going (a peer catching up), the one of
+    /// the tick or a later one ends it, as do a withheld one of the tick and an absent peer.
+    pub fn side_input<T: Topic>(
+        &mut self,
+        s: &mut Session,
+        link: &mut Link<T>,
+        tick: u64,
+        peer: Role,
+        mut take: impl FnMut(Ordering, &T),
+    ) -> Result<(), ProcessError> {
+        loop {
+            match self.answer(s, link, tick, peer)? {
+                Answer::Message { order, message, .. } => {
+                    if let Some(m) = message {
+                        take(order, &m);
+                    }
+                    if order != Ordering::Less {
+                        return Ok(());
+                    }
+                }
+                Answer::Absent => return Ok(()),
+            }
+        }
+    }
+}
+
+/// Polling backoff for lockstep waits: spin briefly (the peer is usually microseconds away),
+/// then yield the core (plant and fast loop may share one), then sleep so a dead peer costs
+/// no CPU.
+#[derive(Debug, Default)]
+struct Backoff {
+    polls: u64,
+}
+
+impl Backoff {
+    fn snooze(&mut self) {
+        self.polls += 1;
+        if self.polls < 64 {
+            for _ in 0..32 {
+                core::hint::spin_loop();
+            }
+        } else if self.polls < 4096 {
+            std::thread::yield_now();
+        } else {
+            std::thread::sleep(std::time::Duration::from_micros(50));
+        }
+    }
+}

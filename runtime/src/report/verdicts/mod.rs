@@ -1,0 +1,230 @@
+//! The judgement: for every fault of a plan, what happened around it, from the recording and
+//! the processes' typed statistics, against what the safety contract expects. One function per
+//! fault kind; a verdict that needs a process's statistics and finds none fails, saying so.
+//!
+//! Times are simulated time. External faults (kill, pause, cpu load) are judged from the time
+//! the launcher carried them out; the others from their planned time, which the processes use.
+
+mod absorbed;
+mod corrupt;
+mod cpu_load;
+mod delay;
+mod evidence;
+mod freeze;
+mod link;
+mod outage;
+
+use super::{ReferenceFn, RunStats};
+use crate::config::{FaultKind, FaultSpec, Scenario};
+use crate::recording::series::RunSeries;
+use crate::stats::{FastResults, PlantResults, SlowResults};
+use crate::wire::Role;
+use evidence::{applied_at, max_error, violations, Window};
+use serde::Serialize;
+use serde_json::Value;
+
+/// What happened around one fault, and the verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultOutcome {
+    /// Fault kind.
+    pub kind: &'static str,
+    /// Target.
+    pub target: String,
+    /// Simulated time the fault acted, s.
+    pub at_s: f64,
+    /// The receiver (or the launcher) noticed it.
+    pub detected: bool,
+    /// From the fault to its detection, ms of simulated time.
+    pub detected_after_ms: Option<f64>,
+    /// What the receiver fell back to.
+    pub fallback: Option<String>,
+    /// Normal operation resumed after the fault ended (null: not expected in this run).
+    pub recovered: Option<bool>,
+    /// From the end of the fault (restart, resume, end of window) to normal operation, ms.
+    pub recovered_after_ms: Option<f64>,
+    /// Largest tracking error |q − q_ref| over the joints, during the fault and 0.5 s after.
+    pub max_error_during: Option<f64>,
+    /// The same over an equally long window just before the fault (the baseline).
+    pub max_error_before: Option<f64>,
+    /// Constraint violations (samples) during the fault and 0.5 s after.
+    pub violations_during: u64,
+    /// "pass" or "fail".
+    pub outcome: &'static str,
+    /// Why, in words.
+    pub why: String,
+    /// Kind-specific counts behind the verdict.
+    pub details: Value,
+}
+
+/// Everything the judgement reads.
+pub struct Evidence<'a> {
+    /// The run's scenario (with fault times resolved).
+    pub scenario: &'a Scenario,
+    /// The recording.
+    pub series: &'a RunSeries,
+    /// The processes' statistics.
+    pub stats: &'a RunStats,
+    /// The launcher's applied actions (`[{index, action, planned_s, sim_s, pid, wall_ns}]`).
+    pub applied: &'a Value,
+    /// The run directory (interval logs).
+    pub dir: &'a std::path::Path,
+    /// The reference the run tracks.
+    pub reference: ReferenceFn<'a>,
+}
+
+/// One fault being judged: the evidence, the fault, its window, and the verdict so far.
+pub(super) struct Judging<'a> {
+    ev: &'a Evidence<'a>,
+    index: usize,
+    f: &'a FaultSpec,
+    /// When it acted, s.
+    at: f64,
+    /// When the launcher undid it (restart, resume, load off), s.
+    resumed: Option<f64>,
+    w: Window,
+    o: FaultOutcome,
+    failures: Vec<String>,
+}
+
+impl Judging<'_> {
+    fn plant(&mut self) -> Option<&PlantResults> {
+        self.need(Role::Plant);
+        self.ev.stats.plant.as_ref().map(|s| &s.results)
+    }
+
+    fn fast(&mut self) -> Option<&FastResults> {
+        self.need(Role::Fast);
+        self.ev.stats.fast.as_ref().map(|s| &s.results)
+    }
+
+    fn slow(&mut self) -> Option<&SlowResults> {
+        self.need(Role::Slow);
+        self.ev.stats.slow.as_ref().map(|s| &s.results)
+    }
+
+    /// A verdict that rests on `role`'s statistics fails without them.
+    fn need(&mut self, role: Role) {
+        let present = match role {
+            Role::Plant => self.ev.stats.plant.is_some(),
+            Role::Fast => self.ev.stats.fast.is_some(),
+            Role::Slow => self.ev.stats.slow.is_some(),
+            _ => true,
+        };
+        let why = format!("no statistics from {role} to judge by");
+        if !present && !self.failures.contains(&why) {
+            self.failures.push(why);
+        }
+    }
+
+    fn fail(&mut self, why: String) {
+        self.failures.push(why);
+    }
+
+    fn plant_period_ms(&self) -> f64 {
+        self.ev.scenario.plant.timing.period_us as f64 * 1e-3
+    }
+}
+
+/// Judge every fault of the plan.
+pub fn evaluate(ev: &Evidence<'_>) -> Vec<FaultOutcome> {
+    ev.scenario
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(i, f)| judge(ev, i, f))
+        .collect()
+}
+
+fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
+    let run_end = ev.scenario.scenario.duration_s;
+    let (acted, undone) = match f.kind {
+        FaultKind::Kill => ("kill", "restart"),
+        FaultKind::Pause => ("stop", "cont"),
+        FaultKind::CpuLoad => ("load_on", "load_off"),
+        _ => ("", ""),
+    };
+    let external_at = f
+        .kind
+        .is_external()
+        .then(|| applied_at(ev, index, acted))
+        .flatten();
+    let resumed = f
+        .kind
+        .is_external()
+        .then(|| applied_at(ev, index, undone))
+        .flatten();
+    let at = external_at.unwrap_or(f.at_ns() as f64 * 1e-9);
+    let end = match f.kind {
+        k if k.is_external() => resumed.unwrap_or(run_end),
+        _ if f.end_ns() == u64::MAX => run_end,
+        _ => (f.end_ns() as f64 * 1e-9).min(run_end),
+    };
+    let w = Window { end, run_end };
+    let len = (w.judged_until() - at).max(0.001);
+    let mut j = Judging {
+        ev,
+        index,
+        f,
+        at,
+        resumed,
+        o: FaultOutcome {
+            kind: f.kind.name(),
+            target: f.target.clone(),
+            at_s: at,
+            detected: false,
+            detected_after_ms: None,
+            fallback: None,
+            recovered: None,
+            recovered_after_ms: None,
+            max_error_during: max_error(ev, at, w.judged_until()),
+            max_error_before: max_error(ev, (at - len).max(0.0), at),
+            violations_during: violations(ev, at, w.judged_until()),
+            outcome: "fail",
+            why: String::new(),
+            details: Value::Null,
+        },
+        w,
+        failures: Vec::new(),
+    };
+    if external_at.is_none() && f.kind.is_external() {
+        j.fail("the launcher never carried it out (the run ended first?)".into());
+    }
+    match f.kind {
+        FaultKind::Kill => outage::kill(&mut j),
+        FaultKind::Pause => outage::pause(&mut j),
+        FaultKind::Delay => delay::delay(&mut j),
+        FaultKind::Drop => link::drop(&mut j),
+        FaultKind::DelayMsgs => link::delay_msgs(&mut j),
+        FaultKind::Corrupt => corrupt::corrupt(&mut j),
+        FaultKind::Freeze => freeze::freeze(&mut j),
+        FaultKind::CpuLoad => cpu_load::cpu_load(&mut j),
+        FaultKind::NoiseBurst => absorbed::noise_burst(&mut j),
+        FaultKind::Payload => absorbed::payload(&mut j),
+        FaultKind::Disturbance => absorbed::disturbance(&mut j),
+    }
+    // With the fast loop gone nothing keeps the operating constraints (the safe torque holds
+    // gravity, not the disturbance); the contract there is the joint limits, judged above.
+    let controller_gone = (matches!(f.kind, FaultKind::Kill | FaultKind::Pause)
+        && f.target == "fast")
+        || f.kind == FaultKind::Freeze;
+    if j.o.violations_during > 0 && f.kind != FaultKind::CpuLoad && !controller_gone {
+        let why = format!("{} constraint violation(s)", j.o.violations_during);
+        j.fail(why);
+    }
+    if let (Some(limit), Some(e)) = (f.expect.max_error, j.o.max_error_during) {
+        if e > limit {
+            j.fail(format!("tracking error {e:.4} rad, more than {limit} rad"));
+        }
+    }
+    if j.o.max_error_during.is_none() && f.target != "logger" {
+        j.fail("no states recorded during the fault".into());
+    }
+    let mut o = j.o;
+    if j.failures.is_empty() {
+        o.outcome = "pass";
+        o.why = "as the contract expects".into();
+    } else {
+        o.why = j.failures.join("; ");
+    }
+    o
+}

@@ -1,0 +1,232 @@
+//! The fast task: follows the newest plan with its law; without a plan that covers the current
+//! time it runs the law's fallback toward the last planned reference. It also owns the fast
+//! loop's safety policy: the frozen-sensor monitor (commands computed on a frozen sensor are
+//! flagged, and the plant does not apply them) and the fallback bookkeeping the report judges.
+
+mod frozen;
+mod plan_follower;
+
+pub use frozen::{FrozenSensorMonitor, FROZEN_AFTER};
+pub use plan_follower::PlanFollower;
+
+use super::laws::{Law, LawInput, LawOutput};
+use super::{registry, Tick, TrackingStats};
+use crate::config::{ConfigError, Scenario};
+use crate::control::ReferencePoint;
+use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
+use crate::stats::{FastResults, Violations};
+use crate::wire::{command_flags, plan_status, JointCommand, JointState, Plan, Telemetry, MAX_DOF};
+
+/// Engagement times kept for the report (preallocated; later ones are counted only).
+pub const ENTRIES_KEPT: usize = 64;
+
+/// What changed in a fast-loop step that the process reports as a fault event.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FastEvents {
+    /// The fallback law engaged (`Some(true)`) or ended (`Some(false)`).
+    pub fallback: Option<bool>,
+    /// The sensor was judged frozen (`Some(true)`) or live again (`Some(false)`).
+    pub sensor_frozen: Option<bool>,
+}
+
+/// The fast loop of a scenario: a law from the registry, the plan follower, the fallback and
+/// the frozen-sensor monitor, and the tracking statistics. Allocation-free after construction.
+pub struct FastTask {
+    dof: usize,
+    inputs: usize,
+    law_name: String,
+    law: Box<dyn Law>,
+    follower: PlanFollower,
+    hold: Option<ReferencePoint>,
+    period_s: f64,
+    last_t: Option<u64>,
+    bounds: Option<(JointVec, JointVec, JointVec)>,
+    tracking: TrackingStats,
+    sigma_abs_max: JointVec,
+    violations: [[u64; MAX_DOF]; 3],
+    frozen: FrozenSensorMonitor,
+    last_v: JointVec,
+    in_fallback: bool,
+    fallback_cycles: u64,
+    fallback_entries: u64,
+    fallback_entry_times: Vec<f64>,
+    plans_adopted: u64,
+}
+
+impl core::fmt::Debug for FastTask {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("FastTask")
+            .field("law", &self.law_name)
+            .field("dof", &self.dof)
+            .field("plans_adopted", &self.plans_adopted)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FastTask {
+    /// The fast loop of a (validated) scenario, with the law `fast.law` names.
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
+        let law = (registry::law(&s.fast.law)?.build)(s)?;
+        Ok(FastTask {
+            dof: s.robot.dof,
+            inputs: s.robot.inputs(),
+            law_name: s.fast.law.clone(),
+            law,
+            follower: PlanFollower::default(),
+            hold: None,
+            period_s: s.fast.timing.period_us as f64 * 1e-6,
+            last_t: None,
+            bounds: s
+                .constraints
+                .as_ref()
+                .map(|c| (vec_from(&c.q_max), vec_from(&c.qd_max), vec_from(&c.v_max))),
+            tracking: TrackingStats::new(s.robot.dof),
+            sigma_abs_max: ZERO_VEC,
+            violations: [[0; MAX_DOF]; 3],
+            frozen: FrozenSensorMonitor::default(),
+            last_v: ZERO_VEC,
+            in_fallback: false,
+            fallback_cycles: 0,
+            fallback_entries: 0,
+            fallback_entry_times: Vec::with_capacity(ENTRIES_KEPT),
+            plans_adopted: 0,
+        })
+    }
+
+    /// Offer a validated plan; returns whether it was adopted. A lockstep HOLD (no new plan
+    /// this cycle) is not a plan.
+    pub fn accept_plan(&mut self, plan: &Plan) -> bool {
+        if plan.status & plan_status::HOLD != 0 {
+            return false;
+        }
+        self.follower.update(plan);
+        self.plans_adopted += 1;
+        if let Some(q) = self.follower.terminal_reference() {
+            self.hold = Some(ReferencePoint::at_rest(&q));
+        }
+        true
+    }
+
+    /// True while the sensor is judged frozen.
+    pub fn sensor_frozen(&self) -> bool {
+        self.frozen.frozen
+    }
+
+    /// One cycle on a validated state: the command for the plant and the telemetry of what the
+    /// law did, both written in place (every field the messages carry). Allocation-free.
+    pub fn step(
+        &mut self,
+        state: &JointState,
+        command: &mut JointCommand,
+        telemetry: &mut Telemetry,
+    ) -> FastEvents {
+        let t = state.header.sample_time_ns;
+        let dt = match self.last_t {
+            Some(prev) if t > prev => (t - prev) as f64 * 1e-9,
+            _ => self.period_s,
+        };
+        let first = self.last_t.is_none();
+        self.last_t = Some(t);
+        let (reference, fallback) = match self.follower.sample(t) {
+            Some(r) => (r, false),
+            None => (
+                *self.hold.get_or_insert(ReferencePoint::at_rest(&state.q)),
+                true,
+            ),
+        };
+        self.fallback_cycles += fallback as u64;
+        let input = LawInput {
+            q: state.q,
+            qd: state.qd,
+            reference,
+            fallback,
+            dt,
+            first,
+        };
+        let mut out = LawOutput::default();
+        let tick = Tick {
+            k: state.header.tick,
+            t_ns: t,
+        };
+        self.law.step(tick, &input, &mut out);
+        let (q, v) = (&state.q, &out.v);
+        if !first {
+            for i in 0..self.dof {
+                self.sigma_abs_max[i] = self.sigma_abs_max[i].max(out.aux_a[i].abs());
+            }
+        }
+        self.tracking
+            .record(&q[..self.dof], &reference.q_ref[..self.dof], &v[..self.dof]);
+        if let Some((q_max, qd_max, v_max)) = &self.bounds {
+            for i in 0..self.dof {
+                self.violations[0][i] += (q[i].abs() > q_max[i]) as u64;
+                self.violations[1][i] += (state.qd[i].abs() > qd_max[i]) as u64;
+                self.violations[2][i] += (v[i].abs() > v_max[i] * (1.0 + 1e-12)) as u64;
+            }
+        }
+        let mut events = FastEvents {
+            sensor_frozen: self.frozen.observe(state, &self.last_v),
+            ..Default::default()
+        };
+        self.last_v = out.v;
+        let mut flags = if fallback {
+            command_flags::FALLBACK_LAW
+        } else {
+            0
+        };
+        if self.frozen.frozen {
+            flags |= command_flags::SENSOR_FROZEN;
+        }
+        if fallback != self.in_fallback {
+            self.in_fallback = fallback;
+            self.fallback_entries += fallback as u64;
+            if fallback && self.fallback_entry_times.len() < ENTRIES_KEPT {
+                self.fallback_entry_times.push(tick.t_s());
+            }
+            events.fallback = Some(fallback);
+        }
+        command.header.tick = state.header.tick;
+        command.header.sample_time_ns = t;
+        command.inputs = self.inputs as u32;
+        command.flags = flags;
+        command.state_seq = state.header.seq;
+        command.tau = out.tau;
+        telemetry.header.tick = state.header.tick;
+        telemetry.header.sample_time_ns = t;
+        telemetry.dof = self.dof as u32;
+        telemetry.flags = flags;
+        telemetry.q_ref = reference.q_ref;
+        telemetry.qd_ref = reference.qd_ref;
+        telemetry.v = out.v;
+        telemetry.aux_a = out.aux_a;
+        telemetry.aux_b = out.aux_b;
+        events
+    }
+
+    /// What the task reports; the process fills in what it measured (links, timing, faults).
+    pub fn results(&self) -> FastResults {
+        let take = |k: usize| self.violations[k][..self.dof].to_vec();
+        FastResults {
+            law: self.law_name.clone(),
+            tracking: self.tracking.summary(),
+            constraints: Violations {
+                q: take(0),
+                qd: take(1),
+                v: take(2),
+            },
+            sigma_abs_max: self.sigma_abs_max[..self.dof].to_vec(),
+            fallback_cycles: self.fallback_cycles,
+            fallback_entries: self.fallback_entries,
+            fallback_entries_s: self.fallback_entry_times.clone(),
+            plans_adopted: self.plans_adopted,
+            sensor_frozen_detections: self.frozen.detections,
+            state_link: Default::default(),
+            plan_link: Default::default(),
+            command_corrupted_sent: 0,
+            delayed_cycles: 0,
+            law_step_us: Default::default(),
+            cycles_without_state: 0,
+            plan_age_us: Default::default(),
+        }
+    }
+}

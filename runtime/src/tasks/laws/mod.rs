@@ -1,0 +1,58 @@
+//! Fast-loop control laws, each a [`Law`] registered by name (`fast.law`) in
+//! [`super::registry::LAWS`]. A law gets the measured state and the reference point the fast
+//! task picked for now (from the plan, or the held point when no plan covers the instant), and
+//! writes the actuator inputs.
+
+pub mod ism_mpc;
+pub mod open_loop;
+pub mod pd;
+
+use super::Task;
+use crate::control::ReferencePoint;
+use crate::model::linalg::{JointVec, ZERO_VEC};
+
+/// What a law reads each cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawInput {
+    /// Measured positions.
+    pub q: JointVec,
+    /// Measured velocities.
+    pub qd: JointVec,
+    /// The reference point for now.
+    pub reference: ReferencePoint,
+    /// No plan covers now: the reference is the held point and the law runs its fallback.
+    pub fallback: bool,
+    /// Time since the previous cycle, s (the period on the first).
+    pub dt: f64,
+    /// The first cycle of the run.
+    pub first: bool,
+}
+
+/// What a law writes each cycle (zeroed by the fast task before the step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawOutput {
+    /// Actuator inputs (torques or forces).
+    pub tau: JointVec,
+    /// Commanded acceleration of the decoupled double integrators (0 for a law without one).
+    pub v: JointVec,
+    /// A law's own signal, logged (the sliding variable σ for ISM).
+    pub aux_a: JointVec,
+    /// A law's second signal, logged (u_ISM for ISM).
+    pub aux_b: JointVec,
+}
+
+impl Default for LawOutput {
+    fn default() -> Self {
+        LawOutput {
+            tau: ZERO_VEC,
+            v: ZERO_VEC,
+            aux_a: ZERO_VEC,
+            aux_b: ZERO_VEC,
+        }
+    }
+}
+
+/// A fast-loop law: a [`Task`] from the measured state and the reference to actuator inputs.
+pub trait Law: Task<Input = LawInput, Output = LawOutput> + Send {}
+
+impl<T: Task<Input = LawInput, Output = LawOutput> + Send> Law for T {}

@@ -61,13 +61,20 @@ fn a_lockstep_run_tracks_exits_cleanly_and_leaves_no_shared_memory() {
 #[test]
 fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
     let _lock = shared();
-    // The double integrator; the PUMA with perturbed constants, friction and the seeded η
-    // disturbance; the serial-chain PUMA with a payload; and seed 000 (ISM + MPC with Clarabel).
-    for name in [
-        "double-integrator.toml",
-        "default.toml",
-        "puma560-chain.toml",
-    ] {
+    // Every shipped scenario: the double integrator; the PUMA with perturbed constants,
+    // friction and the seeded η disturbance; the serial-chain PUMA with a payload; seed 000
+    // (ISM + MPC with Clarabel) with and without the sliding mode; seed 003's PRRR arm under
+    // PID, quintic, open-loop torque and ISM + MPC. The processes run the same tasks (their
+    // control policy included) as the in-process simulation.
+    let mut names: Vec<String> = std::fs::read_dir(repo().join("config"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 9, "{names:?}");
+    for name in &names {
         let dir = out_dir(&format!("bitexact-{name}"));
         let _guard = RunGuard::new(&dir);
         let cfg = repo().join("config").join(name);
@@ -96,7 +103,7 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
             format!("{:016x}", sim.trajectory_hash),
             "{name}"
         );
-        for j in 0..3 {
+        for j in 0..s.robot.dof {
             assert_eq!(
                 r["plant"]["final_q"][j].as_f64().unwrap().to_bits(),
                 sim.final_q[j].to_bits(),
@@ -118,6 +125,7 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
             r["plant"]["counters"]["saturations"], sim.plant.saturations,
             "{name}"
         );
+        assert_eq!(r["fast"]["fallback_cycles"], sim.fallback_cycles, "{name}");
     }
 }
 

@@ -130,7 +130,7 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     s.scenario.clock = clock;
     // Every task is built once here, as each process will build it: an unknown law, a missing
     // table a plug-in needs, or parameters it rejects stop the run before anything starts.
-    cadence::tasks::registry::check(&s)?;
+    cadence::tasks::check(&s)?;
     Ok((s, clock))
 }
 

@@ -5,6 +5,7 @@
 pub mod campaign;
 pub mod compare;
 pub mod fault_driver;
+pub mod ipc_bench;
 pub mod launcher;
 
 use cadence::config::ClockMode;

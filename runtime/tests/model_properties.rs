@@ -14,7 +14,7 @@ type AnyModel = Model;
 fn chain(file: &str) -> SerialChain {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/").to_string() + file;
     let spec = ChainSection::from_file(std::path::Path::new(&path), "chain_file").unwrap();
-    cadence::tasks::models::chain(&spec, "robot").unwrap()
+    cadence::tasks::builders::chain(&spec, "robot").unwrap()
 }
 
 fn perturbed_puma(seed: u64) -> Puma560 {

@@ -13,7 +13,7 @@ use cadence::rng::SplitMix64;
 fn prrr() -> SerialChain {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/robots/prrr.toml");
     let spec = ChainSection::from_file(std::path::Path::new(path), "robot.chain_file").unwrap();
-    cadence::tasks::models::chain(&spec, "robot").unwrap()
+    cadence::tasks::builders::chain(&spec, "robot").unwrap()
 }
 
 /// The seed's D(q) as printed (rows/columns d1, θ1, θ2, θ3; c2 = cos θ2, c3 = cos θ3,

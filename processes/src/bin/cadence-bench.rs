@@ -5,10 +5,10 @@
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::metrics::LatencyHistogram;
 use cadence::model::{JointVec, Manipulator};
-use cadence::rt::{self, RtRequest};
 use cadence::tasks::PlantTask;
 use cadence::time::monotonic_ns;
 use cadence::wire::{Dims, JointCommand, JointState, Role};
+use cadence_processes::ipc_bench::{self, Answer, Transfer};
 use clap::Parser;
 use serde_json::{json, Map, Value};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -62,22 +62,17 @@ struct Cli {
     /// Internal: the echo peer copies messages in and out instead of working in place.
     #[arg(long, hide = true)]
     echo_copy: bool,
-}
-
-/// How a benchmark moves a message through a channel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Transfer {
-    /// Loaned and written in place by the sender, read in place by the receiver (the runtime).
-    InPlace,
-    /// Built on the stack and copied into the sample, copied out by the receiver (the runtime
-    /// before it was zero-copy).
-    Copy,
+    /// Internal: the echo peer answers with plans.
+    #[arg(long, hide = true)]
+    echo_plan: bool,
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 12] = [
+const BENCHES: [&str; 14] = [
     "ipc_one_way",
     "ipc_one_way_copy",
+    "ipc_plan_one_way",
+    "ipc_plan_one_way_copy",
     "plant_period",
     "plant_cycle",
     "plant_cycle_copy",
@@ -403,178 +398,26 @@ fn summary(h: &LatencyHistogram, allocations: u64) -> Value {
     })
 }
 
-/// The echo peer: pinned to core 1, answers every state with a command stamped when sent.
-fn echo(run_id: u64, transfer: Transfer) -> Result<(), String> {
-    let _rt = rt::apply(&RtRequest {
-        core: Some(1),
-        cpu_dma_latency: true,
-        ..Default::default()
-    });
-    let ep = Endpoint::create(Role::Fast, run_id).map_err(|e| e.to_string())?;
-    let mut ping = ep
-        .reader::<JointState>(ReaderDepth::Control, Dims::full(6))
-        .map_err(|e| e.to_string())?;
-    let mut pong = ep.writer::<JointCommand>().map_err(|e| e.to_string())?;
-    loop {
-        let Some(s) = ping.next_valid().map_err(|e| e.to_string())? else {
-            core::hint::spin_loop();
-            continue;
-        };
-        if s.header.tick == u64::MAX {
-            return Ok(());
+/// One-way latency of `answer` messages between two processes, moved by `transfer` (see
+/// `cadence_processes::ipc_bench`).
+fn ipc(samples: u64, transfer: Transfer, answer: Answer) -> Result<Value, String> {
+    let peer = |run_id: u64| {
+        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+        let mut cmd = std::process::Command::new(exe);
+        cmd.arg("--echo").arg(format!("{run_id:016x}"));
+        if transfer == Transfer::Copy {
+            cmd.arg("--echo-copy");
         }
-        match transfer {
-            Transfer::InPlace => {
-                let mut c = pong.loan().map_err(|e| e.to_string())?;
-                c.inputs = 6;
-                c.state_seq = s.header.seq;
-                drop(s);
-                pong.send(c).map_err(|e| e.to_string())?;
-            }
-            Transfer::Copy => {
-                let s: JointState = *s;
-                pong.publish(JointCommand {
-                    inputs: 6,
-                    state_seq: s.header.seq,
-                    ..Default::default()
-                })
-                .map_err(|e| e.to_string())?;
-            }
+        if answer == Answer::Plan {
+            cmd.arg("--echo-plan");
         }
-    }
-}
-
-/// Send a 6-joint state stamped `tick`, in place or through a copy.
-fn ping_once(
-    ping: &mut cadence::channels::Writer<JointState>,
-    tick: u64,
-    transfer: Transfer,
-) -> Result<cadence::wire::Header, cadence::channels::ChannelError> {
-    match transfer {
-        Transfer::InPlace => {
-            let mut m = ping.loan()?;
-            m.dof = 6;
-            m.inputs = 6;
-            m.header.tick = tick;
-            ping.send(m)
-        }
-        Transfer::Copy => ping.publish(JointState {
-            dof: 6,
-            inputs: 6,
-            header: cadence::wire::Header {
-                tick,
-                ..Default::default()
-            },
-            ..Default::default()
-        }),
-    }
-}
-
-/// One-way latency between two processes on different cores: the peer stamps each reply with
-/// CLOCK_MONOTONIC when it publishes; this process records (receive time − stamp) while busy
-/// polling. Messages are state-sized (a 6-joint `JointCommand`/`JointState`), moved in place
-/// (loaned and written in shared memory, read there) or through copies in and out.
-fn ipc_one_way(samples: u64, transfer: Transfer) -> Result<Value, String> {
-    let run_id = 0xBE4C_0000_0000_0000 | (u64::from(std::process::id()) << 8);
-    let _rt = rt::apply(&RtRequest {
-        core: Some(0),
-        cpu_dma_latency: true,
-        ..Default::default()
-    });
-    let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
-    let mut ping = ep.writer::<JointState>().map_err(|e| e.to_string())?;
-    let mut pong = ep
-        .reader::<JointCommand>(ReaderDepth::Control, Dims::full(6))
-        .map_err(|e| e.to_string())?;
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let mut cmd = std::process::Command::new(exe);
-    cmd.arg("--echo").arg(format!("{run_id:016x}"));
-    if transfer == Transfer::Copy {
-        cmd.arg("--echo-copy");
-    }
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start the echo peer: {e}"))?;
-    // Handshake: ping every millisecond until the peer's first answer arrives (its ports
-    // connect when it starts), for at most 10 s.
-    let t0 = monotonic_ns();
-    let mut connected = false;
-    while !connected && monotonic_ns() - t0 < 10_000_000_000 {
-        let _ = ping_once(&mut ping, 0, transfer);
-        let until = monotonic_ns() + 1_000_000;
-        while monotonic_ns() < until && !connected {
-            connected = matches!(pong.next_valid(), Ok(Some(_)));
-        }
-    }
-    if !connected {
-        let _ = child.kill();
-        let _ = child.wait();
-        drop((ping, pong, ep));
-        clean_run(run_id);
-        return Err("echo peer did not answer within 10 s".into());
-    }
-    let mut hist = LatencyHistogram::new();
-    let warmup = 1000;
-    let mut allocations = 0;
-    let mut result = Ok(());
-    for i in 0..warmup + samples {
-        if i == warmup {
-            allocations = ALLOCATIONS.load(Ordering::Relaxed);
-        }
-        let sent = match ping_once(&mut ping, i, transfer) {
-            Ok(h) => h,
-            Err(e) => {
-                result = Err(e.to_string());
-                break;
-            }
-        };
-        let t0 = monotonic_ns();
-        loop {
-            match pong.next_valid() {
-                Ok(Some(c)) => {
-                    let now = monotonic_ns();
-                    let (seq, stamp) = match transfer {
-                        Transfer::InPlace => (c.state_seq, c.header.publish_ns),
-                        Transfer::Copy => {
-                            let c: JointCommand = *c;
-                            (c.state_seq, c.header.publish_ns)
-                        }
-                    };
-                    if seq == sent.seq {
-                        if i >= warmup {
-                            hist.record(now.saturating_sub(stamp));
-                        }
-                        break;
-                    }
-                }
-                Ok(None) => {}
-                Err(e) => {
-                    result = Err(e.to_string());
-                    break;
-                }
-            }
-            if monotonic_ns() - t0 > 1_000_000_000 {
-                result = Err(format!("echo peer did not answer sample {i} within 1 s"));
-                break;
-            }
-            core::hint::spin_loop();
-        }
-        if result.is_err() {
-            break;
-        }
-        // Pace the samples so each one starts from an idle channel.
-        let until = monotonic_ns() + 20_000;
-        while monotonic_ns() < until {
-            core::hint::spin_loop();
-        }
-    }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - allocations;
-    let _ = ping_once(&mut ping, u64::MAX, transfer);
-    let _ = child.wait();
-    drop((ping, pong, ep));
-    clean_run(run_id);
-    result?;
-    Ok(summary(&hist, allocations))
+        cmd.spawn()
+            .map_err(|e| format!("cannot start the echo peer: {e}"))
+    };
+    let m = ipc_bench::one_way(samples, transfer, answer, &peer, &|| {
+        ALLOCATIONS.load(Ordering::Relaxed)
+    })?;
+    Ok(summary(&m.latency, m.allocations))
 }
 
 fn main() -> ExitCode {
@@ -593,7 +436,12 @@ fn main() -> ExitCode {
         } else {
             Transfer::InPlace
         };
-        return match echo(id, transfer) {
+        let answer = if cli.echo_plan {
+            Answer::Plan
+        } else {
+            Answer::Command
+        };
+        return match ipc_bench::echo(id, transfer, answer) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("cadence-bench echo: {e}");
@@ -617,8 +465,10 @@ fn main() -> ExitCode {
             continue;
         }
         let r = match name {
-            "ipc_one_way" => ipc_one_way(cli.samples, Transfer::InPlace),
-            "ipc_one_way_copy" => ipc_one_way(cli.samples, Transfer::Copy),
+            "ipc_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Command),
+            "ipc_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Command),
+            "ipc_plan_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Plan),
+            "ipc_plan_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Plan),
             "plant_period" => plant_period(&cli.config_dir, cli.samples),
             "plant_cycle" => plant_cycle(&cli.config_dir, cli.samples, Transfer::InPlace),
             "plant_cycle_copy" => plant_cycle(&cli.config_dir, cli.samples, Transfer::Copy),

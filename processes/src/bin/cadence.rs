@@ -159,7 +159,16 @@ fn model_command(
         _ => models::nominal(&s),
     }
     .map_err(|e| e.to_string())?;
-    let e = evaluate(&*model, q, qd, qdd);
+    // The tool's kinematics, where the arm is a chain (masses do not change it).
+    let spec = match which {
+        "plant" => s.robot.model_spec(),
+        _ => s.nominal_model(),
+    };
+    let chain = match &spec.chain {
+        Some(c) => Some(cadence::tasks::builders::chain(c, "robot").map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let e = evaluate(&*model, chain.as_ref(), q, qd, qdd);
     serde_json::to_string_pretty(&e).map_err(|e| e.to_string())
 }
 
@@ -177,7 +186,7 @@ fn ik_command(config: &std::path::Path, target: &[f64], elbow: &str) -> Result<S
         .chain
         .as_ref()
         .and_then(|c| {
-            let (convention, links) = cadence::tasks::models::chain_table(c);
+            let (convention, links) = cadence::tasks::builders::chain_table(c);
             LiftPlanar3rIk::from_table(convention, &links)
         })
         .ok_or_else(|| {
@@ -217,7 +226,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Cmd::Validate { config } => match cadence::config::Scenario::load(&config)
-            .and_then(|s| cadence::tasks::registry::check(&s).map(|()| s))
+            .and_then(|s| cadence::tasks::check(&s).map(|()| s))
         {
             Ok(s) => {
                 print!("{}", s.to_toml());

@@ -40,6 +40,11 @@ impl ConfigError {
         }
     }
 
+    /// `field` names `name`, which is none of the `known` names.
+    pub fn unknown_name(field: impl Into<String>, name: &str, known: &[&str]) -> ConfigError {
+        ConfigError::invalid(field, name, format!("unknown; known: {}", known.join(", ")))
+    }
+
     /// The table `field` is required by `who` and absent.
     pub fn missing(field: impl Into<String>, who: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {

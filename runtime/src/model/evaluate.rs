@@ -2,7 +2,7 @@
 //! them.
 
 use super::linalg::{vec_from, ZERO_MAT, ZERO_VEC};
-use super::Manipulator;
+use super::{Manipulator, SerialChain};
 
 /// A model evaluated at one state: what `cadence model` prints.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -34,8 +34,15 @@ pub struct Evaluation {
     pub kinematics: Option<super::kinematics::KinematicsReport>,
 }
 
-/// Evaluate `model` at (q, q̇, q̈) (slices of its dof; missing entries are zero).
-pub fn evaluate(model: &dyn Manipulator, q: &[f64], qd: &[f64], qdd: &[f64]) -> Evaluation {
+/// Evaluate `model` at (q, q̇, q̈) (slices of its dof; missing entries are zero); `chain`, the
+/// same arm as a serial chain when it is one, adds its tool pose, Jacobian and manipulability.
+pub fn evaluate(
+    model: &dyn Manipulator,
+    chain: Option<&SerialChain>,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Evaluation {
     let n = model.dof();
     let (q, qd, qdd) = (vec_from(q), vec_from(qd), vec_from(qdd));
     let mut m = ZERO_MAT;
@@ -55,6 +62,6 @@ pub fn evaluate(model: &dyn Manipulator, q: &[f64], qd: &[f64], qdd: &[f64]) -> 
         tau: tau[..n].to_vec(),
         potential_energy: model.potential_energy(&q),
         energy: model.energy(&q, &qd),
-        kinematics: model.kinematics(&q),
+        kinematics: chain.map(|c| super::kinematics::kinematics_report(c, &q)),
     }
 }

@@ -192,11 +192,6 @@ pub trait Manipulator {
     fn set_payload(&mut self, _kg: f64) -> bool {
         false
     }
-
-    /// Tool pose, Jacobian and manipulability at q, for a model with kinematics.
-    fn kinematics(&self, _q: &JointVec) -> Option<kinematics::KinematicsReport> {
-        None
-    }
 }
 
 /// A model chosen at run time (by name, from the task registry).
@@ -268,9 +263,6 @@ impl<M: Manipulator + ?Sized> Manipulator for Box<M> {
     }
     fn set_payload(&mut self, kg: f64) -> bool {
         (**self).set_payload(kg)
-    }
-    fn kinematics(&self, q: &JointVec) -> Option<kinematics::KinematicsReport> {
-        (**self).kinematics(q)
     }
 }
 

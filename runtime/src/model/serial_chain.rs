@@ -610,10 +610,6 @@ impl Manipulator for SerialChain {
         true
     }
 
-    fn kinematics(&self, q: &JointVec) -> Option<super::kinematics::KinematicsReport> {
-        Some(super::kinematics::kinematics_report(self, q))
-    }
-
     fn potential_energy(&self, q: &JointVec) -> f64 {
         let mut pose = Pose::identity();
         let mut v = 0.0;

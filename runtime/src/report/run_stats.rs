@@ -76,3 +76,93 @@ impl RunStats {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats::{LoggerResults, ProcessStats};
+
+    fn dir(tag: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("cadence-stats-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(d.join(layout::STATS_DIR)).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_field_missing_in_a_statistics_file_is_a_problem_naming_the_file_and_the_field() {
+        let d = dir("missing-field");
+        let logger = ProcessStats::new(Role::Logger, LoggerResults::default());
+        let mut v = serde_json::to_value(&logger).unwrap();
+        std::fs::write(
+            layout::stats_file(&d, "logger"),
+            serde_json::to_string(&v).unwrap(),
+        )
+        .unwrap();
+        assert!(
+            RunStats::load(&d).logger.is_some(),
+            "a whole file reads back"
+        );
+        v["results"].as_object_mut().unwrap().remove("lost_total");
+        std::fs::write(
+            layout::stats_file(&d, "logger"),
+            serde_json::to_string(&v).unwrap(),
+        )
+        .unwrap();
+        let s = RunStats::load(&d);
+        assert!(s.logger.is_none());
+        assert!(
+            s.problems
+                .iter()
+                .any(|p| p.contains("stats/logger.json") && p.contains("lost_total")),
+            "{:?}",
+            s.problems
+        );
+        // An absent optional value must be written as null, not left out.
+        v["results"]["lost_total"] = 0.into();
+        v.as_object_mut().unwrap().remove("error");
+        std::fs::write(
+            layout::stats_file(&d, "logger"),
+            serde_json::to_string(&v).unwrap(),
+        )
+        .unwrap();
+        let s = RunStats::load(&d);
+        assert!(
+            s.logger.is_none() && s.problems[0].contains("error"),
+            "{:?}",
+            s.problems
+        );
+        assert_eq!(s.missing, [Role::Plant, Role::Fast, Role::Slow]);
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_process_without_statistics_makes_the_report_incomplete_unless_the_plan_killed_it() {
+        use crate::report::{ProcessExit, RunRecord};
+        let stats = RunStats {
+            missing: vec![Role::Fast, Role::Logger],
+            ..Default::default()
+        };
+        let exit = |role, pid| ProcessExit {
+            role,
+            pid,
+            code: None,
+            signal: Some(9),
+        };
+        let record = RunRecord {
+            run_id: 1,
+            clock: crate::config::ClockMode::Lockstep,
+            wall_s: 1.0,
+            exits: vec![exit(Role::Fast, 41), exit(Role::Logger, 42)],
+            complete: true,
+            problems: vec![],
+            applied_faults: serde_json::json!([{"index": 0, "action": "kill", "pid": 42}]),
+        };
+        let problems = super::super::stats_problems(&stats, &record);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert!(
+            problems[0].starts_with("fast left no statistics"),
+            "{problems:?}"
+        );
+    }
+}

@@ -10,7 +10,7 @@
 //! - a slow-loop [`Planner`] (`slow.planner`): one file in [`planners`], one line in
 //!   [`registry::PLANNERS`];
 //! - a plant model (`robot.model`): a [`crate::model::Manipulator`] in `model/`, its builder in
-//!   [`models`], one line in [`registry::MODELS`].
+//!   [`builders`], one line in [`models::MODELS`].
 //!
 //! Each role has one task that holds its plug-in and the role's control policy, so that a
 //! process and the in-process simulation ([`crate::sim`]) run the same code: [`PlantTask`]
@@ -18,6 +18,8 @@
 //! [`FastTask`] (plan following, the fallback law, the frozen-sensor monitor, tracking
 //! statistics) and [`SlowTask`] (the reference and the planner).
 
+pub mod builders;
+mod check;
 pub mod fast;
 pub mod laws;
 pub mod models;
@@ -28,6 +30,7 @@ pub mod registry;
 pub mod slow;
 mod tracking;
 
+pub use check::check;
 pub use fast::{FastEvents, FastTask};
 pub use laws::{Law, LawInput, LawOutput};
 pub use planners::Planner;

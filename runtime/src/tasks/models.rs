@@ -1,132 +1,64 @@
-//! Models from configuration: the builders the registry names, the controller's nominal model
-//! and the plant's perturbed one, and the plant's friction and disturbances. This is where the
-//! config's plain data becomes the numeric kernels' plain numbers.
+//! Models by name, and the models of a scenario: the controller's nominal model, the plant's
+//! perturbed one, and the plant's physics (friction and disturbances around its model).
 
-use super::registry;
-use crate::config::{
-    ChainSection, ConfigError, DhConvention as DhName, JointKind as JointName, ModelSpec,
-    RobotSection, Scenario,
-};
+use super::builders::{self, streams};
+use crate::config::{ConfigError, ModelSpec, RobotSection, Scenario};
 use crate::model::physics::{Disturbance, DisturbanceProfile, Friction, PlantPhysics};
-use crate::model::serial_chain::{DhConvention, JointKind, LinkSpec};
-use crate::model::{DoubleIntegrator, Model, Puma560, Puma560Params, SerialChain, AKB_UNCERTAINTY};
+use crate::model::Model;
 use crate::rng::SplitMix64;
 
-/// Random stream ids, so each use of the scenario seed draws independent numbers.
-pub mod streams {
-    /// Parameter perturbation.
-    pub const PARAMETERS: u64 = 1;
-    /// Seed-000 η noise.
-    pub const DISTURBANCE: u64 = 2;
-    /// Sensor noise.
-    pub const SENSOR: u64 = 3;
+/// Builds a model with its nominal parameters; errors name the section.
+pub type ModelBuilder = fn(&ModelSpec, &str) -> Result<Model, ConfigError>;
+/// Builds a model with its parameters drawn inside their published ranges (the scale of
+/// `robot.uncertainty`, from the seeded generator).
+pub type PerturbedBuilder = fn(&ModelSpec, f64, &mut SplitMix64) -> Result<Model, ConfigError>;
+
+/// A model by name (`robot.model`, `nominal.model`).
+pub struct ModelEntry {
+    /// The name a scenario gives.
+    pub name: &'static str,
+    /// What it is, in one line.
+    pub about: &'static str,
+    /// The model with its nominal parameters.
+    pub build: ModelBuilder,
+    /// The model with perturbed parameters; `None` for a model without published ranges.
+    pub perturbed: Option<PerturbedBuilder>,
 }
 
-/// The D-H table of a chain section, as the model takes it.
-pub fn chain_table(chain: &ChainSection) -> (DhConvention, Vec<LinkSpec>) {
-    let convention = match chain.convention {
-        DhName::Standard => DhConvention::Standard,
-        DhName::Modified => DhConvention::Modified,
-    };
-    let links = chain
-        .links
-        .iter()
-        .map(|l| LinkSpec {
-            joint: match l.joint {
-                JointName::Revolute => JointKind::Revolute,
-                JointName::Prismatic => JointKind::Prismatic,
-            },
-            a: l.a,
-            alpha: l.alpha,
-            d: l.d,
-            theta: l.theta,
-            mass: l.mass,
-            com: l.com,
-            inertia: l.inertia,
-            armature: l.armature,
-            locked: l.locked,
-        })
-        .collect();
-    (convention, links)
-}
+/// Every model.
+pub const MODELS: &[ModelEntry] = &[
+    ModelEntry {
+        name: "double_integrator",
+        about: "n decoupled double integrators m_i q̈_i = τ_i (inertia)",
+        build: builders::double_integrator,
+        perturbed: None,
+    },
+    ModelEntry {
+        name: "puma560_3dof",
+        about: "closed-form PUMA 560, joints 1–3 (AKB)",
+        build: builders::puma560,
+        perturbed: Some(builders::puma560_perturbed),
+    },
+    ModelEntry {
+        name: "serial_chain",
+        about: "a serial chain from a D-H table, RNEA/CRBA (chain or chain_file)",
+        build: builders::serial_chain,
+        perturbed: Some(builders::serial_chain_perturbed),
+    },
+];
 
-/// Build the chain of a chain section; errors name `field`.
-pub fn chain(chain: &ChainSection, field: &str) -> Result<SerialChain, ConfigError> {
-    let (convention, links) = chain_table(chain);
-    SerialChain::new(convention, &links, chain.gravity, chain.tool).map_err(|e| {
-        ConfigError::invalid(
-            format!("{field}.chain"),
-            format!("{} links", chain.links.len()),
-            e.to_string(),
-        )
+/// The model `name` of `section`, or an error naming `<section>.model` and the models there
+/// are.
+pub fn model(name: &str, section: &str) -> Result<&'static ModelEntry, ConfigError> {
+    MODELS.iter().find(|e| e.name == name).ok_or_else(|| {
+        let known: Vec<&str> = MODELS.iter().map(|e| e.name).collect();
+        ConfigError::unknown_name(format!("{section}.model"), name, &known)
     })
-}
-
-fn chain_of<'a>(spec: &'a ModelSpec, section: &str) -> Result<&'a ChainSection, ConfigError> {
-    spec.chain.as_ref().ok_or_else(|| {
-        ConfigError::missing(
-            format!("{section}.chain"),
-            "model = \"serial_chain\" needs [chain] or chain_file",
-        )
-    })
-}
-
-/// `double_integrator`: n decoupled double integrators (needs `inertia`).
-pub fn double_integrator(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
-    if spec.inertia.is_empty() {
-        return Err(ConfigError::missing(
-            format!("{section}.inertia"),
-            "model = \"double_integrator\" needs an inertia per joint",
-        ));
-    }
-    Ok(Box::new(DoubleIntegrator::new(&spec.inertia)))
-}
-
-/// `puma560_3dof`: the closed-form PUMA 560, joints 1–3, with AKB's constants.
-pub fn puma560(_spec: &ModelSpec, _section: &str) -> Result<Model, ConfigError> {
-    Ok(Box::new(Puma560::new(Puma560Params::default())))
-}
-
-/// `puma560_3dof` with each AKB constant drawn uniform in ±scale·(its published range).
-pub fn puma560_perturbed(
-    _spec: &ModelSpec,
-    scale: f64,
-    rng: &mut SplitMix64,
-) -> Result<Model, ConfigError> {
-    let mut delta = [0.0; AKB_UNCERTAINTY.len()];
-    for (d, u) in delta.iter_mut().zip(AKB_UNCERTAINTY.iter()) {
-        *d = scale * u.range * rng.symmetric();
-    }
-    Ok(Box::new(Puma560::new(
-        Puma560Params::default().perturbed(&delta),
-    )))
-}
-
-/// `serial_chain`: a chain from a D-H table with inertial data (RNEA/CRBA).
-pub fn serial_chain(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
-    Ok(Box::new(chain(chain_of(spec, section)?, section)?))
-}
-
-/// `serial_chain` with each link's mass and inertia scaled by 1 ± scale·10 %.
-pub fn serial_chain_perturbed(
-    spec: &ModelSpec,
-    scale: f64,
-    rng: &mut SplitMix64,
-) -> Result<Model, ConfigError> {
-    let mut table = chain_of(spec, "robot")?.clone();
-    for link in table.links.iter_mut() {
-        let f = 1.0 + scale * 0.1 * rng.symmetric();
-        link.mass *= f;
-        for x in link.inertia.iter_mut() {
-            *x *= f;
-        }
-    }
-    Ok(Box::new(chain(&table, "robot")?))
 }
 
 /// The model `spec` names, with its nominal parameters; errors name `section`.
 pub fn build(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
-    (registry::model(&spec.model, section)?.build)(spec, section)
+    (model(&spec.model, section)?.build)(spec, section)
 }
 
 /// The controller's nominal model: `[nominal]`, or the robot's model with nominal parameters.
@@ -143,7 +75,7 @@ pub fn nominal(s: &Scenario) -> Result<Model, ConfigError> {
 /// (`robot.uncertainty`, seeded) and the payload attached.
 pub fn plant(robot: &RobotSection, seed: u64) -> Result<Model, ConfigError> {
     let spec = robot.model_spec();
-    let entry = registry::model(&spec.model, "robot")?;
+    let entry = model(&spec.model, "robot")?;
     let scale = robot.uncertainty.map(|u| u.scale).unwrap_or(0.0);
     let mut model = match (entry.perturbed, robot.uncertainty) {
         (Some(perturbed), _) if scale > 0.0 => {

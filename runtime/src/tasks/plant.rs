@@ -81,8 +81,17 @@ impl core::fmt::Debug for PlantTask {
 impl PlantTask {
     /// The plant of a (validated) scenario, at tick 0 in its initial state.
     pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
+        Self::with_physics(s, models::physics(s)?, models::nominal(s)?)
+    }
+
+    /// The plant of a scenario around given physics and nominal model (the scenario gives the
+    /// initial state, the limits and the loop).
+    fn with_physics(
+        s: &Scenario,
+        physics: PlantPhysics,
+        nominal: Model,
+    ) -> Result<Self, ConfigError> {
         let r = &s.robot;
-        let physics = models::physics(s)?;
         let (dof, inputs) = (physics.model.dof(), physics.model.inputs());
         if dof != r.dof || inputs != r.inputs() {
             return Err(ConfigError::invalid(
@@ -104,7 +113,7 @@ impl PlantTask {
         let period_ns = s.plant.timing.period_ns();
         let mut p = PlantTask {
             physics,
-            nominal: models::nominal(s)?,
+            nominal,
             dof,
             inputs,
             q: vec_from(&r.q0),
@@ -120,7 +129,7 @@ impl PlantTask {
             watchdog_ticks: s.plant.watchdog_ticks(),
             tick: 0,
             sensor: r.sensor.unwrap_or_default(),
-            sensor_rng: SplitMix64::new(s.scenario.seed, models::streams::SENSOR),
+            sensor_rng: SplitMix64::new(s.scenario.seed, super::builders::streams::SENSOR),
             flags: 0,
             counters: PlantCounters::default(),
             energy: EnergyBalance::default(),
@@ -534,6 +543,113 @@ mod tests {
         assert!(p.state().flags & state_flags::LIMIT != 0);
         assert_eq!(p.counters().limit_entries, 1);
         assert!(p.counters().limit_periods > 0);
+    }
+
+    /// A motor and a link joined by a spring, the motor alone driven: an under-actuated plant
+    /// (`K ≠ 0`, `B ≠ I`) of 2 coordinates and 1 input.
+    struct MotorSpringLink {
+        k: crate::model::JointMat,
+        b: crate::model::JointMat,
+    }
+
+    impl Manipulator for MotorSpringLink {
+        fn dof(&self) -> usize {
+            2
+        }
+        fn inputs(&self) -> usize {
+            1
+        }
+        fn mass_matrix(&self, _q: &JointVec, m: &mut crate::model::JointMat) {
+            m[0][0] = 0.5;
+            m[1][1] = 2.0;
+            m[0][1] = 0.0;
+            m[1][0] = 0.0;
+        }
+        fn coriolis_matrix(&self, _q: &JointVec, _qd: &JointVec, c: &mut crate::model::JointMat) {
+            *c = [[0.0; MAX_DOF]; MAX_DOF];
+        }
+        fn gravity(&self, _q: &JointVec, g: &mut JointVec) {
+            *g = ZERO_VEC;
+        }
+        fn potential_energy(&self, _q: &JointVec) -> f64 {
+            0.0
+        }
+        fn stiffness(&self) -> Option<&crate::model::JointMat> {
+            Some(&self.k)
+        }
+        fn input_matrix(&self) -> Option<&crate::model::JointMat> {
+            Some(&self.b)
+        }
+    }
+
+    fn motor_spring_link() -> Model {
+        let mut k = [[0.0; MAX_DOF]; MAX_DOF];
+        (k[0][0], k[0][1], k[1][0], k[1][1]) = (100.0, -100.0, -100.0, 100.0);
+        let mut b = [[0.0; MAX_DOF]; MAX_DOF];
+        b[0][0] = 1.0;
+        Box::new(MotorSpringLink { k, b })
+    }
+
+    fn under_actuated() -> PlantTask {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/double-integrator.toml"
+        ))
+        .unwrap();
+        let mut s = Scenario::from_toml(&text).unwrap();
+        s.robot.dof = 2;
+        s.robot.inputs = Some(1);
+        s.robot.inertia = vec![1.0, 1.0];
+        s.robot.q0 = vec![0.0, 0.0];
+        s.robot.tau_max = vec![5.0];
+        s.plant.safe_damping = vec![3.0, 0.0];
+        let physics = PlantPhysics {
+            model: motor_spring_link(),
+            friction: None,
+            disturbance: crate::model::physics::Disturbance::new(None, 1, 2),
+            t: 0.0,
+        };
+        PlantTask::with_physics(&s, physics, motor_spring_link()).unwrap()
+    }
+
+    #[test]
+    fn an_under_actuated_plant_is_driven_through_its_input_map_and_keeps_its_books() {
+        let mut p = under_actuated();
+        let mut c = JointCommand {
+            inputs: 1,
+            ..Default::default()
+        };
+        c.tau[0] = 9.0; // beyond tau_max = 5: saturated
+        for k in 0..400 {
+            c.header.tick = k;
+            assert!(p.accept(&c));
+            p.advance(1).unwrap();
+            if k == 0 {
+                // The motor starts alone; the link only through the spring that winds up.
+                assert!(p.qd()[0] > 0.0 && p.qd()[1].abs() < 1e-3 * p.qd()[0]);
+            }
+        }
+        let st = p.state();
+        assert_eq!((st.dof, st.inputs), (2, 1));
+        assert_eq!(st.tau_applied[0], 5.0);
+        assert!(st.flags & state_flags::SATURATED != 0);
+        assert!(p.qd()[1] != 0.0, "the spring drives the link: {:?}", p.qd());
+        // ΔE = ∫ (B u)·q̇ dt to integration accuracy: the books close for K and B too.
+        let e = p.energy_report();
+        assert!(e.input_work > 0.1, "{e:?}");
+        assert!(e.relative_residual < 1e-9, "{e:?}");
+    }
+
+    #[test]
+    fn the_safe_input_of_an_under_actuated_plant_is_what_its_actuators_can_do() {
+        let mut p = under_actuated();
+        p.qd[0] = 0.4;
+        p.qd[1] = -1.0;
+        p.advance(1).unwrap();
+        assert!(p.watchdog_active());
+        // u = Bᵀ (ĝ − D q̇): the motor's damping alone (the link has no actuator).
+        let u = p.state().tau_applied[0];
+        assert!((u + 3.0 * 0.4).abs() < 1e-12, "{u}");
     }
 
     #[test]

@@ -228,3 +228,43 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
     }
     o
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::series::StateSample;
+
+    #[test]
+    fn a_verdict_that_rests_on_missing_statistics_fails_saying_so() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/default.toml");
+        let mut s = Scenario::load(std::path::Path::new(path)).unwrap();
+        s.add_faults(&["kind=drop,target=plan,at_s=1,duration_s=0.5,share=0.5".into()])
+            .unwrap();
+        let series = RunSeries {
+            states: (0..3000)
+                .map(|k| StateSample {
+                    t: k as f64 * 1e-3,
+                    q: vec![0.0; 3],
+                    qd: vec![0.0; 3],
+                    tau: vec![0.0; 3],
+                    flags: 0,
+                })
+                .collect(),
+            ..Default::default()
+        };
+        let stats = RunStats::default();
+        let ev = Evidence {
+            scenario: &s,
+            series: &series,
+            stats: &stats,
+            applied: &Value::Null,
+            dir: std::path::Path::new("/nonexistent"),
+            reference: &|_, _| 0.0,
+        };
+        let o = &evaluate(&ev)[0];
+        assert_eq!(o.outcome, "fail");
+        assert!(o.why.contains("no statistics from fast"), "{}", o.why);
+        // Nothing read from absent statistics counts as "0 messages hit".
+        assert!(!o.why.contains("no message was hit"), "{}", o.why);
+    }
+}

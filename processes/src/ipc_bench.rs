@@ -1,0 +1,285 @@
+//! The IPC benchmarks of `cadence-bench`: one-way latency between two processes on different
+//! cores, from the moment the sender starts writing a message to the moment the receiver has
+//! read it, so that what the transfer costs (a copy in, a copy out) is inside the figure.
+//!
+//! The benchmark process pings a peer (the same binary, `--echo`); the peer answers each ping
+//! with a message it writes in place in a loaned sample (`InPlace`, how the runtime sends) or
+//! builds on its stack and copies in (`Copy`, how it sent before), carrying the
+//! CLOCK_MONOTONIC time it started writing. The benchmark process reads the answer where it lies
+//! (`InPlace`) or copies it out first (`Copy`), then takes the time.
+
+use cadence::channels::{clean_run, Endpoint, ReaderDepth, Writer};
+use cadence::metrics::LatencyHistogram;
+use cadence::rt::{self, RtRequest};
+use cadence::time::monotonic_ns;
+use cadence::wire::{Dims, JointCommand, JointState, Plan, Role, MAX_DOF};
+use std::hint::black_box;
+
+/// How a message is moved through a channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transfer {
+    /// Loaned and written in place by the sender, read in place by the receiver (the runtime).
+    InPlace,
+    /// Built on the stack and copied into the sample, copied out by the receiver (the runtime
+    /// before it was zero-copy).
+    Copy,
+}
+
+/// Which message the peer answers with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Answer {
+    /// A 6-joint command: state-sized, what crosses the 1 kHz loop.
+    Command,
+    /// A plan (3 joints, 10 steps written; 25 KB in all): what the slow loop sends at 50 Hz.
+    Plan,
+}
+
+const JOINTS: usize = 6;
+const PLAN_JOINTS: usize = 3;
+const PLAN_STEPS: usize = 10;
+
+/// Write the answer to ping `seq` into `c`, stamped `t0`.
+fn fill_command(c: &mut JointCommand, seq: u64, t0: u64) {
+    c.inputs = JOINTS as u32;
+    c.state_seq = seq;
+    for i in 0..JOINTS {
+        c.tau[i] = i as f64;
+    }
+    // The stamp rides in the last (unused) input: exact below 2^53 ns (104 days of uptime).
+    c.tau[MAX_DOF - 1] = t0 as f64;
+}
+
+/// Write a plan answering ping `seq` into `p`, stamped `t0` (in `solve_ns`).
+fn fill_plan(p: &mut Plan, seq: u64, t0: u64) {
+    p.header.tick = seq;
+    p.dof = PLAN_JOINTS as u32;
+    p.steps = PLAN_STEPS as u32;
+    p.step_ns = 20_000_000;
+    p.solve_ns = t0;
+    for j in 0..=PLAN_STEPS {
+        for i in 0..PLAN_JOINTS {
+            let x = (j * PLAN_JOINTS + i) as f64 * 1e-3;
+            p.q[j][i] = x;
+            p.qd[j][i] = x;
+            p.q_ref[j][i] = x;
+            p.qd_ref[j][i] = x;
+            if j < PLAN_STEPS {
+                p.u[j][i] = x;
+                p.u_ref[j][i] = x;
+            }
+        }
+    }
+}
+
+fn answer_command(
+    w: &mut Writer<JointCommand>,
+    seq: u64,
+    transfer: Transfer,
+) -> Result<(), String> {
+    let t0 = monotonic_ns();
+    match transfer {
+        Transfer::InPlace => {
+            let mut c = w.loan().map_err(|e| e.to_string())?;
+            fill_command(&mut c, seq, t0);
+            w.send(c).map_err(|e| e.to_string())?;
+        }
+        Transfer::Copy => {
+            let mut c = JointCommand::default();
+            fill_command(&mut c, seq, t0);
+            w.publish(black_box(c)).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+fn answer_plan(w: &mut Writer<Plan>, seq: u64, transfer: Transfer) -> Result<(), String> {
+    let t0 = monotonic_ns();
+    match transfer {
+        Transfer::InPlace => {
+            let mut p = w.loan().map_err(|e| e.to_string())?;
+            fill_plan(&mut p, seq, t0);
+            w.send(p).map_err(|e| e.to_string())?;
+        }
+        Transfer::Copy => {
+            // Built on the stack and sent by value, as the slow loop did.
+            let mut p = Plan::default();
+            fill_plan(&mut p, seq, t0);
+            w.publish(black_box(p)).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+/// The echo peer: pinned to core 1, answers every ping until the one stamped `u64::MAX`.
+pub fn echo(run_id: u64, transfer: Transfer, answer: Answer) -> Result<(), String> {
+    let _rt = rt::apply(&RtRequest {
+        core: Some(1),
+        cpu_dma_latency: true,
+        ..Default::default()
+    });
+    let ep = Endpoint::create(Role::Fast, run_id).map_err(|e| e.to_string())?;
+    let mut ping = ep
+        .reader::<JointState>(ReaderDepth::Control, Dims::full(JOINTS))
+        .map_err(|e| e.to_string())?;
+    let mut commands = ep.writer::<JointCommand>().map_err(|e| e.to_string())?;
+    let plan_ep = Endpoint::create(Role::Slow, run_id).map_err(|e| e.to_string())?;
+    let mut plans = plan_ep.writer::<Plan>().map_err(|e| e.to_string())?;
+    loop {
+        let Some(s) = ping.next_valid().map_err(|e| e.to_string())? else {
+            core::hint::spin_loop();
+            continue;
+        };
+        let (tick, seq) = (s.header.tick, s.header.seq);
+        drop(s);
+        if tick == u64::MAX {
+            return Ok(());
+        }
+        match answer {
+            Answer::Command => answer_command(&mut commands, seq, transfer)?,
+            Answer::Plan => answer_plan(&mut plans, seq, transfer)?,
+        }
+    }
+}
+
+/// Read an answer: (its stamp, the seq of the ping it answers).
+fn read_command(c: &JointCommand) -> (u64, u64) {
+    let sum: f64 = c.tau[..JOINTS].iter().sum();
+    black_box(sum);
+    (c.tau[MAX_DOF - 1] as u64, c.state_seq)
+}
+
+fn read_plan(p: &Plan) -> (u64, u64) {
+    let mut sum = 0.0;
+    for j in 0..PLAN_STEPS {
+        for i in 0..PLAN_JOINTS {
+            sum += p.u[j][i] + p.q[j][i];
+        }
+    }
+    black_box(sum);
+    (p.solve_ns, p.header.tick)
+}
+
+/// What one benchmark measured.
+pub struct Measured {
+    /// One-way latencies, ns.
+    pub latency: LatencyHistogram,
+    /// Allocations of this process during the measured samples.
+    pub allocations: u64,
+}
+
+/// Measure `samples` one-way transfers of `answer` moved by `transfer`. `peer` starts the echo
+/// peer for a run id; `allocations` reads this process's allocation counter.
+pub fn one_way(
+    samples: u64,
+    transfer: Transfer,
+    answer: Answer,
+    peer: &dyn Fn(u64) -> Result<std::process::Child, String>,
+    allocations: &dyn Fn() -> u64,
+) -> Result<Measured, String> {
+    let run_id = 0xBE4C_0000_0000_0000
+        | (u64::from(std::process::id()) << 8)
+        | (transfer as u64) << 4
+        | answer as u64;
+    let _rt = rt::apply(&RtRequest {
+        core: Some(0),
+        cpu_dma_latency: true,
+        ..Default::default()
+    });
+    let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
+    let mut child = peer(run_id)?;
+    let result = (|| {
+        let mut ping = ep.writer::<JointState>().map_err(|e| e.to_string())?;
+        let mut commands = ep
+            .reader::<JointCommand>(ReaderDepth::Control, Dims::full(JOINTS))
+            .map_err(|e| e.to_string())?;
+        let mut plans = ep
+            .reader::<Plan>(ReaderDepth::Control, Dims::full(PLAN_JOINTS))
+            .map_err(|e| e.to_string())?;
+        let mut send_ping = |tick: u64| -> Result<u64, String> {
+            let mut m = ping.loan().map_err(|e| e.to_string())?;
+            m.dof = JOINTS as u32;
+            m.inputs = JOINTS as u32;
+            m.header.tick = tick;
+            Ok(ping.send(m).map_err(|e| e.to_string())?.seq)
+        };
+        // Where a copied-out plan goes (preallocated: the copy, not an allocation, is timed).
+        let mut copy = Box::<Plan>::default();
+        // The answer to ping `seq`: (its stamp, the time it was read), if it arrived.
+        let mut take = |seq: u64| -> Result<Option<(u64, u64)>, String> {
+            let got = match answer {
+                Answer::Command => commands.next_valid().map_err(|e| e.to_string())?.map(|c| {
+                    let (stamp, s) = match transfer {
+                        Transfer::InPlace => read_command(&c),
+                        Transfer::Copy => read_command(&black_box(*c)),
+                    };
+                    (stamp, s, monotonic_ns())
+                }),
+                Answer::Plan => plans.next_valid().map_err(|e| e.to_string())?.map(|p| {
+                    let (stamp, s) = match transfer {
+                        Transfer::InPlace => read_plan(&p),
+                        Transfer::Copy => {
+                            *copy = *p;
+                            read_plan(black_box(&copy))
+                        }
+                    };
+                    (stamp, s, monotonic_ns())
+                }),
+            };
+            Ok(got.and_then(|(stamp, s, now)| (s == seq).then_some((stamp, now))))
+        };
+        // Handshake: ping every millisecond until the peer's first answer arrives (its ports
+        // connect when it starts), for at most 10 s.
+        let t0 = monotonic_ns();
+        let mut connected = false;
+        while !connected && monotonic_ns() - t0 < 10_000_000_000 {
+            let seq = send_ping(0)?;
+            let until = monotonic_ns() + 1_000_000;
+            while monotonic_ns() < until && !connected {
+                connected = take(seq)?.is_some();
+            }
+        }
+        if !connected {
+            return Err("echo peer did not answer within 10 s".to_string());
+        }
+        let mut hist = LatencyHistogram::new();
+        let warmup = 1000;
+        let mut before = 0;
+        for i in 0..warmup + samples {
+            if i == warmup {
+                before = allocations();
+            }
+            let seq = send_ping(i + 1)?;
+            let t0 = monotonic_ns();
+            loop {
+                if let Some((stamp, now)) = take(seq)? {
+                    if i >= warmup {
+                        hist.record(now.saturating_sub(stamp));
+                    }
+                    break;
+                }
+                if monotonic_ns() - t0 > 1_000_000_000 {
+                    return Err(format!("echo peer did not answer sample {i} within 1 s"));
+                }
+                core::hint::spin_loop();
+            }
+            // Pace the samples so each one starts from an idle channel.
+            let until = monotonic_ns() + 20_000;
+            while monotonic_ns() < until {
+                core::hint::spin_loop();
+            }
+        }
+        let allocations = allocations() - before;
+        let _ = send_ping(u64::MAX);
+        Ok(Measured {
+            latency: hist,
+            allocations,
+        })
+    })();
+    if result.is_err() {
+        let _ = child.kill();
+    }
+    let _ = child.wait();
+    drop(ep);
+    clean_run(run_id);
+    result
+}

@@ -1,0 +1,122 @@
+//! The builders the model table names: from a config section's plain data to a model's plain
+//! numbers, one function per model (and one for its perturbed parameters where the model has
+//! published ranges).
+
+use crate::config::{
+    ChainSection, ConfigError, DhConvention as DhName, JointKind as JointName, ModelSpec,
+};
+use crate::model::serial_chain::{DhConvention, JointKind, LinkSpec};
+use crate::model::{DoubleIntegrator, Model, Puma560, Puma560Params, SerialChain, AKB_UNCERTAINTY};
+use crate::rng::SplitMix64;
+
+/// Random stream ids, so each use of the scenario seed draws independent numbers.
+pub mod streams {
+    /// Parameter perturbation.
+    pub const PARAMETERS: u64 = 1;
+    /// Seed-000 η noise.
+    pub const DISTURBANCE: u64 = 2;
+    /// Sensor noise.
+    pub const SENSOR: u64 = 3;
+}
+
+/// The D-H table of a chain section, as the model takes it.
+pub fn chain_table(chain: &ChainSection) -> (DhConvention, Vec<LinkSpec>) {
+    let convention = match chain.convention {
+        DhName::Standard => DhConvention::Standard,
+        DhName::Modified => DhConvention::Modified,
+    };
+    let links = chain
+        .links
+        .iter()
+        .map(|l| LinkSpec {
+            joint: match l.joint {
+                JointName::Revolute => JointKind::Revolute,
+                JointName::Prismatic => JointKind::Prismatic,
+            },
+            a: l.a,
+            alpha: l.alpha,
+            d: l.d,
+            theta: l.theta,
+            mass: l.mass,
+            com: l.com,
+            inertia: l.inertia,
+            armature: l.armature,
+            locked: l.locked,
+        })
+        .collect();
+    (convention, links)
+}
+
+/// Build the chain of a chain section; errors name `field`.
+pub fn chain(chain: &ChainSection, field: &str) -> Result<SerialChain, ConfigError> {
+    let (convention, links) = chain_table(chain);
+    SerialChain::new(convention, &links, chain.gravity, chain.tool).map_err(|e| {
+        ConfigError::invalid(
+            format!("{field}.chain"),
+            format!("{} links", chain.links.len()),
+            e.to_string(),
+        )
+    })
+}
+
+fn chain_of<'a>(spec: &'a ModelSpec, section: &str) -> Result<&'a ChainSection, ConfigError> {
+    spec.chain.as_ref().ok_or_else(|| {
+        ConfigError::missing(
+            format!("{section}.chain"),
+            "model = \"serial_chain\" needs [chain] or chain_file",
+        )
+    })
+}
+
+/// `double_integrator`: n decoupled double integrators (needs `inertia`).
+pub fn double_integrator(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
+    if spec.inertia.is_empty() {
+        return Err(ConfigError::missing(
+            format!("{section}.inertia"),
+            "model = \"double_integrator\" needs an inertia per joint",
+        ));
+    }
+    Ok(Box::new(DoubleIntegrator::new(&spec.inertia)))
+}
+
+/// `puma560_3dof`: the closed-form PUMA 560, joints 1–3, with AKB's constants.
+pub fn puma560(_spec: &ModelSpec, _section: &str) -> Result<Model, ConfigError> {
+    Ok(Box::new(Puma560::new(Puma560Params::default())))
+}
+
+/// `puma560_3dof` with each AKB constant drawn uniform in ±scale·(its published range).
+pub fn puma560_perturbed(
+    _spec: &ModelSpec,
+    scale: f64,
+    rng: &mut SplitMix64,
+) -> Result<Model, ConfigError> {
+    let mut delta = [0.0; AKB_UNCERTAINTY.len()];
+    for (d, u) in delta.iter_mut().zip(AKB_UNCERTAINTY.iter()) {
+        *d = scale * u.range * rng.symmetric();
+    }
+    Ok(Box::new(Puma560::new(
+        Puma560Params::default().perturbed(&delta),
+    )))
+}
+
+/// `serial_chain`: a chain from a D-H table with inertial data (RNEA/CRBA).
+pub fn serial_chain(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
+    Ok(Box::new(chain(chain_of(spec, section)?, section)?))
+}
+
+/// `serial_chain` with each link's mass and inertia scaled by 1 ± scale·10 %.
+pub fn serial_chain_perturbed(
+    spec: &ModelSpec,
+    scale: f64,
+    rng: &mut SplitMix64,
+) -> Result<Model, ConfigError> {
+    let mut table = chain_of(spec, "robot")?.clone();
+    for link in table.links.iter_mut() {
+        let f = 1.0 + scale * 0.1 * rng.symmetric();
+        link.mass *= f;
+        for x in link.inertia.iter_mut() {
+            *x *= f;
+        }
+    }
+    Ok(Box::new(chain(&table, "robot")?))
+}

@@ -1,0 +1,278 @@
+//! The parts of the runtime and the direction of their imports (ARCHITECTURE.md has the table):
+//! every `crate::…` and `super::…` path of every source file is resolved to the module it names,
+//! and a path from a part to one it may not use fails this test, naming the file and the line.
+//! The numeric kernels (`model/`, `control/`) in particular take plain numbers: they import
+//! neither config, channels, wire messages, tasks nor iceoryx2.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Each top-level module and its part.
+const PARTS: &[(&str, &str)] = &[
+    ("dims", "contracts"),
+    ("wire", "contracts"),
+    ("stats", "contracts"),
+    ("layout", "contracts"),
+    ("time", "contracts"),
+    ("rng", "contracts"),
+    ("channels", "platform"),
+    ("loops", "platform"),
+    ("metrics", "platform"),
+    ("rt", "platform"),
+    ("recording", "platform"),
+    ("config", "config"),
+    ("model", "math"),
+    ("control", "math"),
+    ("tasks", "tasks"),
+    ("sim", "tasks"),
+    ("faults", "faults"),
+    ("process", "shells"),
+    ("report", "report"),
+];
+
+/// What each part may use besides itself.
+fn allowed(part: &str) -> &'static [&'static str] {
+    match part {
+        "contracts" => &[],
+        "platform" => &["contracts"],
+        "config" => &["contracts"],
+        "math" => &[],
+        "tasks" => &["math", "config", "contracts"],
+        "faults" => &["platform", "config", "contracts"],
+        "shells" => &["tasks", "faults", "platform", "config", "contracts"],
+        "report" => &["platform", "config", "contracts"],
+        _ => &[],
+    }
+}
+
+/// Single modules a part may use although their part is not allowed as a whole.
+fn allowed_modules(part: &str) -> &'static [&'static str] {
+    match part {
+        // The numeric kernels are sized by the dimensions leaf and draw from the seeded
+        // generator; nothing else of the contracts (no wire message) reaches them.
+        "math" => &["dims", "rng"],
+        _ => &[],
+    }
+}
+
+/// External crates only some parts may name.
+const CRATES: &[(&str, &[&str])] = &[
+    ("iceoryx2", &["channels", "wire"]),
+    ("clarabel", &["control"]),
+    ("mcap", &["recording"]),
+    ("hdrhistogram", &["metrics"]),
+];
+
+fn part_of(module: &str) -> Option<&'static str> {
+    PARTS.iter().find(|(m, _)| *m == module).map(|(_, p)| *p)
+}
+
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The module path of a source file: `tasks/laws/pd.rs` → [tasks, laws, pd].
+fn module_path(rel: &Path) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .iter()
+        .map(|c| c.to_string_lossy().trim_end_matches(".rs").to_string())
+        .collect();
+    if parts.last().is_some_and(|l| l == "mod" || l == "lib") {
+        parts.pop();
+    }
+    parts
+}
+
+/// The first identifier of each entry of a `{ … }` group.
+fn group_heads(group: &str) -> Vec<String> {
+    let inner = group.trim_start_matches('{').trim_end_matches('}');
+    let (mut depth, mut start, mut heads) = (0, 0, Vec::new());
+    let bytes = inner.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            b'{' => depth += 1,
+            b'}' => depth -= 1,
+            b',' if depth == 0 => {
+                heads.push(inner[start..i].to_string());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    heads.push(inner[start..].to_string());
+    heads
+        .iter()
+        .filter_map(|h| {
+            let h = h.trim();
+            let id: String = h
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            (!id.is_empty()).then_some(id)
+        })
+        .collect()
+}
+
+/// Every module a line's `crate::`/`super::` paths name, resolved from `here`.
+fn targets(line: &str, here: &[String]) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut rest = line;
+    while let Some(i) = rest.find("crate::").or_else(|| rest.find("super::")) {
+        // Take whichever of the two comes first.
+        let (i, absolute) = match (rest.find("crate::"), rest.find("super::")) {
+            (Some(c), Some(s)) if c < s => (c, true),
+            (Some(_), Some(s)) => (s, false),
+            (Some(c), None) => (c, true),
+            (None, Some(s)) => (s, false),
+            (None, None) => (i, true),
+        };
+        // Not part of a longer identifier (`my_crate::`).
+        let prev = rest[..i].chars().last();
+        let mut tail = &rest[i..];
+        if prev.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+            rest = &tail[1..];
+            continue;
+        }
+        let mut base: Vec<String> = if absolute {
+            tail = &tail["crate::".len()..];
+            Vec::new()
+        } else {
+            // `super` is the parent of the module the file is (a `mod.rs` is its folder's
+            // module), once per `super::`.
+            let mut b = here.to_vec();
+            while let Some(t) = tail.strip_prefix("super::") {
+                b.pop();
+                tail = t;
+            }
+            b
+        };
+        if tail.starts_with('{') {
+            let end = tail.find('}').map(|e| e + 1).unwrap_or(tail.len());
+            for h in group_heads(&tail[..end]) {
+                let mut t = base.clone();
+                t.push(h);
+                out.push(t);
+            }
+            rest = &tail[end..];
+        } else {
+            let id: String = tail
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            base.push(id.clone());
+            out.push(base);
+            rest = &tail[id.len().max(1).min(tail.len())..];
+        }
+    }
+    out
+}
+
+fn code_of(line: &str) -> &str {
+    match line.find("//") {
+        Some(i) => &line[..i],
+        None => line,
+    }
+}
+
+#[test]
+fn every_import_runs_in_an_allowed_direction() {
+    let src = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/src"));
+    let mut files = Vec::new();
+    sources(src, &mut files);
+    files.sort();
+    let mut violations = Vec::new();
+    let mut checked: BTreeMap<&str, usize> = BTreeMap::new();
+    for file in &files {
+        let rel = file.strip_prefix(src).unwrap();
+        let here = module_path(rel);
+        let Some(top) = here.first() else { continue };
+        let Some(part) = part_of(top) else {
+            assert!(
+                top == "lib" || here.is_empty(),
+                "{}: module {top} has no part in the table",
+                rel.display()
+            );
+            continue;
+        };
+        let text = std::fs::read_to_string(file).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = code_of(line);
+            for target in targets(code, &here) {
+                let Some(module) = target.first() else {
+                    continue;
+                };
+                let Some(to) = part_of(module) else { continue };
+                *checked.entry(part).or_default() += 1;
+                let ok = to == part
+                    || allowed(part).contains(&to)
+                    || allowed_modules(part).contains(&module.as_str());
+                if !ok {
+                    violations.push(format!(
+                        "{}:{}: {part} ({top}) uses {to} ({module}): {}",
+                        rel.display(),
+                        n + 1,
+                        line.trim()
+                    ));
+                }
+            }
+            for (krate, users) in CRATES {
+                let named =
+                    code.contains(&format!("{krate}::")) || code.contains(&format!("use {krate}"));
+                if named && !users.contains(&top.as_str()) {
+                    violations.push(format!(
+                        "{}:{}: {top} names the crate {krate} (only {users:?} may): {}",
+                        rel.display(),
+                        n + 1,
+                        line.trim()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        violations.is_empty(),
+        "imports against the direction of the parts:\n{}",
+        violations.join("\n")
+    );
+    // The scan saw the parts it judges (a scanner that sees nothing passes nothing).
+    for part in [
+        "platform", "config", "math", "tasks", "faults", "shells", "report",
+    ] {
+        assert!(
+            checked.get(part).copied().unwrap_or(0) > 5,
+            "{part}: only {:?} paths seen",
+            checked.get(part)
+        );
+    }
+}
+
+#[test]
+fn the_scanner_resolves_crate_super_and_groups() {
+    let here: Vec<String> = ["tasks", "laws", "pd"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let t = targets(
+        "use crate::{config::Scenario, model::Model}; use super::Task; x = super::super::wire::X;",
+        &here,
+    );
+    let heads: Vec<String> = t.iter().map(|p| p.join("::")).collect();
+    assert_eq!(
+        heads,
+        ["config", "model", "tasks::laws::Task", "tasks::wire"]
+    );
+    let root: Vec<String> = vec!["sim".into()];
+    let t = targets("use super::config::Scenario;", &root);
+    assert_eq!(t[0], vec!["config".to_string()]);
+    let modrs: Vec<String> = vec!["tasks".into(), "laws".into()];
+    let t = targets("use super::Task;", &modrs);
+    assert_eq!(t[0], vec!["tasks".to_string(), "Task".to_string()]);
+    assert!(targets("my_crate::config::x", &root).is_empty());
+}

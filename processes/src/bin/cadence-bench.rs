@@ -4,7 +4,7 @@
 
 use cadence::channels::{clean_run, Endpoint, ReaderDepth};
 use cadence::metrics::LatencyHistogram;
-use cadence::model::{JointVec, Manipulator};
+use cadence::model::JointVec;
 use cadence::tasks::PlantTask;
 use cadence::time::monotonic_ns;
 use cadence::wire::{Dims, JointCommand, JointState, Role};

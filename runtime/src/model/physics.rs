@@ -3,7 +3,7 @@
 
 use super::integrate::ForwardDynamics;
 use super::linalg::{JointVec, ZERO_VEC};
-use super::{Manipulator, Model};
+use super::Model;
 use crate::dims::MAX_DOF;
 use crate::rng::SplitMix64;
 

@@ -6,7 +6,7 @@ use super::{models, Fingerprint};
 use crate::config::{ConfigError, Scenario, SensorSpec};
 use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
 use crate::model::physics::PlantPhysics;
-use crate::model::{rk4_step_with_power, Manipulator, Model};
+use crate::model::{rk4_step_with_power, Model};
 use crate::rng::SplitMix64;
 use crate::stats::{EnergyReport, PlantCounters};
 use crate::wire::{command_flags, state_flags, JointCommand, JointState, MAX_DOF};
@@ -436,6 +436,7 @@ impl PlantTask {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Manipulator;
 
     fn scenario() -> Scenario {
         Scenario::load(std::path::Path::new(concat!(

@@ -12,7 +12,7 @@ use crate::control::lqr::LqDesign;
 use crate::control::mpc::terminal_law;
 use crate::dims::MAX_DOF;
 use crate::model::linalg::{JointVec, ZERO_VEC};
-use crate::model::{Manipulator, Model};
+use crate::model::Model;
 use crate::tasks::{models, Task, Tick};
 
 /// The ISM + MPC inner law.
@@ -98,6 +98,6 @@ impl Task for IsmMpcLaw {
             }
             out.v[i] = u + out.aux_b[i];
         }
-        inverse_dynamics_torque(&self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
+        inverse_dynamics_torque(&*self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
     }
 }

@@ -4,7 +4,7 @@
 use super::{LawInput, LawOutput};
 use crate::config::{ConfigError, Scenario};
 use crate::control::Sinusoid;
-use crate::model::{Manipulator, Model};
+use crate::model::Model;
 use crate::tasks::{models, Task, Tick};
 
 /// The open-loop torque law.

@@ -33,6 +33,6 @@ impl Task for PdLaw {
         let dt = if x.fallback { 0.0 } else { x.dt };
         self.pd
             .acceleration(&x.reference, &x.q, &x.qd, dt, &mut out.v);
-        inverse_dynamics_torque(&self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
+        inverse_dynamics_torque(&*self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
     }
 }

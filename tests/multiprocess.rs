@@ -353,6 +353,34 @@ fn a_bad_config_stops_before_any_process_starts() {
         stderr.contains("--duration") && stderr.contains("-3"),
         "{stderr}"
     );
+    // A typo of a key is no default: the seed-000 scenario with `q_max` of its joint limits
+    // misspelt stops here, naming the key, as does an override of a key that does not exist.
+    let text = std::fs::read_to_string(repo().join("config/default.toml"))
+        .unwrap()
+        .replacen(
+            "q_max = [1.83, 2.71, 3.49]\n\n[robot",
+            "q_mx = [1.83, 2.71, 3.49]\n\n[robot",
+            1,
+        );
+    std::fs::write(&bad, text).unwrap();
+    for args in [
+        vec!["run", "--config", bad.to_str().unwrap()],
+        vec![
+            "run",
+            "--config",
+            config().to_str().unwrap(),
+            "--set",
+            "robot.q_mx=[1.0, 1.0, 1.0]",
+        ],
+    ] {
+        let mut args = args.clone();
+        args.extend(["--out", dir.to_str().unwrap()]);
+        let out = run(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("`robot.q_mx`"), "{args:?}: {stderr}");
+        assert!(!dir.exists(), "nothing may be started for {args:?}");
+    }
     let _ = std::fs::remove_file(bad);
 }
 

@@ -14,6 +14,30 @@ pub enum ConfigError {
     /// Not valid TOML, a missing or unknown key, or a wrong type (the message names the key).
     #[error("config is not a valid scenario: {0}")]
     Parse(String),
+    /// Keys no table of the scenario knows (a typo must not fall back to a default).
+    #[error("{}", describe_unknown(.keys, .known, .missing))]
+    Unknown {
+        /// Full paths of the unknown keys.
+        keys: Vec<String>,
+        /// The keys the first one's table knows.
+        known: String,
+        /// Required keys left missing (a renamed one).
+        missing: Vec<String>,
+    },
+    /// A required key is missing.
+    #[error("config key `{field}` is missing")]
+    Missing {
+        /// Its full path.
+        field: String,
+    },
+    /// A value of the wrong type.
+    #[error("config field `{field}`: {why}")]
+    Type {
+        /// Its full path.
+        field: String,
+        /// What was expected and what was found.
+        why: String,
+    },
     /// A value outside its allowed range.
     #[error("config field `{field}` = {value}: {why}")]
     Invalid {
@@ -24,6 +48,24 @@ pub enum ConfigError {
         /// What is allowed.
         why: String,
     },
+}
+
+fn describe_unknown(keys: &[String], known: &str, missing: &[String]) -> String {
+    let list = |v: &[String]| {
+        v.iter()
+            .map(|k| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut s = format!(
+        "config key{} {} unknown (known there: {known})",
+        if keys.len() > 1 { "s" } else { "" },
+        list(keys)
+    );
+    if !missing.is_empty() {
+        s.push_str(&format!("; and {} missing", list(missing)));
+    }
+    s
 }
 
 impl ConfigError {

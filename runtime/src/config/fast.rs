@@ -100,8 +100,7 @@ impl OpenLoopSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FastSection {
-    /// Timing and placement.
-    #[serde(flatten)]
+    /// Timing and placement (the file has its keys at the section's top level).
     pub timing: LoopTiming,
     /// The law's name in the task registry (`pd`, `ism_mpc`, `open_loop`, ...).
     pub law: String,

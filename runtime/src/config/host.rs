@@ -31,8 +31,7 @@ impl ConstraintsSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoggerSection {
-    /// Timing and placement.
-    #[serde(flatten)]
+    /// Timing and placement (the file has its keys at the section's top level).
     pub timing: LoopTiming,
 }
 

@@ -23,6 +23,7 @@ mod fast;
 mod faults;
 mod host;
 mod overrides;
+mod parse;
 mod plant;
 mod robot;
 pub mod rules;
@@ -150,8 +151,9 @@ impl ScenarioSection {
 impl Scenario {
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
-        let mut s: Scenario =
-            toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let mut table = parse::table(text)?;
+        parse::nest_timing(&mut table)?;
+        let mut s: Scenario = parse::from_table(table)?;
         s.validate()?;
         resolve_fault_times(&mut s.faults, s.scenario.seed);
         Ok(s)
@@ -171,14 +173,12 @@ impl Scenario {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        let mut table: toml::Table =
-            toml::from_str(&text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let mut table = parse::table(&text)?;
         for o in overrides {
             apply_override(&mut table, o)?;
         }
-        let mut s: Scenario = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+        parse::nest_timing(&mut table)?;
+        let mut s: Scenario = parse::from_table(table)?;
         let base = path.parent().unwrap_or(Path::new("."));
         s.robot.inline_chain_file(base)?;
         if let Some(n) = &mut s.nominal {
@@ -193,7 +193,13 @@ impl Scenario {
 
     /// The resolved scenario as TOML (what a run directory records).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+        match toml::Table::try_from(self) {
+            Ok(mut t) => {
+                parse::flatten_timing(&mut t);
+                t.to_string()
+            }
+            Err(e) => format!("# cannot serialise: {e}\n"),
+        }
     }
 
     /// Plant ticks in the run: states 0..=ticks are produced.
@@ -450,6 +456,12 @@ mod fuzz {
                                     || p.contains("missing field")
                                     || p.contains("unknown")
                                     || p.contains("invalid")
+                            }
+                            ConfigError::Unknown { keys, .. } => {
+                                keys.iter().all(|k| msg.contains(k.as_str()))
+                            }
+                            ConfigError::Missing { field } | ConfigError::Type { field, .. } => {
+                                !field.is_empty() && msg.contains(field.as_str())
                             }
                             ConfigError::Read { .. } => false,
                         };

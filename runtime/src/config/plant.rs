@@ -8,8 +8,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSection {
-    /// Timing and placement.
-    #[serde(flatten)]
+    /// Timing and placement (the file has its keys at the section's top level).
     pub timing: LoopTiming,
     /// RK4 sub-steps per period.
     #[serde(default = "default_substeps")]

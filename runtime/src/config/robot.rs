@@ -76,6 +76,9 @@ pub struct ChainSection {
     pub links: Vec<LinkSection>,
 }
 
+/// The largest chain table file a scenario may name, bytes.
+pub const MAX_CHAIN_FILE: u64 = 1 << 20;
+
 fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
 }
@@ -86,18 +89,33 @@ impl ChainSection {
         self.links.iter().filter(|l| !l.locked).count()
     }
 
-    /// Read a chain table from a TOML file.
+    /// Read a chain table from a TOML file: a regular file of at most [`MAX_CHAIN_FILE`]
+    /// bytes. A file that does not parse is named with the line and the parser's words, and
+    /// none of its content is quoted (it may be any file).
     pub fn from_file(path: &Path, field: &str) -> Result<ChainSection, ConfigError> {
+        use std::io::Read as _;
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            invalid(
-                field,
-                &shown,
-                format!("cannot read {}: {e}", path.display()),
-            )
-        })?;
-        toml::from_str(&text)
-            .map_err(|e| invalid(field, &shown, format!("not a valid chain table: {e}")))
+        let bad = |why: String| invalid(field, &shown, why);
+        let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+        if !meta.is_file() {
+            return Err(bad("is not a regular file".into()));
+        }
+        if meta.len() > MAX_CHAIN_FILE {
+            return Err(bad(format!(
+                "is {} bytes, more than a chain table's {MAX_CHAIN_FILE}",
+                meta.len()
+            )));
+        }
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_CHAIN_FILE + 1).read_to_string(&mut text))
+            .map_err(|e| bad(format!("cannot read it as text: {e}")))?;
+        if text.len() as u64 > MAX_CHAIN_FILE {
+            return Err(bad(format!("grew beyond {MAX_CHAIN_FILE} bytes")));
+        }
+        let table = super::parse::table_quiet(&text)
+            .map_err(|e| bad(format!("not a valid chain table: {e}")))?;
+        super::parse::from_table(table).map_err(|e| bad(format!("not a valid chain table: {e}")))
     }
 }
 
@@ -450,5 +468,47 @@ impl RobotSection {
             }
         }
         Ok((n, m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(body: Option<&str>, path: &Path) -> String {
+        if let Some(b) = body {
+            std::fs::write(path, b).unwrap();
+        }
+        ChainSection::from_file(path, "robot.chain_file")
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_chain_file_must_be_a_small_regular_toml_file_and_is_never_quoted() {
+        let dir = std::env::temp_dir().join(format!("cadence-chain-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let msg = read(None, Path::new("/dev/zero"));
+        assert!(
+            msg.contains("robot.chain_file") && msg.contains("not a regular file"),
+            "{msg}"
+        );
+        let msg = read(None, &dir);
+        assert!(msg.contains("not a regular file"), "{msg}");
+        let f = dir.join("c.toml");
+        let msg = read(Some("line one\nsecret = \"hunter2\" oops\n"), &f);
+        assert!(
+            msg.contains("line 1") && !msg.contains("hunter2") && !msg.contains("line one"),
+            "{msg}"
+        );
+        let msg = read(
+            Some("convention = \"standard\"\n[[links]]\njoint = \"revolute\"\na = 0.0\nalpha = 0.0\nmass = 1.0\njiont = 2\n"),
+            &f,
+        );
+        assert!(msg.contains("`links[0].jiont`"), "{msg}");
+        std::fs::write(&f, vec![b'#'; (MAX_CHAIN_FILE + 1) as usize]).unwrap();
+        let msg = read(None, &f);
+        assert!(msg.contains("more than a chain table's"), "{msg}");
+        let _ = std::fs::remove_dir_all(dir);
     }
 }

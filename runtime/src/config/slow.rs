@@ -145,8 +145,7 @@ impl MpcSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlowSection {
-    /// Timing and placement.
-    #[serde(flatten)]
+    /// Timing and placement (the file has its keys at the section's top level).
     pub timing: LoopTiming,
     /// The planner's name in the task registry (`reference`, `quintic`, `mpc`, ...).
     pub planner: String,

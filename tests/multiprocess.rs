@@ -381,6 +381,19 @@ fn a_bad_config_stops_before_any_process_starts() {
         assert!(stderr.contains("`robot.q_mx`"), "{args:?}: {stderr}");
         assert!(!dir.exists(), "nothing may be started for {args:?}");
     }
+    // A core the machine lacks is a bad configuration here, named, not a warning at run time.
+    let out = run(&[
+        "run",
+        "--config",
+        config().to_str().unwrap(),
+        "--set",
+        "plant.core=1000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("plant.core"), "{stderr}");
     let _ = std::fs::remove_file(bad);
 }
 

@@ -131,7 +131,14 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     // Every task is built once here, as each process will build it: an unknown law, a missing
     // table a plug-in needs, or parameters it rejects stop the run before anything starts.
     cadence::tasks::check(&s)?;
+    cadence::config::rules::check_machine(&s, online_cpus())?;
     Ok((s, clock))
+}
+
+/// Cores online on this machine.
+fn online_cpus() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    (unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }).max(1) as usize
 }
 
 fn new_run_id() -> u64 {

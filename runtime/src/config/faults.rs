@@ -141,33 +141,124 @@ pub struct FaultSpec {
     pub window_s: Option<[f64; 2]>,
     /// How long the fault lasts, s (pause, delay, drop, delay_msgs, corrupt, freeze,
     /// noise_burst, disturbance, cpu_load).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub duration_s: f64,
     /// Kill: start the process again this long after the kill, s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restart_after_s: Option<f64>,
     /// Delay: compute added per cycle; delay_msgs: how late, ms.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub delay_ms: f64,
     /// Drop, delay_msgs, corrupt: the share of messages hit, in (0, 1].
-    #[serde(default = "one")]
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub share: f64,
     /// Corrupt: how.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub corruption: Corruption,
     /// Noise std, disturbance amplitude (per joint), or payload mass (one value).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub magnitude: Vec<f64>,
     /// Disturbance: 0 for a step, else a sinusoid of this frequency, Hz.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub frequency_hz: f64,
     /// What the report checks beyond the contract's defaults.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub expect: Expectation,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
+
+impl FaultKind {
+    /// The keys a fault of this kind takes beyond `kind`, `target`, `at_s`/`window_s` and
+    /// `expect`: any other is an error (it would be ignored).
+    pub fn keys(self) -> &'static [&'static str] {
+        match self {
+            FaultKind::Kill => &["restart_after_s"],
+            FaultKind::Pause | FaultKind::Freeze | FaultKind::CpuLoad => &["duration_s"],
+            FaultKind::Delay => &["duration_s", "delay_ms"],
+            FaultKind::Drop => &["duration_s", "share"],
+            FaultKind::DelayMsgs => &["duration_s", "share", "delay_ms"],
+            FaultKind::Corrupt => &["duration_s", "share", "corruption"],
+            FaultKind::NoiseBurst => &["duration_s", "magnitude"],
+            FaultKind::Payload => &["magnitude"],
+            FaultKind::Disturbance => &["duration_s", "magnitude", "frequency_hz"],
+        }
+    }
+}
+
+/// Keys every fault takes.
+const COMMON_KEYS: [&str; 5] = ["kind", "target", "at_s", "window_s", "expect"];
+
+/// Check the keys of the fault tables `faults[i]` against their kinds, before they are read:
+/// a key that does not apply to its kind (`delay_ms` on a `drop`) is named.
+pub fn check_fault_keys(table: &toml::Table) -> Result<(), ConfigError> {
+    let Some(toml::Value::Array(faults)) = table.get("faults") else {
+        return Ok(());
+    };
+    for (i, f) in faults.iter().enumerate() {
+        let Some(f) = f.as_table() else { continue };
+        check_keys_of(i, f)?;
+    }
+    Ok(())
+}
+
+fn check_keys_of(i: usize, f: &toml::Table) -> Result<(), ConfigError> {
+    let Some(kind) = f
+        .get("kind")
+        .and_then(|k| k.as_str())
+        .and_then(FaultKind::from_name)
+    else {
+        return Ok(()); // the typed reading names a missing or unknown kind
+    };
+    for key in f.keys() {
+        if !COMMON_KEYS.contains(&key.as_str())
+            && !kind.keys().contains(&key.as_str())
+            && FaultSpec::KEYS.contains(&key.as_str())
+        {
+            return Err(invalid(
+                format!("faults[{i}].{key}"),
+                &f[key],
+                format!(
+                    "a {} fault has no {key} (it takes {})",
+                    kind.name(),
+                    kind.keys().join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn one() -> f64 {
     1.0
+}
+
+impl FaultSpec {
+    /// Every key of a fault table.
+    pub const KEYS: [&'static str; 12] = [
+        "kind",
+        "target",
+        "at_s",
+        "window_s",
+        "duration_s",
+        "restart_after_s",
+        "delay_ms",
+        "share",
+        "corruption",
+        "magnitude",
+        "frequency_hz",
+        "expect",
+    ];
 }
 
 /// Channels a link fault may target.
@@ -285,6 +376,18 @@ impl FaultSpec {
                 format!("a {} fault needs a duration > 0 s", k.name()),
             ));
         }
+        if k == FaultKind::Pause {
+            let latest = self.window_s.map(|w| w[1]).or(self.at_s).unwrap_or(0.0);
+            if latest + self.duration_s >= duration_s {
+                return Err(invalid(
+                    f("duration_s"),
+                    self.duration_s,
+                    format!(
+                        "a pause from {latest} s must end before the run does (scenario.duration_s = {duration_s}): a process stopped at the end cannot finish"
+                    ),
+                ));
+            }
+        }
         if let Some(r) = self.restart_after_s {
             if k != FaultKind::Kill || !(r.is_finite() && r > 0.0) {
                 return Err(invalid(
@@ -380,6 +483,11 @@ pub fn resolve_fault_times(faults: &mut [FaultSpec], seed: u64) {
 /// Parse a fault given on the command line, `kind=kill,target=slow,at_s=2,restart_after_s=1`
 /// (lists as `magnitude=[1,2,3]`), into a spec (validated with the scenario afterwards).
 pub fn parse_fault_arg(arg: &str) -> Result<FaultSpec, ConfigError> {
+    spec_of(arg, fault_table(arg)?)
+}
+
+/// The table of a command-line fault.
+fn fault_table(arg: &str) -> Result<toml::Table, ConfigError> {
     let mut table = toml::Table::new();
     let mut rest = arg;
     while !rest.is_empty() {
@@ -422,9 +530,21 @@ pub fn parse_fault_arg(arg: &str) -> Result<FaultSpec, ConfigError> {
         }
         rest = next;
     }
+    Ok(table)
+}
+
+fn spec_of(arg: &str, table: toml::Table) -> Result<FaultSpec, ConfigError> {
     toml::Value::Table(table)
         .try_into()
         .map_err(|e: toml::de::Error| invalid("--fault", arg, e.message().to_string()))
+}
+
+/// [`parse_fault_arg`] for the fault that becomes `faults[index]`: its keys are checked
+/// against its kind too, and named with that index.
+pub fn parse_fault_arg_at(arg: &str, index: usize) -> Result<FaultSpec, ConfigError> {
+    let table = fault_table(arg)?;
+    check_keys_of(index, &table)?;
+    spec_of(arg, table)
 }
 
 #[cfg(test)]
@@ -490,6 +610,57 @@ mod tests {
         }
         let ok = spec("kind=payload,target=plant,at_s=1,magnitude=[2]");
         validate_faults(&[ok], 3, 5.0).unwrap();
+    }
+
+    #[test]
+    fn a_key_that_does_not_apply_to_its_kind_and_a_pause_past_the_end_are_named() {
+        let base = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/default.toml"
+        ))
+        .unwrap();
+        let mut s = crate::config::Scenario::from_toml(&base).unwrap();
+        for (arg, field) in [
+            (
+                "kind=drop,target=command,at_s=1,duration_s=0.5,delay_ms=30",
+                "faults[0].delay_ms",
+            ),
+            (
+                "kind=kill,target=slow,at_s=1,duration_s=0.5",
+                "faults[0].duration_s",
+            ),
+            (
+                "kind=payload,target=plant,at_s=1,magnitude=[1],share=0.5",
+                "faults[0].share",
+            ),
+            (
+                "kind=freeze,target=plant,at_s=1,duration_s=0.1,corruption=nan",
+                "faults[0].corruption",
+            ),
+            (
+                "kind=pause,target=slow,at_s=4,duration_s=2",
+                "faults[0].duration_s",
+            ),
+            (
+                "kind=pause,target=fast,window_s=[1, 4.5],duration_s=0.6",
+                "faults[0].duration_s",
+            ),
+        ] {
+            let e = s.clone().add_faults(&[arg.into()]).unwrap_err().to_string();
+            assert!(e.contains(field), "{arg}: {e}");
+        }
+        // In a file the same.
+        let text = format!(
+            "{base}\n[[faults]]\nkind = \"drop\"\ntarget = \"plan\"\nat_s = 1.0\nduration_s = 0.5\nfrequency_hz = 2.0\n"
+        );
+        let e = crate::config::Scenario::from_toml(&text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("faults[0].frequency_hz"), "{e}");
+        // The resolved scenario writes a fault's defaults out, so it reads back.
+        s.add_faults(&["kind=drop,target=plan,at_s=1,duration_s=0.5".into()])
+            .unwrap();
+        assert_eq!(crate::config::Scenario::from_toml(&s.to_toml()).unwrap(), s);
     }
 
     #[test]

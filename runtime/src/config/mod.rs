@@ -152,6 +152,7 @@ impl Scenario {
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
         let mut table = parse::table(text)?;
+        check_fault_keys(&table)?;
         parse::nest_timing(&mut table)?;
         let mut s: Scenario = parse::from_table(table)?;
         s.validate()?;
@@ -177,6 +178,7 @@ impl Scenario {
         for o in overrides {
             apply_override(&mut table, o)?;
         }
+        check_fault_keys(&table)?;
         parse::nest_timing(&mut table)?;
         let mut s: Scenario = parse::from_table(table)?;
         let base = path.parent().unwrap_or(Path::new("."));
@@ -266,7 +268,8 @@ impl Scenario {
     /// windowed faults from the scenario seed, and validate the result.
     pub fn add_faults(&mut self, args: &[String]) -> Result<(), ConfigError> {
         for a in args {
-            self.faults.push(parse_fault_arg(a)?);
+            let spec = parse_fault_arg_at(a, self.faults.len())?;
+            self.faults.push(spec);
         }
         self.validate()?;
         resolve_fault_times(&mut self.faults, self.scenario.seed);
@@ -337,6 +340,12 @@ mod tests {
                 "-1.0",
             ),
             ("plan_steps = 32", "plan_steps = 1", "slow.plan_steps", "1"),
+            (
+                "substeps = 10",
+                "substeps = 10\nwatchdog_ms = 1e9",
+                "plant.watchdog_ms",
+                "1000000000",
+            ),
             ("move_s = 2.0", "move_s = 0.0", "slow.quintic.move_s", "0.0"),
         ];
         for (from, to, field, value) in cases {

@@ -21,6 +21,9 @@ pub struct PlantSection {
     pub safe_damping: Vec<f64>,
 }
 
+/// The longest a plant may run on a stale command before its safe stop, ms.
+pub const MAX_WATCHDOG_MS: f64 = 100.0;
+
 fn default_watchdog_ms() -> f64 {
     5.0
 }
@@ -50,8 +53,22 @@ impl PlantSection {
     pub fn validate(&self, dof: usize) -> Result<(), ConfigError> {
         self.timing.validate("plant")?;
         let w = self.watchdog_ms;
-        if !(w.is_finite() && w > 0.0) {
-            return Err(invalid("plant.watchdog_ms", w, "must be > 0"));
+        if !(w.is_finite() && w > 0.0 && w <= MAX_WATCHDOG_MS) {
+            return Err(invalid(
+                "plant.watchdog_ms",
+                w,
+                format!("must be in (0, {MAX_WATCHDOG_MS}] ms: the plant must notice a silent controller within a fraction of a second"),
+            ));
+        }
+        if w * 1000.0 < self.timing.period_us as f64 {
+            return Err(invalid(
+                "plant.watchdog_ms",
+                w,
+                format!(
+                    "must be at least one plant period ({} µs)",
+                    self.timing.period_us
+                ),
+            ));
         }
         check_optional_vec(
             "plant.safe_damping",

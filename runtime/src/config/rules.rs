@@ -40,6 +40,42 @@ pub fn check(s: &Scenario) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// The rules that depend on the machine a run starts on: every `core` a loop is pinned to, and
+/// every core a `cpu_load` fault loads, must exist among its `cpus` online cores.
+pub fn check_machine(s: &Scenario, cpus: usize) -> Result<(), ConfigError> {
+    for (section, timing) in [
+        ("plant", &s.plant.timing),
+        ("fast", &s.fast.timing),
+        ("slow", &s.slow.timing),
+        ("logger", &s.logger.timing),
+    ] {
+        if let Some(c) = timing.core.filter(|c| *c >= cpus) {
+            return Err(invalid(
+                format!("{section}.core"),
+                c,
+                format!("this machine has {cpus} cores online (0..={})", cpus - 1),
+            ));
+        }
+    }
+    for (i, f) in s.faults.iter().enumerate() {
+        let core = f
+            .target
+            .strip_prefix("core")
+            .and_then(|c| c.parse::<usize>().ok());
+        if let Some(c) = core.filter(|c| *c >= cpus) {
+            return Err(invalid(
+                format!("faults[{i}].target"),
+                &f.target,
+                format!(
+                    "this machine has {cpus} cores online (core0..core{})",
+                    cpus - 1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Plant ticks in the run: states 0..=ticks are produced.
 pub fn ticks(s: &Scenario) -> u64 {
     (s.scenario.duration_s * 1e6 / s.plant.timing.period_us as f64).round() as u64
@@ -69,4 +105,32 @@ pub fn mpc_input_bound(s: &Scenario, i: usize) -> f64 {
         .and_then(|c| c.v_max.get(i).copied())
         .unwrap_or(f64::INFINITY);
     v - ism_gain(s, i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse_fault_arg;
+
+    fn scenario() -> Scenario {
+        Scenario::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/default.toml"
+        )))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_core_the_machine_lacks_is_named() {
+        let s = scenario();
+        check_machine(&s, 2).unwrap();
+        let e = check_machine(&s, 1).unwrap_err().to_string();
+        assert!(e.contains("slow.core") && e.contains("1 cores"), "{e}");
+        let mut s = scenario();
+        s.slow.timing.core = None;
+        s.logger.timing.core = None;
+        s.faults = vec![parse_fault_arg("kind=cpu_load,target=core1,at_s=1,duration_s=1").unwrap()];
+        let e = check_machine(&s, 1).unwrap_err().to_string();
+        assert!(e.contains("faults[0].target"), "{e}");
+    }
 }

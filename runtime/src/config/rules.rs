@@ -62,7 +62,7 @@ pub fn check_machine(s: &Scenario, cpus: usize) -> Result<(), ConfigError> {
             .target
             .strip_prefix("core")
             .and_then(|c| c.parse::<usize>().ok());
-        if let Some(c) = core.filter(|c| *c >= cpus) {
+        if core.is_some_and(|c| c >= cpus) {
             return Err(invalid(
                 format!("faults[{i}].target"),
                 &f.target,

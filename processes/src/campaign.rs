@@ -78,6 +78,8 @@ pub struct CampaignRequest {
     pub bin_dir: PathBuf,
     /// Simulated duration of each run, s.
     pub duration_s: f64,
+    /// Clear a used output directory instead of refusing it.
+    pub force: bool,
 }
 
 /// One run of a campaign.
@@ -150,6 +152,9 @@ pub enum CampaignError {
     /// A run could not start (bad config: nothing was run).
     #[error("run {0}: {1}")]
     Launch(String, launcher::LaunchError),
+    /// The output directory is used or unusable (nothing was run).
+    #[error("--out {0}")]
+    OutDir(cadence::layout::RunDirError),
 }
 
 /// `x` with `digits` decimals, or a dash.
@@ -191,12 +196,12 @@ fn progress(done: usize, total: usize, label: &str, tty: bool) {
         " ".repeat(width - filled)
     );
     if tty {
-        eprint!("\r{bar:<100}");
+        crate::note_part!("\r{bar:<100}");
         if done == total {
-            eprintln!();
+            crate::note!();
         }
     } else {
-        eprintln!("{bar}");
+        crate::note!("{bar}");
     }
 }
 
@@ -206,9 +211,8 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
         return Err(CampaignError::NoSeeds);
     }
     let entries = selection(req)?;
-    let io =
-        |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
-    std::fs::create_dir_all(&req.out).map_err(|e| io(&req.out, e))?;
+    // A campaign directory holds one campaign: its runs are never mixed with an older one's.
+    cadence::layout::prepare_run_dir(&req.out, req.force).map_err(CampaignError::OutDir)?;
     let total = entries.len() * req.seeds as usize;
     let tty = std::io::stderr().is_terminal();
     let mut runs = Vec::new();
@@ -232,6 +236,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                 bin_dir: req.bin_dir.clone(),
                 overrides,
                 faults: vec![e.fault.to_string()],
+                force: false,
             };
             let outcome = launcher::run(&run_req);
             let (problems, report) = match outcome {
@@ -275,9 +280,9 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                     .map(|r| r.problems.join("; "))
                     .unwrap_or_default();
                 if tty {
-                    eprintln!();
+                    crate::note!();
                 }
-                eprintln!("cadence: FAILED {label}: {r}");
+                crate::note!("cadence: FAILED {label}: {r}");
             }
         }
     }
@@ -312,9 +317,11 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
         "runs": runs,
     });
     let path = req.out.join("campaign.json");
-    std::fs::write(
+    cadence::layout::write_file(
         &path,
-        serde_json::to_string_pretty(&summary).unwrap_or_default(),
+        serde_json::to_string_pretty(&summary)
+            .unwrap_or_default()
+            .as_bytes(),
     )
     .map_err(|e| io(&path, e))?;
     let mut md = format!(
@@ -367,7 +374,7 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
         ));
     }
     let md_path = req.out.join("campaign.md");
-    std::fs::write(&md_path, md).map_err(|e| io(&md_path, e))?;
+    cadence::layout::write_file(&md_path, md.as_bytes()).map_err(|e| io(&md_path, e))?;
     Ok(path)
 }
 
@@ -406,6 +413,7 @@ mod tests {
             out: "/tmp".into(),
             bin_dir: ".".into(),
             duration_s: 3.0,
+            force: false,
         };
         assert_eq!(selection(&req).unwrap().len(), 4);
         req.only = Some("delay".into());

@@ -164,8 +164,9 @@ pub fn run(
     clock: ClockMode,
     out: &Path,
     overrides: &[String],
+    force: bool,
 ) -> Result<Value, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
     let mut reports = Vec::new();
     for (file, key) in [("default.toml", "mpc_ism"), ("mpc-only.toml", "mpc_only")] {
         let req = RunRequest {
@@ -176,6 +177,7 @@ pub fn run(
             bin_dir: bin_dir.to_path_buf(),
             overrides: overrides.to_vec(),
             faults: Vec::new(),
+            force: false,
         };
         let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
         match outcome {
@@ -195,13 +197,18 @@ pub fn run(
         .collect();
     let c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
     let md = markdown(&c, clock);
-    std::fs::write(
-        out.join("compare.json"),
-        serde_json::to_string_pretty(&c).unwrap_or_default(),
-    )
-    .map_err(|e| e.to_string())?;
-    std::fs::write(out.join("compare.md"), &md).map_err(|e| e.to_string())?;
-    println!("{md}");
+    for (name, data) in [
+        (
+            "compare.json",
+            serde_json::to_string_pretty(&c).unwrap_or_default(),
+        ),
+        ("compare.md", md.clone()),
+    ] {
+        let path = out.join(name);
+        cadence::layout::write_file(&path, data.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    crate::out!("{md}");
     Ok(c)
 }
 

@@ -13,6 +13,7 @@ use cadence::wire::{
     lifecycle_command, process_state, Dims, Heartbeat, JointState, Lifecycle, Role,
 };
 use std::collections::BTreeMap;
+use std::os::unix::fs::OpenOptionsExt as _;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -35,6 +36,8 @@ pub struct RunRequest {
     pub overrides: Vec<String>,
     /// Faults added to the scenario's plan, `kind=...,target=...,at_s=...`.
     pub faults: Vec<String>,
+    /// Clear a run directory that holds files (otherwise such a directory is refused).
+    pub force: bool,
 }
 
 /// How a run ended.
@@ -87,6 +90,17 @@ pub enum LaunchError {
     },
 }
 
+impl LaunchError {
+    /// The launcher's exit status for this error: 2 for a bad configuration or argument
+    /// (nothing was started), 1 for anything that went wrong once the run was under way.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            LaunchError::Config(_) | LaunchError::Override { .. } => 2,
+            _ => 1,
+        }
+    }
+}
+
 static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Silence the launcher's progress lines on stderr (a campaign prints its own).
@@ -97,7 +111,7 @@ pub fn set_quiet(quiet: bool) {
 macro_rules! say {
     ($($t:tt)*) => {
         if !QUIET.load(std::sync::atomic::Ordering::Relaxed) {
-            eprintln!($($t)*);
+            crate::note!($($t)*);
         }
     };
 }
@@ -231,15 +245,16 @@ fn spawn(
 ) -> Result<Child, LaunchError> {
     let bin = req.bin_dir.join(role.name());
     let log_path = layout::process_log(dir, role.name());
-    if let Some(logs) = log_path.parent() {
-        std::fs::create_dir_all(logs).map_err(|e| io_err(logs, e))?;
-    }
-    // A restarted process appends to its log, after the lines of the one that died.
+    layout::make_dirs(dir, Path::new(layout::LOGS_DIR))
+        .map_err(|e| io_err(&dir.join(layout::LOGS_DIR), e))?;
+    // A restarted process appends to its log, after the lines of the one that died; never
+    // through a symlink.
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(join_epoch_ns.is_some())
         .write(true)
         .truncate(join_epoch_ns.is_none())
+        .custom_flags(libc::O_NOFOLLOW)
         .open(&log_path)
         .map_err(|e| io_err(&log_path, e))?;
     let mut cmd = Command::new(&bin);
@@ -275,6 +290,20 @@ fn die_with_launcher(cmd: &mut Command, signal: libc::c_int) {
     }
 }
 
+/// `: <the last error line of the role's log>` (what it said before it died, such as the
+/// file it could not write), or nothing.
+fn last_error(dir: &Path, role: Role) -> String {
+    let text = std::fs::read_to_string(layout::process_log(dir, role.name())).unwrap_or_default();
+    text.lines()
+        .rev()
+        .find_map(|l| l.split_once(" ERROR ").map(|(_, m)| m.trim()))
+        .map(|m| {
+            let m = m.strip_prefix(&format!("{}: ", role.name())).unwrap_or(m);
+            format!(": {}", m.chars().take(300).collect::<String>())
+        })
+        .unwrap_or_default()
+}
+
 fn tail(path: &Path, lines: usize) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let all: Vec<&str> = text.lines().collect();
@@ -302,9 +331,22 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     install_signal_handlers();
     channels::quiet_iceoryx_logging();
     let dir = req.out.clone();
-    std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
-    let cfg_path = dir.join(layout::CONFIG_FILE);
-    std::fs::write(&cfg_path, scenario.to_toml()).map_err(|e| io_err(&cfg_path, e))?;
+    // A run directory holds one run: a used one is refused (or cleared with --force) before
+    // anything starts, so two runs never mix.
+    layout::prepare_run_dir(&dir, req.force).map_err(|e| match e {
+        layout::RunDirError::Io { path, reason } => LaunchError::Io { path, reason },
+        e => LaunchError::Override {
+            flag: "out",
+            value: dir.display().to_string(),
+            why: e.to_string(),
+        },
+    })?;
+    write_run_file(&dir, layout::CONFIG_FILE, scenario.to_toml()).map_err(|reason| {
+        LaunchError::Io {
+            path: dir.join(layout::CONFIG_FILE).display().to_string(),
+            reason,
+        }
+    })?;
     for line in clean_stale_runs() {
         say!("cadence: {line}");
     }
@@ -316,6 +358,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, dims)?;
 
     let mut procs: Vec<Proc> = Vec::new();
+    let mut problems: Vec<String> = Vec::new();
     for role in Role::PROCESSES {
         match spawn(role, req, &dir, run_id, clock, None) {
             Ok(child) => procs.push(Proc {
@@ -325,14 +368,18 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
                 planned_exit: false,
             }),
             Err(e) => {
-                stop_all(&mut procs, Duration::from_secs(2));
-                return Err(e);
+                // The ones started are stopped in order, their memory cleaned, the report
+                // written: a failed start is a failed run, not a bad configuration.
+                problems.push(format!("launcher: {e}"));
+                break;
             }
         }
     }
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
-    write_pids(&dir, run_id, &procs, &[]);
+    if let Err(e) = write_pids(&dir, run_id, &procs, &[]) {
+        problems.push(e);
+    }
     say!(
         "cadence: run {run_id:016x} '{}' ({}, {} s) in {}: {}",
         scenario.scenario.name,
@@ -346,7 +393,6 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             .join(", ")
     );
 
-    let mut problems: Vec<String> = Vec::new();
     let mut interrupted = false;
 
     // Start barrier: every process READY (heartbeat from its pid) before the epoch is set.
@@ -365,10 +411,11 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         for p in procs.iter_mut() {
             if let Some(e) = p.poll() {
                 problems.push(format!(
-                    "{} (pid {}) {} before the start",
+                    "{} (pid {}) {} before the start{}",
                     e.role,
                     e.pid,
-                    e.describe()
+                    e.describe(),
+                    last_error(&dir, e.role)
                 ));
             }
         }
@@ -395,11 +442,13 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         let epoch = monotonic_ns() + 50_000_000;
         started_ns = epoch;
         lifecycle.set_epoch(epoch);
-        lifecycle.publish(Lifecycle {
+        if let Err(e) = lifecycle.publish(Lifecycle {
             command: lifecycle_command::START,
             epoch_ns: epoch,
             ..Default::default()
-        })?;
+        }) {
+            problems.push(format!("launcher: cannot start the run: {e}"));
+        }
         let mut ctx = Supervision {
             req,
             dir: &dir,
@@ -412,14 +461,20 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             burners: Vec::new(),
             control_wall_s: None,
         };
-        supervise(
-            &mut ctx,
-            &mut procs,
-            &mut lifecycle,
-            &scenario,
-            &mut problems,
-            &mut interrupted,
-        )?;
+        // Whatever goes wrong while the run is under way (a binary gone at a restart, a channel
+        // that fails) is a problem of the run: every process is stopped and the report written.
+        if problems.is_empty() {
+            if let Err(e) = supervise(
+                &mut ctx,
+                &mut procs,
+                &mut lifecycle,
+                &scenario,
+                &mut problems,
+                &mut interrupted,
+            ) {
+                problems.push(format!("launcher: {e}; stopping the run"));
+            }
+        }
         for (_, mut b) in ctx.burners.drain(..) {
             let _ = b.kill();
             let _ = b.wait();
@@ -445,7 +500,13 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
                 && problems.iter().all(|p| !p.starts_with(e.role.name()))
                 && !interrupted
             {
-                problems.push(format!("{} (pid {}) {}", e.role, e.pid, e.describe()));
+                problems.push(format!(
+                    "{} (pid {}) {}{}",
+                    e.role,
+                    e.pid,
+                    e.describe(),
+                    last_error(&dir, e.role)
+                ));
             }
             exits.push(e);
         }
@@ -483,7 +544,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     let complete = problems.is_empty() && !interrupted;
-    let record = RunRecord {
+    let mut record = RunRecord {
         run_id,
         clock,
         // The time the control processes took (as in the record the logger attached), so a
@@ -494,7 +555,21 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         problems: problems.clone(),
         applied_faults: serde_json::to_value(&applied).unwrap_or_default(),
     };
-    write_record(&dir, &record);
+    if interrupted {
+        // The report says why it is incomplete.
+        record.problems.insert(
+            0,
+            format!(
+                "interrupted by {}: every process stopped early",
+                cadence::process::stop_signal_name().unwrap_or("a signal")
+            ),
+        );
+    }
+    if let Err(e) = write_record(&dir, &record) {
+        problems.push(e.clone());
+        record.problems.push(e);
+        record.complete = false;
+    }
     let reference = cadence::tasks::reference(&scenario);
     let info = RunInfo {
         scenario: &scenario,
@@ -522,20 +597,27 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     Ok((outcome, report_path))
 }
 
-fn write_record(dir: &Path, record: &RunRecord) {
-    let path = dir.join(layout::RUN_RECORD_FILE);
-    let tmp = path.with_extension("json.tmp");
-    if std::fs::write(
-        &tmp,
-        serde_json::to_string_pretty(record).unwrap_or_default(),
-    )
-    .is_ok()
-    {
-        let _ = std::fs::rename(&tmp, &path);
-    }
+/// Write a file of the run whole (or not at all); a failure is named with the file.
+fn write_run_file(dir: &Path, name: &str, text: String) -> Result<(), String> {
+    let path = dir.join(name);
+    layout::write_file(&path, text.as_bytes())
+        .map_err(|e| format!("launcher: cannot write {}: {e}", path.display()))
 }
 
-fn write_pids(dir: &Path, run_id: u64, procs: &[Proc], burners: &[(usize, Child)]) {
+fn write_record(dir: &Path, record: &RunRecord) -> Result<(), String> {
+    write_run_file(
+        dir,
+        layout::RUN_RECORD_FILE,
+        serde_json::to_string_pretty(record).unwrap_or_default(),
+    )
+}
+
+fn write_pids(
+    dir: &Path,
+    run_id: u64,
+    procs: &[Proc],
+    burners: &[(usize, Child)],
+) -> Result<(), String> {
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
     let mut pids = serde_json::Map::new();
@@ -548,16 +630,11 @@ fn write_pids(dir: &Path, run_id: u64, procs: &[Proc], burners: &[(usize, Child)
     if !loads.is_empty() {
         pids.insert("cpu_load".into(), loads.into());
     }
-    let pid_path = dir.join(layout::PIDS_FILE);
-    let tmp = pid_path.with_extension("json.tmp");
-    if std::fs::write(
-        &tmp,
+    write_run_file(
+        dir,
+        layout::PIDS_FILE,
         serde_json::to_string_pretty(&pids).unwrap_or_default(),
     )
-    .is_ok()
-    {
-        let _ = std::fs::rename(&tmp, &pid_path);
-    }
 }
 
 /// What supervision needs beyond the processes: where to restart them from, and what it did.
@@ -666,8 +743,10 @@ impl Supervision<'_> {
             pid,
             wall_ns: cadence::time::wall_clock_ns(),
         });
-        write_pids(self.dir, self.run_id, procs, &self.burners);
-        Ok(())
+        write_pids(self.dir, self.run_id, procs, &self.burners).map_err(|reason| LaunchError::Io {
+            path: self.dir.join(layout::PIDS_FILE).display().to_string(),
+            reason,
+        })
     }
 }
 
@@ -719,10 +798,11 @@ fn supervise(
             if let Some(e) = p.poll() {
                 if !e.success() && !planned {
                     problems.push(format!(
-                        "{} (pid {}) {}; stopping the others",
+                        "{} (pid {}) {}{}; stopping the others",
                         e.role,
                         e.pid,
-                        e.describe()
+                        e.describe(),
+                        last_error(ctx.dir, e.role)
                     ));
                 }
             }
@@ -755,7 +835,7 @@ fn supervise(
                 ctx.control_wall_s = Some(wall_s);
                 let mut exits = ctx.past_exits.clone();
                 exits.extend(procs.iter_mut().filter_map(|p| p.poll().cloned()));
-                write_record(
+                if let Err(e) = write_record(
                     ctx.dir,
                     &RunRecord {
                         run_id: ctx.run_id,
@@ -766,7 +846,9 @@ fn supervise(
                         problems: problems.clone(),
                         applied_faults: serde_json::to_value(&ctx.applied).unwrap_or_default(),
                     },
-                );
+                ) {
+                    problems.push(e);
+                }
                 lifecycle.publish(Lifecycle {
                     command: lifecycle_command::STOP,
                     ..Default::default()

@@ -2,6 +2,43 @@
 //! (`cadence`) and the benchmarks (`cadence-bench`). No control math lives here: each process
 //! binary parses its arguments and hands over to [`cadence::process::run`].
 
+/// A line on stderr. A closed stderr (a pipe whose reader has gone, `scripts/run 2>&1 | head
+/// -1`) never fails a run: a diagnostic that cannot be printed is dropped.
+#[macro_export]
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// A line on stdout, dropped when stdout is closed (see [`note!`]).
+#[macro_export]
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// Text on stderr without a newline, dropped when stderr is closed (see [`note!`]).
+#[macro_export]
+macro_rules! note_part {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// Text on stdout without a newline, dropped when stdout is closed (see [`note!`]).
+#[macro_export]
+macro_rules! out_part {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 pub mod campaign;
 pub mod compare;
 pub mod fault_driver;

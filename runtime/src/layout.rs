@@ -97,3 +97,245 @@ pub fn csv_dir(dir: &Path, n: usize) -> PathBuf {
         dir.join(CSV_DIR).join(format!("log.{n}"))
     }
 }
+
+/// Why a run directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    /// It holds files already: a run directory holds one run.
+    #[error("{0} is not empty: a run directory holds one run (--force clears it first)")]
+    NotEmpty(String),
+    /// It is something else than a directory.
+    #[error("{0} exists and is not a directory")]
+    NotADirectory(String),
+    /// File system.
+    #[error("{path}: {reason}")]
+    Io {
+        /// Path.
+        path: String,
+        /// OS reason.
+        reason: String,
+    },
+}
+
+/// Make `dir` the empty directory of a new run: created if absent; refused if it holds
+/// anything, unless `force`, which clears it first (a symlink inside is removed, never
+/// followed).
+pub fn prepare_run_dir(dir: &Path, force: bool) -> Result<(), RunDirError> {
+    let io = |e: std::io::Error| RunDirError::Io {
+        path: dir.display().to_string(),
+        reason: e.to_string(),
+    };
+    match std::fs::symlink_metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(io(e)),
+        Ok(m) if !m.is_dir() => return Err(RunDirError::NotADirectory(dir.display().to_string())),
+        Ok(_) => {
+            let used = std::fs::read_dir(dir).map_err(io)?.next().is_some();
+            if used && !force {
+                return Err(RunDirError::NotEmpty(dir.display().to_string()));
+            }
+            if used {
+                std::fs::remove_dir_all(dir).map_err(io)?;
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(io)
+}
+
+/// A name safe as one path component: letters, digits, `-`, `_` and `.` kept, anything else
+/// `_`, no leading dot, at most 64 characters (`run` if nothing is left).
+pub fn safe_component(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(64)
+        .collect();
+    while s.starts_with('.') {
+        s.remove(0);
+    }
+    if s.is_empty() {
+        "run".into()
+    } else {
+        s
+    }
+}
+
+/// Make the folders `rel` inside the run directory `base` (`hgrm`, `csv/log.1`): each one
+/// created if absent, and refused if it is a symlink or a file, so nothing of a run is written
+/// outside its directory. `base` itself may be reached through links.
+pub fn make_dirs(base: &Path, rel: &Path) -> std::io::Result<PathBuf> {
+    use std::path::Component;
+    let mut at = base.to_path_buf();
+    for c in rel.components() {
+        let Component::Normal(name) = c else {
+            return Err(std::io::Error::other(format!(
+                "{}: not a plain relative folder",
+                rel.display()
+            )));
+        };
+        at.push(name);
+        let refuse =
+            |what: &str| std::io::Error::other(format!("{} is {what}: refused", at.display()));
+        match std::fs::symlink_metadata(&at) {
+            Ok(m) if m.file_type().is_symlink() => return Err(refuse("a symbolic link")),
+            Ok(m) if !m.is_dir() => return Err(refuse("not a directory")),
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => match std::fs::create_dir(&at) {
+                Ok(()) => {}
+                // Another process of the run made it meanwhile: check what it is.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    if !std::fs::symlink_metadata(&at)?.is_dir() {
+                        return Err(refuse("not a directory"));
+                    }
+                }
+                Err(e) => return Err(e),
+            },
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(at)
+}
+
+/// Make the parent folders of the file `rel` inside the run directory `base` (see
+/// [`make_dirs`]) and return the file's path.
+pub fn file_in(base: &Path, rel: &Path) -> std::io::Result<PathBuf> {
+    if let Some(parent) = rel.parent() {
+        make_dirs(base, parent)?;
+    }
+    Ok(base.join(rel))
+}
+
+/// Open a new file at `path` for writing: created, never an existing file, never through a
+/// symlink.
+pub fn create_new(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(path)
+}
+
+/// Write `data` to `path` whole or not at all: into a new temporary file beside it (never
+/// through a symlink), then renamed over `path` (which replaces a symlink there, never writes
+/// through it). A full disk leaves no half-written file.
+pub fn write_file(path: &Path, data: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let _ = std::fs::remove_file(&tmp);
+    let result = (|| {
+        let mut f = create_new(&tmp)?;
+        f.write_all(data)?;
+        f.sync_data()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("cadence-layout-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_used_run_directory_is_refused_unless_forced_and_forcing_follows_no_link() {
+        let d = scratch("rundir");
+        prepare_run_dir(&d, false).unwrap();
+        prepare_run_dir(&d, false).unwrap(); // empty: fine
+        std::fs::write(d.join("report.json"), "{}").unwrap();
+        let outside = scratch("outside");
+        std::fs::create_dir_all(&outside).unwrap();
+        std::fs::write(outside.join("keep"), "x").unwrap();
+        std::os::unix::fs::symlink(&outside, d.join("link")).unwrap();
+        assert!(matches!(
+            prepare_run_dir(&d, false),
+            Err(RunDirError::NotEmpty(_))
+        ));
+        prepare_run_dir(&d, true).unwrap();
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+        assert!(
+            outside.join("keep").exists(),
+            "the link's target is untouched"
+        );
+        let f = d.join("file");
+        std::fs::write(&f, "x").unwrap();
+        assert!(matches!(
+            prepare_run_dir(&f, true),
+            Err(RunDirError::NotADirectory(_))
+        ));
+        let _ = std::fs::remove_dir_all(d);
+        let _ = std::fs::remove_dir_all(outside);
+    }
+
+    #[test]
+    fn a_write_replaces_a_planted_symlink_and_never_writes_through_it() {
+        let d = scratch("write");
+        std::fs::create_dir_all(&d).unwrap();
+        let target = d.join("elsewhere");
+        std::fs::write(&target, "precious").unwrap();
+        std::os::unix::fs::symlink(&target, d.join("report.md")).unwrap();
+        write_file(&d.join("report.md"), b"report").unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
+        assert_eq!(
+            std::fs::read_to_string(d.join("report.md")).unwrap(),
+            "report"
+        );
+        assert!(!std::fs::symlink_metadata(d.join("report.md"))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        std::os::unix::fs::symlink(&target, d.join("log.mcap")).unwrap();
+        assert!(create_new(&d.join("log.mcap")).is_err());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn run_folders_are_made_inside_the_run_and_never_through_a_link() {
+        let d = scratch("dirs");
+        std::fs::create_dir_all(&d).unwrap();
+        let made = make_dirs(&d, Path::new("csv/log.1")).unwrap();
+        assert!(made.is_dir());
+        make_dirs(&d, Path::new("csv/log.1")).unwrap(); // again: fine
+        let outside = scratch("dirs-outside");
+        std::fs::create_dir_all(&outside).unwrap();
+        std::os::unix::fs::symlink(&outside, d.join("hgrm")).unwrap();
+        let e = make_dirs(&d, Path::new("hgrm")).unwrap_err();
+        assert!(e.to_string().contains("symbolic link"), "{e}");
+        assert!(file_in(&d, Path::new("hgrm/plant_cycle.hgrm")).is_err());
+        std::fs::write(d.join("stats"), "x").unwrap();
+        assert!(make_dirs(&d, Path::new("stats")).is_err());
+        assert!(make_dirs(&d, Path::new("../x")).is_err());
+        assert_eq!(
+            file_in(&d, Path::new("report.json")).unwrap(),
+            d.join("report.json")
+        );
+        let _ = std::fs::remove_dir_all(d);
+        let _ = std::fs::remove_dir_all(outside);
+    }
+
+    #[test]
+    fn scenario_names_become_one_safe_path_component() {
+        assert_eq!(safe_component("seed000-mpc-ism"), "seed000-mpc-ism");
+        assert_eq!(safe_component("../../etc/passwd"), "_.._etc_passwd");
+        assert_eq!(safe_component("a/b c"), "a_b_c");
+        assert_eq!(safe_component("..."), "run");
+        assert_eq!(safe_component(&"x".repeat(200)).len(), 64);
+    }
+}

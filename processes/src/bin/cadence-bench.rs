@@ -225,7 +225,7 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
             .map(|c| (c.iterations.mean, c.fallback_plans))
             .unwrap_or((0.0, 0));
         let sm = hist.summary_us();
-        eprintln!("  mpc_settings {name:<40} mean {:>7.1} µs  p99 {:>7.1} µs  max |Δu0| {worst:.2e} rad/s²  iterations {:.1}  fallback plans {}", sm.mean, sm.p99, c.0, c.1);
+        cadence_processes::note!("  mpc_settings {name:<40} mean {:>7.1} µs  p99 {:>7.1} µs  max |Δu0| {worst:.2e} rad/s²  iterations {:.1}  fallback plans {}", sm.mean, sm.p99, c.0, c.1);
         rows.insert(name.into(), json!({"mean_us": sm.mean, "p99_us": sm.p99, "max_u0_error": worst, "iterations_mean": c.0, "fallback_plans": c.1}));
     }
     Ok(Value::Object(rows))
@@ -427,7 +427,7 @@ fn main() -> ExitCode {
         let id = match cadence_processes::parse_hex(&id) {
             Ok(id) => id,
             Err(e) => {
-                eprintln!("cadence-bench: {e}");
+                cadence_processes::note!("cadence-bench: {e}");
                 return ExitCode::from(2);
             }
         };
@@ -444,14 +444,14 @@ fn main() -> ExitCode {
         return match ipc_bench::echo(id, transfer, answer) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("cadence-bench echo: {e}");
+                cadence_processes::note!("cadence-bench echo: {e}");
                 ExitCode::FAILURE
             }
         };
     }
     if let Some(only) = &cli.only {
         if !BENCHES.contains(&only.as_str()) {
-            eprintln!(
+            cadence_processes::note!(
                 "cadence-bench: unknown benchmark '{only}'; known: {}",
                 BENCHES.join(", ")
             );
@@ -497,7 +497,7 @@ fn main() -> ExitCode {
                 results.insert(name.into(), v);
             }
             Ok(v) => {
-                eprintln!(
+                cadence_processes::note!(
                     "{name:<24} mean {:>8.3} µs  p50 {:>8.2}  p99 {:>8.2}  p99.9 {:>8.2}  max {:>9.2}  samples {}  allocations {}",
                     v["mean"].as_f64().unwrap_or(0.0),
                     v["p50"].as_f64().unwrap_or(0.0),
@@ -510,13 +510,13 @@ fn main() -> ExitCode {
                 results.insert(name.into(), v);
             }
             Err(e) => {
-                eprintln!("cadence-bench: {name} failed: {e}");
+                cadence_processes::note!("cadence-bench: {name} failed: {e}");
                 failed = true;
             }
         }
     }
     if let Err(e) = std::fs::create_dir_all(&cli.out) {
-        eprintln!("cadence-bench: cannot create {}: {e}", cli.out.display());
+        cadence_processes::note!("cadence-bench: cannot create {}: {e}", cli.out.display());
         return ExitCode::FAILURE;
     }
     let path = cli.out.join("bench.json");
@@ -525,14 +525,16 @@ fn main() -> ExitCode {
         .and_then(|t| serde_json::from_str::<Map<String, Value>>(&t).ok())
         .unwrap_or_default();
     all.extend(results);
-    if let Err(e) = std::fs::write(
+    if let Err(e) = cadence::layout::write_file(
         &path,
-        serde_json::to_string_pretty(&Value::Object(all)).unwrap_or_default(),
+        serde_json::to_string_pretty(&Value::Object(all))
+            .unwrap_or_default()
+            .as_bytes(),
     ) {
-        eprintln!("cadence-bench: cannot write {}: {e}", path.display());
+        cadence_processes::note!("cadence-bench: cannot write {}: {e}", path.display());
         return ExitCode::FAILURE;
     }
-    eprintln!("cadence-bench: wrote {}", path.display());
+    cadence_processes::note!("cadence-bench: wrote {}", path.display());
     if failed {
         ExitCode::FAILURE
     } else {

@@ -28,9 +28,12 @@ enum Cmd {
         /// Simulated duration, s (default: the scenario's).
         #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
-        /// Run directory (default: runs/<scenario>-<time>).
+        /// Run directory (default: runs/<scenario>-<time>). A used one is refused.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Clear a used --out directory first instead of refusing it.
+        #[arg(long)]
+        force: bool,
         /// Override a config value: --set dotted.key=VALUE (TOML syntax), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
@@ -52,9 +55,12 @@ enum Cmd {
         /// noise_burst, payload, disturbance, cpu_load).
         #[arg(long)]
         only: Option<String>,
-        /// Output directory (default: runs/campaign-<time>).
+        /// Output directory (default: runs/campaign-<time>). A used one is refused.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Clear a used --out directory first instead of refusing it.
+        #[arg(long)]
+        force: bool,
         /// Scenario every run starts from.
         #[arg(long, default_value = "config/default.toml")]
         config: PathBuf,
@@ -66,9 +72,13 @@ enum Cmd {
     Report {
         /// The run directory (its log.mcap segments are read).
         run_dir: PathBuf,
-        /// Write the rebuilt run here (the log is copied in) instead of over RUN_DIR.
+        /// Write the rebuilt run here (the log is copied in) instead of over RUN_DIR. A used
+        /// directory is refused.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Clear a used --out directory first instead of refusing it.
+        #[arg(long)]
+        force: bool,
     },
     /// A busy process pinned to a core, until killed (the cpu_load fault).
     Burn {
@@ -95,9 +105,12 @@ enum Cmd {
         /// lockstep (default) or realtime.
         #[arg(long, value_parser = cadence_processes::parse_clock)]
         clock: Option<cadence::config::ClockMode>,
-        /// Output directory (default: runs/compare-<time>).
+        /// Output directory (default: runs/compare-<time>). A used one is refused.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Clear a used --out directory first instead of refusing it.
+        #[arg(long)]
+        force: bool,
         /// Directory with default.toml and mpc-only.toml.
         #[arg(long, default_value = "config")]
         config_dir: PathBuf,
@@ -210,7 +223,12 @@ fn default_out(name: &str) -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    PathBuf::from("runs").join(format!("{name}-{secs}-{}", std::process::id()))
+    // The scenario name is the user's text: one safe path component under runs/.
+    PathBuf::from("runs").join(format!(
+        "{}-{secs}-{}",
+        cadence::layout::safe_component(name),
+        std::process::id()
+    ))
 }
 
 /// Directory of this binary: the process binaries sit beside it.
@@ -229,11 +247,11 @@ fn main() -> ExitCode {
             .and_then(|s| cadence::tasks::check(&s).map(|()| s))
         {
             Ok(s) => {
-                print!("{}", s.to_toml());
+                cadence_processes::out_part!("{}", s.to_toml());
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("cadence: {e}");
+                cadence_processes::note!("cadence: {e}");
                 ExitCode::from(2)
             }
         },
@@ -251,33 +269,40 @@ fn main() -> ExitCode {
             ik_command(&config, &ik, &elbow)
         } {
             Ok(json) => {
-                println!("{json}");
+                cadence_processes::out!("{json}");
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("cadence: {e}");
+                cadence_processes::note!("cadence: {e}");
                 ExitCode::from(2)
             }
         },
         Cmd::Compare {
             clock,
             out,
+            force,
             config_dir,
             overrides,
         } => {
             let out = out.unwrap_or_else(cadence_processes::compare::default_out);
             let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
-            match cadence_processes::compare::run(&config_dir, &bin_dir(), clock, &out, &overrides)
-            {
+            match cadence_processes::compare::run(
+                &config_dir,
+                &bin_dir(),
+                clock,
+                &out,
+                &overrides,
+                force,
+            ) {
                 Ok(_) => {
-                    eprintln!(
+                    cadence_processes::note!(
                         "cadence: wrote {}/compare.md and compare.json",
                         out.display()
                     );
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    eprintln!("cadence: compare failed: {e}");
+                    cadence_processes::note!("cadence: compare failed: {e}");
                     ExitCode::FAILURE
                 }
             }
@@ -286,19 +311,31 @@ fn main() -> ExitCode {
             // Segment 0 into csv/, a restarted logger's segment n into csv/log.n/.
             let segments = cadence::layout::segments(&run_dir);
             if segments.is_empty() {
-                eprintln!("cadence: no recording (log.mcap) in {}", run_dir.display());
+                cadence_processes::note!(
+                    "cadence: no recording (log.mcap) in {}",
+                    run_dir.display()
+                );
                 return ExitCode::FAILURE;
             }
             for (n, log) in segments.iter().enumerate() {
                 let out = cadence::layout::csv_dir(&run_dir, n);
+                // Inside the run directory, never through a planted link.
+                let rel = out.strip_prefix(&run_dir).unwrap_or(&out).to_path_buf();
+                if let Err(e) = cadence::layout::make_dirs(&run_dir, &rel) {
+                    cadence_processes::note!("cadence: {e}");
+                    return ExitCode::FAILURE;
+                }
                 match cadence::recording::export_csv(log, &out) {
                     Ok(rows) => {
                         for (topic, k) in rows {
-                            eprintln!("cadence: {}/{topic}.csv: {k} rows", out.display());
+                            cadence_processes::note!(
+                                "cadence: {}/{topic}.csv: {k} rows",
+                                out.display()
+                            );
                         }
                     }
                     Err(e) => {
-                        eprintln!("cadence: {e}");
+                        cadence_processes::note!("cadence: {e}");
                         return ExitCode::FAILURE;
                     }
                 }
@@ -310,6 +347,7 @@ fn main() -> ExitCode {
             seeds,
             only,
             out,
+            force,
             config,
             duration,
         } => {
@@ -321,11 +359,12 @@ fn main() -> ExitCode {
                 out: out.unwrap_or_else(|| default_out("campaign")),
                 bin_dir: bin_dir(),
                 duration_s: duration,
+                force,
             };
             match cadence_processes::campaign::run(&req) {
                 Ok((runs, path)) => {
                     let passed = runs.iter().filter(|r| r.passed).count();
-                    eprintln!(
+                    cadence_processes::note!(
                         "cadence: {passed}/{} runs passed; {} and campaign.md",
                         runs.len(),
                         path.display()
@@ -337,7 +376,7 @@ fn main() -> ExitCode {
                             .take_while(|l| l.starts_with('|'))
                             .map(|l| format!("{l}\n"))
                             .collect();
-                        eprint!("{table}");
+                        cadence_processes::note_part!("{table}");
                     }
                     if passed == runs.len() {
                         ExitCode::SUCCESS
@@ -346,30 +385,53 @@ fn main() -> ExitCode {
                     }
                 }
                 Err(e) => {
-                    eprintln!("cadence: {e}");
+                    cadence_processes::note!("cadence: {e}");
                     ExitCode::from(2)
                 }
             }
         }
-        Cmd::Report { run_dir, out } => {
+        Cmd::Report {
+            run_dir,
+            out,
+            force,
+        } => {
             let to = out.unwrap_or_else(|| run_dir.clone());
+            // Another directory receives a whole rebuilt run: never mixed into an older one.
+            let (from_c, to_c) = (run_dir.canonicalize().ok(), to.canonicalize().ok());
+            let same = from_c.is_some() && from_c == to_c;
+            if let (Some(f), Some(t), false) = (&from_c, &to_c, same) {
+                if f.starts_with(t) {
+                    cadence_processes::note!(
+                        "cadence: --out {} contains the run directory {}: refused",
+                        to.display(),
+                        run_dir.display()
+                    );
+                    return ExitCode::from(2);
+                }
+            }
+            if !same {
+                if let Err(e) = cadence::layout::prepare_run_dir(&to, force) {
+                    cadence_processes::note!("cadence: --out {e}");
+                    return ExitCode::from(2);
+                }
+            }
             let reference_of = |s: &cadence::config::Scenario| {
                 let r = cadence::tasks::reference(s);
                 Box::new(move |i: usize, t: f64| r.sample(i, t).0) as Box<dyn Fn(usize, f64) -> f64>
             };
             match cadence::report::rebuild::rebuild(&run_dir, &to, &reference_of) {
                 Ok(r) => {
-                    eprintln!(
+                    cadence_processes::note!(
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",
                         to.display()
                     );
                     for f in &r.failed_faults {
-                        eprintln!("cadence: FAILED: {f}");
+                        cadence_processes::note!("cadence: FAILED: {f}");
                     }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    eprintln!("cadence: {e}");
+                    cadence_processes::note!("cadence: {e}");
                     ExitCode::FAILURE
                 }
             }
@@ -378,10 +440,10 @@ fn main() -> ExitCode {
         Cmd::Clean => {
             let lines = launcher::clean_stale_runs();
             if lines.is_empty() {
-                eprintln!("cadence: no stale shared memory");
+                cadence_processes::note!("cadence: no stale shared memory");
             }
             for l in lines {
-                eprintln!("cadence: {l}");
+                cadence_processes::note!("cadence: {l}");
             }
             ExitCode::SUCCESS
         }
@@ -390,11 +452,13 @@ fn main() -> ExitCode {
             clock,
             duration,
             out,
+            force,
             overrides,
             faults,
         } => {
             let bin_dir = bin_dir();
-            let name = cadence::config::Scenario::load(&config)
+            // Named as the run will be (an override of the name included).
+            let name = cadence::config::Scenario::load_with(&config, &overrides)
                 .map(|s| s.scenario.name)
                 .unwrap_or_else(|_| "run".into());
             let req = RunRequest {
@@ -405,29 +469,30 @@ fn main() -> ExitCode {
                 bin_dir,
                 overrides,
                 faults,
+                force,
             };
             match launcher::run(&req) {
                 Ok((RunOutcome::Completed, path)) => {
-                    eprintln!("cadence: report: {}", path.display());
+                    cadence_processes::note!("cadence: report: {}", path.display());
                     ExitCode::SUCCESS
                 }
                 Ok((RunOutcome::Failed(problems), path)) => {
                     for p in problems {
-                        eprintln!("cadence: FAILED: {p}");
+                        cadence_processes::note!("cadence: FAILED: {p}");
                     }
-                    eprintln!("cadence: partial report: {}", path.display());
+                    cadence_processes::note!("cadence: partial report: {}", path.display());
                     ExitCode::FAILURE
                 }
                 Ok((RunOutcome::Interrupted, path)) => {
-                    eprintln!(
+                    cadence_processes::note!(
                         "cadence: interrupted; partial report (marked incomplete): {}",
                         path.display()
                     );
                     ExitCode::from(130)
                 }
                 Err(e) => {
-                    eprintln!("cadence: {e}");
-                    ExitCode::from(2)
+                    cadence_processes::note!("cadence: {e}");
+                    ExitCode::from(e.exit_code())
                 }
             }
         }

@@ -20,7 +20,9 @@ pub mod plant;
 mod session;
 pub mod slow;
 
-pub use session::{install_signal_handlers, stop_signalled, ProcessArgs, Session};
+pub use session::{
+    install_signal_handlers, stop_signal_name, stop_signalled, ProcessArgs, Session,
+};
 
 use crate::channels::ChannelError;
 use crate::config::ConfigError;

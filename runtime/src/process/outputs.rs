@@ -78,25 +78,20 @@ pub fn files<R: Serialize>(stats: &ProcessStats<R>, h: &Histograms) -> Vec<(Stri
 }
 
 /// Write (relative path, contents) pairs under `dir`; each file is written whole and renamed
-/// into place, so a reader never sees half of one.
+/// into place, never through a symlink, so a reader never sees half of one.
 pub fn write_files(
     role: Role,
     dir: &Path,
     files: &[(String, Vec<u8>)],
 ) -> Result<(), ProcessError> {
     for (rel, data) in files {
-        let path = dir.join(rel);
         let io = |e: std::io::Error| ProcessError::Io {
             role,
-            path: path.display().to_string(),
+            path: dir.join(rel).display().to_string(),
             reason: e.to_string(),
         };
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(io)?;
-        }
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, data).map_err(io)?;
-        std::fs::rename(&tmp, &path).map_err(io)?;
+        let path = crate::layout::file_in(dir, Path::new(rel)).map_err(io)?;
+        crate::layout::write_file(&path, data).map_err(io)?;
     }
     Ok(())
 }

@@ -28,15 +28,17 @@ pub struct ProcessArgs {
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
+static STOP_SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
 
-extern "C" fn on_signal(_: libc::c_int) {
+extern "C" fn on_signal(sig: libc::c_int) {
+    STOP_SIGNAL.store(sig, Ordering::SeqCst);
     STOP.store(true, Ordering::SeqCst);
 }
 
-/// SIGINT and SIGTERM set a flag that every loop polls each cycle: the loop ends its cycle,
-/// writes its statistics and exits.
+/// SIGINT, SIGTERM and SIGHUP (a closed terminal) set a flag that every loop polls each
+/// cycle: the loop ends its cycle, writes its statistics and exits.
 pub fn install_signal_handlers() {
-    for sig in [libc::SIGINT, libc::SIGTERM] {
+    for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
         unsafe {
             libc::signal(sig, on_signal as *const () as libc::sighandler_t);
@@ -44,9 +46,19 @@ pub fn install_signal_handlers() {
     }
 }
 
-/// True once SIGINT or SIGTERM arrived.
+/// True once SIGINT, SIGTERM or SIGHUP arrived.
 pub fn stop_signalled() -> bool {
     STOP.load(Ordering::Relaxed)
+}
+
+/// The name of the signal that asked this process to stop (`SIGHUP`), if one did.
+pub fn stop_signal_name() -> Option<&'static str> {
+    match STOP_SIGNAL.load(Ordering::Relaxed) {
+        libc::SIGINT => Some("SIGINT"),
+        libc::SIGTERM => Some("SIGTERM"),
+        libc::SIGHUP => Some("SIGHUP"),
+        _ => None,
+    }
 }
 
 /// How long a process waits at the start barrier.

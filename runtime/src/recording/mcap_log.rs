@@ -53,7 +53,7 @@ impl McapLog {
 
     /// Create `path`.
     pub fn create(path: &Path, wall_epoch_ns: u64) -> Result<Self, RecordingError> {
-        let file = File::create(path).map_err(|e| RecordingError::Io {
+        let file = crate::layout::create_new(path).map_err(|e| RecordingError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
@@ -275,8 +275,9 @@ pub fn export_csv(recording: &Path, dir: &Path) -> Result<BTreeMap<String, usize
             text.push_str(&line.join(","));
             text.push('\n');
         }
-        let path = dir.join(format!("{topic}.csv"));
-        std::fs::write(&path, text).map_err(|e| io(&path, e))?;
+        // The topic comes from the file: one safe path component, never a path.
+        let path = dir.join(format!("{}.csv", crate::layout::safe_component(&topic)));
+        crate::layout::write_file(&path, text.as_bytes()).map_err(|e| io(&path, e))?;
         rows.insert(topic, flat_rows.len());
     }
     Ok(rows)

@@ -145,7 +145,7 @@ pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportEr
     r["problems"] = json!(problems);
     let write = |name: &str, text: String| {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| ReportError {
+        layout::write_file(&path, text.as_bytes()).map_err(|e| ReportError {
             path: path.display().to_string(),
             reason: e.to_string(),
         })

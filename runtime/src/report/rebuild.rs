@@ -62,7 +62,8 @@ pub fn rebuild(
     if !same {
         for s in &segs {
             let dst = to.join(s.file_name().unwrap_or_default());
-            std::fs::copy(s, &dst).map_err(|e| io(&dst, e))?;
+            let data = std::fs::read(s).map_err(|e| io(s, e))?;
+            crate::layout::write_file(&dst, &data).map_err(|e| io(&dst, e))?;
         }
     }
     // The last logger to end normally attached the files; a restarted logger's segment is last.
@@ -96,11 +97,8 @@ pub fn rebuild(
                 why: "not a plain relative path".into(),
             });
         }
-        let path = to.join(rel);
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| io(parent, e))?;
-        }
-        std::fs::write(&path, data).map_err(|e| io(&path, e))?;
+        let path = crate::layout::file_in(to, rel).map_err(|e| io(&to.join(rel), e))?;
+        crate::layout::write_file(&path, data).map_err(|e| io(&path, e))?;
     }
     let get = |name: &str| {
         files

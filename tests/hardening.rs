@@ -1,0 +1,355 @@
+//! Hardening, as an adversarial user tries it: a used run directory, planted symlinks, a hostile
+//! scenario name, a closed stderr, SIGHUP, a binary gone at a restart and a full disk. Every run
+//! is cleaned up by PID and run id, also when a test fails.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::os::unix::process::CommandExt as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn args_for<'a>(dir: &'a Path, cfg: &'a Path, clock: &'a str, duration: &'a str) -> Vec<&'a str> {
+    vec![
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        clock,
+        "--duration",
+        duration,
+        "--out",
+        dir.to_str().unwrap(),
+    ]
+}
+
+/// Wait until the run in `dir` has written its pids (every process spawned).
+fn wait_for_pids(guard: &RunGuard) {
+    let t0 = Instant::now();
+    while guard.process_pids().len() < 4 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "no pids.json after 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn files_named(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                todo.push(p);
+            } else if p.to_string_lossy().ends_with(suffix) {
+                found.push(p);
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn a_used_run_directory_is_refused_and_force_starts_it_afresh() {
+    let _lock = shared();
+    let dir = out_dir("reuse");
+    let guard = RunGuard::new(&dir);
+    let cfg = config();
+    let first = run(&args_for(&dir, &cfg, "lockstep", "0.5"));
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let report_before = std::fs::read(dir.join("report.json")).unwrap();
+    // What a second run must never mix into its report: a stale segment of another run.
+    std::fs::write(dir.join("log.1.mcap"), b"another run").unwrap();
+
+    let second = run(&args_for(&dir, &cfg, "lockstep", "0.5"));
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--out")
+            && stderr.contains(dir.to_str().unwrap())
+            && stderr.contains("not empty"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("report.json")).unwrap(),
+        report_before,
+        "a refused run touches nothing"
+    );
+
+    // A rebuild into a used directory is refused the same way.
+    let other = out_dir("reuse-other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("keep"), b"x").unwrap();
+    let out = run(&[
+        "report",
+        dir.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("not empty"), "{stderr}");
+    assert!(other.join("keep").exists());
+    let _ = std::fs::remove_dir_all(&other);
+
+    let mut forced = args_for(&dir, &cfg, "lockstep", "0.5");
+    forced.push("--force");
+    let third = run(&forced);
+    assert!(
+        third.status.success(),
+        "{}",
+        String::from_utf8_lossy(&third.stderr)
+    );
+    assert!(
+        !dir.join("log.1.mcap").exists(),
+        "--force clears the directory first"
+    );
+    assert_eq!(report(&dir)["complete"], true);
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn no_file_of_a_run_is_written_through_a_symlink_planted_while_it_runs() {
+    let _lock = shared();
+    let dir = out_dir("symlinks");
+    let mut guard = RunGuard::new(&dir);
+    let victim = std::env::temp_dir().join(format!("cadence-victim-{}", std::process::id()));
+    let victim_dir =
+        std::env::temp_dir().join(format!("cadence-victim-dir-{}", std::process::id()));
+    std::fs::write(&victim, b"precious").unwrap();
+    std::fs::create_dir_all(&victim_dir).unwrap();
+    let cfg = config();
+    guard.launcher = Some(spawn_launcher(&args_for(&dir, &cfg, "realtime", "2")));
+    wait_for_pids(&guard);
+    // Planted after the launcher made the directory and before any of these is written.
+    for name in ["report.json", "report.md", "report.html", "run.json"] {
+        std::os::unix::fs::symlink(&victim, dir.join(name))
+            .unwrap_or_else(|e| panic!("plant {name}: {e}"));
+    }
+    std::os::unix::fs::symlink(&victim_dir, dir.join("stats")).unwrap();
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(60));
+    assert_eq!(
+        std::fs::read(&victim).unwrap(),
+        b"precious",
+        "written through a link"
+    );
+    assert_eq!(
+        std::fs::read_dir(&victim_dir).unwrap().count(),
+        0,
+        "statistics written into a linked folder"
+    );
+    // The processes refused the linked stats folder, so the run fails, named, and the
+    // reports are real files.
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("symbolic link"), "{stderr}");
+    for name in ["report.json", "report.md", "report.html"] {
+        let m = std::fs::symlink_metadata(dir.join(name)).unwrap();
+        assert!(m.file_type().is_file(), "{name} is a regular file");
+    }
+    assert_eq!(report(&dir)["complete"], false);
+    assert_all_gone(&guard);
+    let _ = std::fs::remove_file(victim);
+    let _ = std::fs::remove_dir_all(victim_dir);
+}
+
+#[test]
+fn the_default_run_directory_stays_inside_runs_whatever_the_scenario_name() {
+    let _lock = shared();
+    let cwd = out_dir("default-out");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let out = Command::new(LAUNCHER)
+        .current_dir(&cwd)
+        .args([
+            "run",
+            "--config",
+            config().to_str().unwrap(),
+            "--clock",
+            "lockstep",
+            "--duration",
+            "0.2",
+            "--set",
+            "scenario.name=\"../../escaped/x y\"",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let runs: Vec<PathBuf> = std::fs::read_dir(cwd.join("runs"))
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    // Clean up by the pids the run wrote, wherever it wrote them.
+    let _guards: Vec<RunGuard> = runs.iter().map(|d| RunGuard::new(d)).collect();
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(runs.len(), 1, "{runs:?}");
+    let name = runs[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(name.starts_with("_.._escaped_x_y-"), "{name}");
+    assert!(runs[0].join("report.json").exists());
+    assert_eq!(
+        std::fs::read_dir(&cwd).unwrap().count(),
+        1,
+        "nothing written beside runs/"
+    );
+    let _ = std::fs::remove_dir_all(&cwd);
+}
+
+#[test]
+fn a_closed_stderr_never_fails_a_run() {
+    let _lock = shared();
+    let dir = out_dir("closed-stderr");
+    let guard = RunGuard::new(&dir);
+    let cfg = config();
+    // `scripts/run 2>&1 | head -1`: the reader is gone after the first line; here before it.
+    let mut child = Command::new(LAUNCHER)
+        .args(args_for(&dir, &cfg, "lockstep", "1"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let (status, _) = wait_child(&mut child, Duration::from_secs(60));
+    assert!(status.success(), "{status:?}");
+    assert_eq!(report(&dir)["complete"], true);
+    assert_all_gone(&guard);
+}
+
+#[test]
+fn sighup_to_the_launcher_stops_the_run_in_order_with_a_report() {
+    let _lock = shared();
+    let dir = out_dir("sighup");
+    let (mut guard, _) = start(&dir, "30");
+    let launcher = guard.launcher.as_ref().unwrap().id() as i32;
+    // SAFETY: kill(2) on the launcher this test started.
+    unsafe { libc::kill(launcher, libc::SIGHUP) };
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(20));
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    let r = report(&dir);
+    assert_eq!(r["complete"], false);
+    assert!(
+        r["problems"].to_string().contains("SIGHUP"),
+        "{}",
+        r["problems"]
+    );
+    assert!(r["loops"]["plant"]["cycles"].as_u64().unwrap() > 100);
+    assert_all_gone(&guard);
+}
+
+/// The launcher and the process binaries linked into a folder of their own, so a test may
+/// take one away.
+fn private_bin_dir(tag: &str) -> PathBuf {
+    let from = Path::new(LAUNCHER).parent().unwrap();
+    let to =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bin-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&to);
+    std::fs::create_dir_all(&to).unwrap();
+    for b in ["cadence", "plant", "fast", "slow", "logger"] {
+        if std::fs::hard_link(from.join(b), to.join(b)).is_err() {
+            std::fs::copy(from.join(b), to.join(b)).unwrap();
+        }
+    }
+    to
+}
+
+#[test]
+fn a_binary_gone_at_a_restart_fails_the_run_with_exit_1_an_orderly_stop_and_a_report() {
+    let _lock = shared();
+    let bin = private_bin_dir("restart");
+    let dir = out_dir("gone-at-restart");
+    let mut guard = RunGuard::new(&dir);
+    let cfg = config();
+    let mut args = args_for(&dir, &cfg, "realtime", "4");
+    args.extend([
+        "--fault",
+        "kind=kill,target=slow,at_s=2,restart_after_s=0.5",
+    ]);
+    guard.launcher = Some(
+        Command::new(bin.join("cadence"))
+            .args(&args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_pids(&guard);
+    std::fs::remove_file(bin.join("slow")).unwrap();
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(60));
+    assert_eq!(
+        status.code(),
+        Some(1),
+        "not the exit of a bad config: {stderr}"
+    );
+    assert!(stderr.contains("cannot start slow"), "{stderr}");
+    let r = report(&dir);
+    assert_eq!(r["complete"], false);
+    assert!(
+        r["problems"].to_string().contains("cannot start slow"),
+        "{}",
+        r["problems"]
+    );
+    // The others were stopped in order: each wrote its statistics.
+    for role in ["plant", "fast", "logger"] {
+        assert!(r["loops"][role]["cycles"].as_u64().unwrap() > 100, "{role}");
+    }
+    assert_all_gone(&guard);
+    let _ = std::fs::remove_dir_all(bin);
+}
+
+#[test]
+fn a_full_disk_fails_the_run_with_exit_1_naming_the_file_and_writes_nothing_half_done() {
+    let _lock = shared();
+    let dir = out_dir("full-disk");
+    let guard = RunGuard::new(&dir);
+    let cfg = config();
+    // A file-size limit stands in for a full disk: the shared memory (13 MB at most here) fits,
+    // the recording of 15 simulated seconds (about 25 MB) does not.
+    let mut cmd = Command::new(LAUNCHER);
+    cmd.args(args_for(&dir, &cfg, "lockstep", "15"));
+    // SAFETY: setrlimit and signal are async-signal-safe; nothing else runs before exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: 20_000_000,
+                rlim_max: 20_000_000,
+            };
+            libc::setrlimit(libc::RLIMIT_FSIZE, &lim);
+            // A write past the limit then fails with EFBIG instead of killing the writer.
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("log.mcap"),
+        "the file that failed is named: {stderr}"
+    );
+    let r: Value = report(&dir);
+    assert_eq!(r["complete"], false);
+    assert!(
+        r["problems"].to_string().contains("log.mcap"),
+        "{}",
+        r["problems"]
+    );
+    assert!(
+        files_named(&dir, ".tmp").is_empty(),
+        "{:?}",
+        files_named(&dir, ".tmp")
+    );
+    for f in files_named(&dir, ".json") {
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(
+            serde_json::from_str::<Value>(&text).is_ok(),
+            "{} is not whole JSON",
+            f.display()
+        );
+    }
+    assert_all_gone(&guard);
+}

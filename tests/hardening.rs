@@ -353,3 +353,303 @@ fn a_full_disk_fails_the_run_with_exit_1_naming_the_file_and_writes_nothing_half
     }
     assert_all_gone(&guard);
 }
+
+/// Rebuild `dir`'s reports into a fresh directory, from the recording (and what the run
+/// directory holds that the recording lacks); returns the rebuilt report.
+fn rebuild(dir: &Path, tag: &str) -> Value {
+    let to = out_dir(tag);
+    let out = run(&[
+        "report",
+        dir.to_str().unwrap(),
+        "--out",
+        to.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{tag}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = report(&to);
+    let _ = std::fs::remove_dir_all(&to);
+    r
+}
+
+#[test]
+fn a_report_rebuilds_after_every_abnormal_end_marked_incomplete_with_the_reason() {
+    let _lock = shared();
+    for (end, reason) in [
+        ("SIGINT", "interrupted by SIGINT"),
+        ("SIGTERM", "interrupted by SIGTERM"),
+        ("killed fast", "SIGKILL"),
+        ("killed launcher", "the launcher left no record"),
+    ] {
+        let tag = end.replace(' ', "-");
+        let dir = out_dir(&format!("abnormal-{tag}"));
+        let (mut guard, _) = start(&dir, "30");
+        let launcher = guard.launcher.as_ref().unwrap().id() as i32;
+        let sig = match end {
+            "SIGINT" => libc::SIGINT,
+            "SIGTERM" => libc::SIGTERM,
+            _ => libc::SIGKILL,
+        };
+        if end == "killed fast" {
+            guard.kill("fast");
+        } else {
+            // SAFETY: kill(2) on the launcher this test started.
+            unsafe { libc::kill(launcher, sig) };
+        }
+        let _ = wait_launcher(&mut guard, Duration::from_secs(20));
+        // Whatever killed the launcher, its processes end (they are told when it dies).
+        let t0 = Instant::now();
+        while guard.process_pids().iter().any(|(_, p)| alive(*p)) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "{end}: processes outlive the launcher"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let r = rebuild(&dir, &format!("abnormal-{tag}-rebuilt"));
+        assert_eq!(r["complete"], false, "{end}");
+        assert!(
+            r["problems"].to_string().contains(reason),
+            "{end}: {}",
+            r["problems"]
+        );
+        // What was recorded up to the end is in it.
+        assert!(
+            r["tracking"]["samples"].as_u64().unwrap_or(0) > 100,
+            "{end}: {}",
+            r["tracking"]
+        );
+        if end == "killed launcher" {
+            // The recording alone, without the run directory, rebuilds too.
+            let alone = out_dir("abnormal-log-alone");
+            std::fs::create_dir_all(&alone).unwrap();
+            std::fs::copy(dir.join("log.mcap"), alone.join("log.mcap")).unwrap();
+            let r = rebuild(&alone, "abnormal-log-alone-rebuilt");
+            assert_eq!(r["complete"], false);
+            assert!(
+                r["problems"].to_string().contains(reason),
+                "{}",
+                r["problems"]
+            );
+            assert!(r["tracking"]["samples"].as_u64().unwrap_or(0) > 100);
+            let _ = std::fs::remove_dir_all(&alone);
+        }
+    }
+}
+
+#[test]
+fn tracking_read_from_the_recording_agrees_with_the_fast_loops_own() {
+    let _lock = shared();
+    // What stands in for a killed fast loop's statistics must be the same quantity.
+    let (r, guard) = run_scenario("recorded-tracking", "default", "lockstep", Some("1"));
+    let series = cadence::recording::RunSeries::load(&guard.dir);
+    let rec = cadence::report::recorded::tracking(&series).expect("telemetry recorded");
+    let own = &r["tracking"];
+    assert_eq!(own["source"], "fast loop");
+    assert_eq!(rec.samples, own["samples"].as_u64().unwrap());
+    for j in 0..3 {
+        for (name, v) in [
+            ("rms_error", rec.rms_error[j]),
+            ("max_abs_error", rec.max_abs_error[j]),
+            ("final_error", rec.final_error[j]),
+            ("control_effort", rec.control_effort[j]),
+        ] {
+            let o = own[name][j].as_f64().unwrap();
+            assert!(
+                (v - o).abs() <= 1e-9 * o.abs().max(1e-12),
+                "{name}[{j}]: recording {v}, fast loop {o}"
+            );
+        }
+    }
+}
+
+/// A command run as the user `uid` (group `uid`, no supplementary groups), without the
+/// session's runtime directory.
+fn as_user(program: &Path, uid: u32) -> Command {
+    let mut cmd = Command::new(program);
+    cmd.env_remove("XDG_RUNTIME_DIR").env("HOME", "/tmp");
+    // SAFETY: setgroups, setgid and setuid are async-signal-safe; nothing else runs before exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::setgroups(0, std::ptr::null()) != 0
+                || libc::setgid(uid) != 0
+                || libc::setuid(uid) != 0
+            {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    cmd
+}
+
+/// A run directory the user `uid` may write.
+fn dir_for_user(tag: &str, uid: u32) -> PathBuf {
+    let d = out_dir(tag);
+    std::fs::create_dir_all(&d).unwrap();
+    std::os::unix::fs::chown(&d, Some(uid), Some(uid)).unwrap();
+    d
+}
+
+/// Files of `uid` with the run's prefix, in /dev/shm and that user's iceoryx2 root.
+fn files_of_user(uid: u32, run_id: u64) -> Vec<(PathBuf, u32)> {
+    use std::os::unix::fs::MetadataExt as _;
+    let needle = format!("cadence_{run_id:016x}_");
+    let mut out = Vec::new();
+    let mut todo = vec![
+        PathBuf::from("/dev/shm"),
+        PathBuf::from(format!("/tmp/cadence-iceoryx2-{uid}")),
+    ];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+                continue;
+            };
+            if m.is_dir() {
+                todo.push(e.path());
+            } else if m.uid() == uid && e.file_name().to_string_lossy().contains(&needle) {
+                out.push((e.path(), m.mode() & 0o777));
+            }
+        }
+    }
+    out
+}
+
+/// Kills the other user's run by PID and removes its files, also when the test fails.
+struct OtherUserRun {
+    uid: u32,
+    guard: RunGuard,
+}
+
+impl Drop for OtherUserRun {
+    fn drop(&mut self) {
+        let id = self.guard.run_id();
+        if let Some(c) = &mut self.guard.launcher {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        for (_, pid) in self.guard.process_pids() {
+            if alive(pid) {
+                // SAFETY: kill(2) on a pid this test's run started.
+                unsafe { libc::kill(pid, libc::SIGKILL) };
+            }
+        }
+        if let Some(id) = id {
+            std::thread::sleep(Duration::from_millis(50));
+            for (f, _) in files_of_user(self.uid, id) {
+                let _ = std::fs::remove_file(f);
+            }
+        }
+    }
+}
+
+#[test]
+fn another_users_live_run_is_never_touched_and_every_user_has_a_root_of_their_own() {
+    // SAFETY: geteuid(2) has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        eprintln!(
+            "SKIPPED: acting as a second local user needs root; the per-user root and the \
+             ownership checks are not exercised across users here"
+        );
+        return;
+    }
+    let _lock = shared();
+    const NOBODY: u32 = 65534;
+    // This user (root) has run before: its own root exists.
+    cadence::channels::ensure_ipc_root().unwrap();
+    let dir = dir_for_user("other-user", NOBODY);
+    let mut other = OtherUserRun {
+        uid: NOBODY,
+        guard: RunGuard::new(&dir),
+    };
+    let cfg = config();
+    other.guard.launcher = Some(
+        as_user(Path::new(LAUNCHER), NOBODY)
+            .args(args_for(&dir, &cfg, "realtime", "4"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_pids(&other.guard);
+    let id = other.guard.run_id().unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    let theirs = files_of_user(NOBODY, id);
+    assert!(!theirs.is_empty(), "the other user's run has files");
+    for (f, mode) in &theirs {
+        assert_eq!(
+            mode & 0o077,
+            0,
+            "{} is open to others: {mode:o}",
+            f.display()
+        );
+    }
+    // This user's clean-up, and a run of this user's, meanwhile: neither touches them.
+    let clean = run(&["clean"]);
+    assert!(clean.status.success());
+    let (r, _guard) = run_scenario(
+        "beside-other-user",
+        "double-integrator",
+        "lockstep",
+        Some("0.5"),
+    );
+    assert_eq!(r["complete"], true);
+    let after: Vec<PathBuf> = files_of_user(NOBODY, id)
+        .into_iter()
+        .map(|(f, _)| f)
+        .collect();
+    for (f, _) in &theirs {
+        assert!(
+            after.contains(f),
+            "{} of the other user's live run was removed",
+            f.display()
+        );
+    }
+    let (status, stderr) = wait_launcher(&mut other.guard, Duration::from_secs(60));
+    assert!(status.success(), "the other user's run failed: {stderr}");
+    assert_eq!(report(&dir)["complete"], true, "{stderr}");
+    assert!(
+        files_of_user(NOBODY, id).is_empty(),
+        "the other user's run cleaned up its own files"
+    );
+
+    // A root squatted by someone else is refused, named, before anything starts: exit 1.
+    const SQUATTED: u32 = 65533;
+    let squat = PathBuf::from(format!("/tmp/cadence-iceoryx2-{SQUATTED}"));
+    let _ = std::fs::remove_dir_all(&squat);
+    std::fs::create_dir_all(&squat).unwrap();
+    let dir2 = dir_for_user("squatted", SQUATTED);
+    let out = as_user(Path::new(LAUNCHER), SQUATTED)
+        .args(args_for(&dir2, &cfg, "lockstep", "0.5"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let _ = std::fs::remove_dir_all(&squat);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(squat.to_str().unwrap()) && stderr.contains("belongs to uid 0"),
+        "{stderr}"
+    );
+    assert!(!dir2.join("pids.json").exists(), "nothing started");
+}
+
+#[test]
+fn every_shared_memory_file_of_a_live_run_is_closed_to_other_users() {
+    use std::os::unix::fs::MetadataExt as _;
+    let _lock = shared();
+    let dir = out_dir("sealed");
+    let (mut guard, _) = start(&dir, "3");
+    let id = guard.run_id().unwrap();
+    let files = cadence::channels::resource_files(Some(id));
+    assert!(files.len() > 10, "{files:?}");
+    for f in &files {
+        let mode = std::fs::symlink_metadata(f).unwrap().mode() & 0o777;
+        // iceoryx2 0.10 makes the management segment 0666; the launcher closes it.
+        assert_eq!(mode & 0o077, 0, "{} has mode {mode:o}", f.display());
+    }
+    let (status, stderr) = wait_launcher(&mut guard, Duration::from_secs(30));
+    assert!(status.success(), "{stderr}");
+    assert_all_gone(&guard);
+}

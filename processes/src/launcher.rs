@@ -313,9 +313,11 @@ fn tail(path: &Path, lines: usize) -> String {
 /// Clean what dead earlier runs left in shared memory; returns a line per run cleaned.
 pub fn clean_stale_runs() -> Vec<String> {
     let mut lines = Vec::new();
+    // Only this user's runs, and only those proven over: a run whose nodes are alive or cannot
+    // be read, or that has no node yet and changed within the last seconds, is left alone.
     for id in channels::runs_with_resources() {
-        let o = channels::clean_run(id);
-        if o.alive_nodes == 0 && (o.dead_nodes_cleaned > 0 || o.files_removed > 0) {
+        let o = channels::clean_run_if_stale(id, Duration::from_secs(10));
+        if o.proven_over() && (o.dead_nodes_cleaned > 0 || o.files_removed > 0) {
             lines.push(format!(
                 "cleaned stale run {id:016x}: {} dead node(s), {} file(s)",
                 o.dead_nodes_cleaned, o.files_removed
@@ -353,6 +355,9 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 
     let run_id = new_run_id();
     let endpoint = Endpoint::create(Role::Launcher, run_id)?;
+    // iceoryx2 made the run's management segment open to every user; close it before any
+    // other process of the run opens it.
+    channels::seal_run_files(run_id);
     let mut lifecycle = endpoint.writer::<Lifecycle>()?;
     let dims = Dims::new(scenario.robot.dof, scenario.robot.inputs());
     let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, dims)?;
@@ -377,7 +382,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
-    if let Err(e) = write_pids(&dir, run_id, &procs, &[]) {
+    if let Err(e) = write_pids(&dir, run_id, clock, &procs, &[]) {
         problems.push(e);
     }
     say!(
@@ -615,6 +620,7 @@ fn write_record(dir: &Path, record: &RunRecord) -> Result<(), String> {
 fn write_pids(
     dir: &Path,
     run_id: u64,
+    clock: ClockMode,
     procs: &[Proc],
     burners: &[(usize, Child)],
 ) -> Result<(), String> {
@@ -622,6 +628,7 @@ fn write_pids(
     // the run id that names the shared memory.
     let mut pids = serde_json::Map::new();
     pids.insert("run_id".into(), format!("{run_id:016x}").into());
+    pids.insert("clock".into(), clock.name().into());
     pids.insert("launcher".into(), std::process::id().into());
     for p in procs {
         pids.insert(p.role.name().into(), p.pid().into());
@@ -743,9 +750,11 @@ impl Supervision<'_> {
             pid,
             wall_ns: cadence::time::wall_clock_ns(),
         });
-        write_pids(self.dir, self.run_id, procs, &self.burners).map_err(|reason| LaunchError::Io {
-            path: self.dir.join(layout::PIDS_FILE).display().to_string(),
-            reason,
+        write_pids(self.dir, self.run_id, self.clock, procs, &self.burners).map_err(|reason| {
+            LaunchError::Io {
+                path: self.dir.join(layout::PIDS_FILE).display().to_string(),
+                reason,
+            }
         })
     }
 }

@@ -98,6 +98,34 @@ pub fn csv_dir(dir: &Path, n: usize) -> PathBuf {
     }
 }
 
+/// The files of the run directory `dir` the reports are built from, with their contents: the
+/// resolved config, the launcher's record, and every process's statistics and histograms
+/// (regular files only, never through a link; temporary files of a write under way skipped).
+pub fn report_inputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let regular = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_file());
+    let mut names = vec![CONFIG_FILE.to_string(), RUN_RECORD_FILE.to_string()];
+    for sub in [STATS_DIR, HGRM_DIR] {
+        if !std::fs::symlink_metadata(dir.join(sub)).is_ok_and(|m| m.is_dir()) {
+            continue;
+        }
+        let mut entries: Vec<String> = std::fs::read_dir(dir.join(sub))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| !n.ends_with(".tmp"))
+            .map(|n| format!("{sub}/{n}"))
+            .collect();
+        entries.sort();
+        names.extend(entries);
+    }
+    names
+        .into_iter()
+        .filter(|n| regular(&dir.join(n)))
+        .filter_map(|n| Some((n.clone(), std::fs::read(dir.join(&n)).ok()?)))
+        .collect()
+}
+
 /// Why a run directory cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum RunDirError {

@@ -425,8 +425,15 @@ fn main() -> ExitCode {
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",
                         to.display()
                     );
-                    for f in &r.failed_faults {
-                        cadence_processes::note!("cadence: FAILED: {f}");
+                    if r.json["complete"] != true {
+                        cadence_processes::note!("cadence: the run is incomplete:");
+                        for p in r.json["problems"].as_array().into_iter().flatten() {
+                            cadence_processes::note!("cadence:   {}", p.as_str().unwrap_or("?"));
+                        }
+                    } else {
+                        for f in &r.failed_faults {
+                            cadence_processes::note!("cadence: FAILED: {f}");
+                        }
                     }
                     ExitCode::SUCCESS
                 }

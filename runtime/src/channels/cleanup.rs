@@ -1,15 +1,16 @@
-//! What a run leaves in the system: its iceoryx2 files, found and removed by run id.
+//! What a run leaves in the system: its iceoryx2 files, found and removed by run id. Only
+//! this user's files are ever listed or removed, and only of runs proven over.
 
+use super::root::{ipc_root, owned_by_me};
 use super::{iceoryx_config, run_prefix};
 use iceoryx2::prelude::*;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
-/// Root directory of iceoryx2's management files (its default).
-pub const ICEORYX_ROOT: &str = "/tmp/iceoryx2";
-/// Where iceoryx2 puts shared memory on Linux.
+/// Where iceoryx2 puts shared memory on Linux (shared by every user).
 pub const SHM_ROOT: &str = "/dev/shm";
 
-/// The run ids of every iceoryx2 resource left in the system by Cadence runs.
+/// The run ids of every iceoryx2 resource this user's Cadence runs left in the system.
 pub fn runs_with_resources() -> Vec<u64> {
     let mut ids: Vec<u64> = Vec::new();
     for file in resource_files(None) {
@@ -29,17 +30,18 @@ pub fn runs_with_resources() -> Vec<u64> {
     ids
 }
 
-/// Files of iceoryx2 resources of one run (or of every Cadence run with `None`), under
-/// [`SHM_ROOT`] and [`ICEORYX_ROOT`].
+/// This user's files of iceoryx2 resources of one run (or of every Cadence run with `None`),
+/// under [`SHM_ROOT`] and this user's iceoryx2 root. Another user's files are never listed.
 pub fn resource_files(run_id: Option<u64>) -> Vec<PathBuf> {
     let needle = match run_id {
         Some(id) => run_prefix(id),
         None => "cadence_".to_string(),
     };
     let mut out = Vec::new();
-    for root in [Path::new(SHM_ROOT), Path::new(ICEORYX_ROOT)] {
-        collect_matching(root, &needle, &mut out, 0);
+    for root in [PathBuf::from(SHM_ROOT), ipc_root()] {
+        collect_matching(&root, &needle, &mut out, 0);
     }
+    out.retain(|p| owned_by_me(p));
     out.sort();
     out
 }
@@ -50,6 +52,7 @@ fn collect_matching(dir: &Path, needle: &str, out: &mut Vec<PathBuf>, depth: usi
     };
     for entry in entries.flatten() {
         let path = entry.path();
+        // Never into a link: only the directories themselves are walked.
         let is_dir = entry.file_type().map(|t| t.is_dir()).unwrap_or(false);
         if is_dir && depth < 4 {
             collect_matching(&path, needle, out, depth + 1);
@@ -64,35 +67,95 @@ fn collect_matching(dir: &Path, needle: &str, out: &mut Vec<PathBuf>, depth: usi
 pub struct CleanOutcome {
     /// Nodes of the run whose process is still alive (nothing of theirs is touched).
     pub alive_nodes: usize,
+    /// Nodes whose state could not be read (another user's, or half made): the run is not
+    /// proven over, so nothing of it is touched.
+    pub unknown_nodes: usize,
     /// Dead nodes whose resources iceoryx2 removed.
     pub dead_nodes_cleaned: usize,
     /// Files removed after all nodes were gone (services nobody owns any more).
     pub files_removed: usize,
 }
 
-/// Remove what a run left behind, if none of its processes is alive: first through iceoryx2's
-/// dead-node cleanup, then any file with the run's prefix that no live node can still use.
-pub fn clean_run(run_id: u64) -> CleanOutcome {
+impl CleanOutcome {
+    /// Every node of the run was seen, and none is alive.
+    pub fn proven_over(&self) -> bool {
+        self.alive_nodes == 0 && self.unknown_nodes == 0
+    }
+}
+
+fn list_nodes(run_id: u64, clean_dead: bool) -> CleanOutcome {
     let config = iceoryx_config(run_id);
     let mut outcome = CleanOutcome::default();
     let _ = Node::<ipc::Service>::list(&config, |state| {
         match state {
             NodeState::Alive(_) => outcome.alive_nodes += 1,
             NodeState::Dead(view) => {
-                if view.try_remove_stale_resources().is_ok() {
+                if clean_dead && view.try_remove_stale_resources().is_ok() {
                     outcome.dead_nodes_cleaned += 1;
                 }
             }
-            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => outcome.unknown_nodes += 1,
         }
         CallbackProgression::Continue
     });
-    if outcome.alive_nodes == 0 {
-        for file in resource_files(Some(run_id)) {
-            if std::fs::remove_file(&file).is_ok() {
-                outcome.files_removed += 1;
-            }
+    outcome
+}
+
+fn remove_files(run_id: u64, outcome: &mut CleanOutcome) {
+    for file in resource_files(Some(run_id)) {
+        if std::fs::remove_file(&file).is_ok() {
+            outcome.files_removed += 1;
         }
     }
+}
+
+/// Remove what a run of this user's left behind once it is over: first through iceoryx2's
+/// dead-node cleanup, then this user's files with the run's prefix, if no node of the run is
+/// alive or of unknown state. For the caller's own run, which it knows has ended.
+pub fn clean_run(run_id: u64) -> CleanOutcome {
+    let mut outcome = list_nodes(run_id, true);
+    if outcome.proven_over() {
+        remove_files(run_id, &mut outcome);
+    }
     outcome
+}
+
+/// [`clean_run`] for a run of unknown state (another launcher's): cleaned only if proven over,
+/// and, when it has no node at all, only if none of its files changed within `settle` (a run
+/// that is starting has files before its first node is listed).
+pub fn clean_run_if_stale(run_id: u64, settle: Duration) -> CleanOutcome {
+    let probe = list_nodes(run_id, false);
+    if !probe.proven_over() {
+        return probe;
+    }
+    let seen_nodes = iceoryx_nodes_of(run_id);
+    if !seen_nodes {
+        let recent = resource_files(Some(run_id)).iter().any(|f| {
+            std::fs::symlink_metadata(f)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_none_or(|age| age < settle)
+        });
+        if recent {
+            return probe;
+        }
+    }
+    clean_run(run_id)
+}
+
+/// True if the run has a node directory entry under this user's root.
+fn iceoryx_nodes_of(run_id: u64) -> bool {
+    let prefix = run_prefix(run_id);
+    std::fs::read_dir(ipc_root().join("nodes"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|node| {
+            std::fs::read_dir(node.path())
+                .into_iter()
+                .flatten()
+                .flatten()
+                .any(|f| f.file_name().to_string_lossy().starts_with(&prefix))
+        })
 }

@@ -35,10 +35,14 @@
 
 mod cleanup;
 mod reader;
+mod root;
 mod writer;
 
-pub use cleanup::{clean_run, resource_files, runs_with_resources, CleanOutcome};
+pub use cleanup::{
+    clean_run, clean_run_if_stale, resource_files, runs_with_resources, CleanOutcome,
+};
 pub use reader::{Reader, Received};
+pub use root::{current_uid, ensure_ipc_root, ipc_root, owned_by_me, seal_run_files};
 pub use writer::{HasHeaderMut, Loan, Writer, ZeroValid};
 
 use crate::wire::validate::{Expect, SeqTracker};
@@ -108,6 +112,14 @@ pub enum ReaderDepth {
 /// Failures of channel operations. Each names the channel (or node) involved.
 #[derive(Debug, thiserror::Error)]
 pub enum ChannelError {
+    /// This user's iceoryx2 root is unusable (see [`ipc_root`]).
+    #[error("iceoryx2 root {path}: {why}")]
+    Root {
+        /// The root directory.
+        path: String,
+        /// What is wrong.
+        why: String,
+    },
     /// The iceoryx2 node could not be created.
     #[error("cannot create the iceoryx2 node for {role}: {reason}")]
     Node {
@@ -163,11 +175,16 @@ pub fn run_prefix(run_id: u64) -> String {
     format!("cadence_{run_id:016x}_")
 }
 
-/// The iceoryx2 configuration of a run: its own file prefix, dead-node cleanup on.
+/// The iceoryx2 configuration of a run: this user's root, the run's own file prefix, dead-node
+/// cleanup on.
 pub fn iceoryx_config(run_id: u64) -> Config {
     let mut config = Config::default();
     if let Ok(prefix) = FileName::new(run_prefix(run_id).as_bytes()) {
         config.global.prefix = prefix;
+    }
+    let root = ipc_root();
+    if let Ok(root) = Path::new(root.as_os_str().as_encoded_bytes()) {
+        config.global.set_root_path(&root);
     }
     config.global.node.cleanup_dead_nodes_on_creation = true;
     config.global.node.cleanup_dead_nodes_on_destruction = true;
@@ -191,6 +208,7 @@ impl Endpoint {
     /// Create the process's node in the run's namespace. Signal handling stays with the caller:
     /// iceoryx2 installs no handlers.
     pub fn create(role: Role, run_id: u64) -> Result<Self, ChannelError> {
+        ensure_ipc_root()?;
         let config = iceoryx_config(run_id);
         let name = NodeName::new(role.name()).map_err(|e| ChannelError::Node {
             role,

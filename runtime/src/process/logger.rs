@@ -122,11 +122,23 @@ impl Shell for LoggerShell {
                 .find(|p| !p.exists())
                 .unwrap_or_else(|| layout::segment(&self.out, 1)),
         };
-        let log = McapLog::create(&path, wall_epoch).map_err(|e| ProcessError::Io {
+        let io = |e: crate::recording::RecordingError| ProcessError::Io {
             role: Role::Logger,
             path: path.display().to_string(),
             reason: e.to_string(),
-        })?;
+        };
+        let mut log = McapLog::create(&path, wall_epoch).map_err(io)?;
+        // The resolved scenario goes in first, on disk at once: a recording cut short by any
+        // end still says what ran, and its report can be rebuilt.
+        let config =
+            std::fs::read(self.out.join(layout::CONFIG_FILE)).map_err(|e| ProcessError::Io {
+                role: Role::Logger,
+                path: self.out.join(layout::CONFIG_FILE).display().to_string(),
+                reason: e.to_string(),
+            })?;
+        log.attach(layout::CONFIG_FILE, "text/plain", &config)
+            .and_then(|()| log.flush())
+            .map_err(io)?;
         self.log = Some(log);
         Ok(())
     }
@@ -179,7 +191,11 @@ impl Shell for LoggerShell {
         };
         // Everything the reports are built from goes into the recording, so they can be
         // rebuilt from it alone: the other processes have ended and left their files.
-        let mut files = run_files(&self.out);
+        // The config went in at the start.
+        let mut files: Vec<(String, Vec<u8>)> = run_files(&self.out)
+            .into_iter()
+            .filter(|(n, _)| n != layout::CONFIG_FILE)
+            .collect();
         files.extend(own.iter().cloned());
         for (name, data) in &files {
             let media = if name.ends_with(".json") {
@@ -200,24 +216,11 @@ impl Shell for LoggerShell {
 /// The files of the run directory the reports read, other than the logger's own: the resolved
 /// config, the launcher's record, and the other processes' statistics and histograms.
 fn run_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut names = vec![
-        layout::CONFIG_FILE.to_string(),
-        layout::RUN_RECORD_FILE.to_string(),
-    ];
-    for sub in [layout::STATS_DIR, layout::HGRM_DIR] {
-        let mut entries: Vec<String> = std::fs::read_dir(dir.join(sub))
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter_map(|e| e.file_name().into_string().ok())
-            .filter(|n| !n.starts_with("logger") && !n.ends_with(".tmp"))
-            .map(|n| format!("{sub}/{n}"))
-            .collect();
-        entries.sort();
-        names.extend(entries);
-    }
-    names
+    layout::report_inputs(dir)
         .into_iter()
-        .filter_map(|n| Some((n.clone(), std::fs::read(dir.join(&n)).ok()?)))
+        .filter(|(n, _)| {
+            let base = n.rsplit('/').next().unwrap_or(n);
+            !base.starts_with("logger")
+        })
         .collect()
 }

@@ -182,6 +182,14 @@ pub fn read_attachments(path: &Path) -> Result<Vec<(String, Vec<u8>)>, Recording
     Ok(out)
 }
 
+/// The first and last log time of the messages of `topic` in a recording (ns since the Unix
+/// epoch), also of one cut short by a crash; `None` when it holds none.
+pub fn log_time_span(path: &Path, topic: &str) -> Option<(u64, u64)> {
+    let msgs = read_messages(path).ok()?;
+    let times = || msgs.iter().filter(|m| m.topic == topic).map(|m| m.log_time);
+    Some((times().min()?, times().max()?))
+}
+
 /// Read every message of a recording, also one cut short by a crash (up to its last complete
 /// chunk).
 pub fn read_messages(path: &Path) -> Result<Vec<LoggedMessage>, RecordingError> {

@@ -10,6 +10,7 @@ pub mod series;
 
 pub use json::LogRecord;
 pub use mcap_log::{
-    export_csv, read_attachments, read_messages, LoggedMessage, McapLog, RecordingError,
+    export_csv, log_time_span, read_attachments, read_messages, LoggedMessage, McapLog,
+    RecordingError,
 };
 pub use series::RunSeries;

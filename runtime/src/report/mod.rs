@@ -8,6 +8,7 @@
 pub mod html;
 pub mod plots;
 pub mod rebuild;
+pub mod recorded;
 mod run_stats;
 pub mod verdicts;
 
@@ -303,22 +304,38 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         );
         envelopes.push(st);
     }
-    let faults = if s.faults.is_empty() {
-        Value::Array(Vec::new())
-    } else {
-        let series = RunSeries::load(dir);
-        json!(evaluate(&Evidence {
+    let fast = stats.fast.as_ref().map(|f| &f.results);
+    // The recording is read where the verdicts need it, or where it must stand in for the
+    // fast loop's missing statistics.
+    let series = (!s.faults.is_empty() || fast.is_none()).then(|| RunSeries::load(dir));
+    let faults = match (&series, s.faults.is_empty()) {
+        (Some(series), false) => json!(evaluate(&Evidence {
             scenario: s,
-            series: &series,
+            series,
             stats,
             applied: &info.record.applied_faults,
             dir,
             reference: info.reference,
-        }))
+        })),
+        _ => Value::Array(Vec::new()),
+    };
+    let tracking = match fast {
+        Some(f) => {
+            let mut t = json!(f.tracking);
+            t["source"] = json!("fast loop");
+            t
+        }
+        None => match series.as_ref().and_then(recorded::tracking) {
+            Some(tr) => {
+                let mut t = json!(tr);
+                t["source"] = json!("recording");
+                t
+            }
+            None => Value::Null,
+        },
     };
     let value = |v: Option<Value>| v.unwrap_or(Value::Null);
     let plant = stats.plant.as_ref().map(|p| &p.results);
-    let fast = stats.fast.as_ref().map(|f| &f.results);
     let slow = stats.slow.as_ref().map(|f| &f.results);
     json!({
         "schema": REPORT_SCHEMA,
@@ -342,7 +359,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "ipc": {
             "sense_to_actuate_us": value(plant.map(|p| percentiles(&json!(p.sense_to_actuate_us)))),
         },
-        "tracking": value(fast.map(|f| json!(f.tracking))),
+        "tracking": tracking,
         "constraints": value(fast.map(|f| json!(f.constraints))),
         "mpc": value(slow.and_then(|p| p.mpc.as_ref()).map(|m| json!(m))),
         "ism": value(fast.map(|f| json!({

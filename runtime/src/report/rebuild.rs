@@ -5,8 +5,9 @@
 
 use super::{write_reports, Reports, RunInfo, RunRecord};
 use crate::config::Scenario;
-use crate::layout::{segments, CONFIG_FILE, RUN_RECORD_FILE};
+use crate::layout::{report_inputs, segments, CONFIG_FILE, PIDS_FILE, RUN_RECORD_FILE};
 use crate::recording::read_attachments;
+use std::collections::BTreeMap;
 use std::path::{Component, Path};
 
 /// Why the reports could not be rebuilt.
@@ -44,6 +45,12 @@ pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
 
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
+///
+/// The run's files come from the recording: the config the logger attached at its start, and
+/// what the last logger to end attached (later segments win). What the recording lacks (a
+/// logger or launcher that did not end normally) is taken from the run directory `from`, and
+/// the launcher's own `run.json` there is preferred, being its last word on the run. When no
+/// record of the launcher is found at all, the run is rebuilt as incomplete, with the reason.
 pub fn rebuild(
     from: &Path,
     to: &Path,
@@ -66,63 +73,76 @@ pub fn rebuild(
             crate::layout::write_file(&dst, &data).map_err(|e| io(&dst, e))?;
         }
     }
-    // The last logger to end normally attached the files; a restarted logger's segment is last.
-    let mut found = None;
-    for s in segs.iter().rev() {
-        let a = read_attachments(s).map_err(|e| RebuildError::Attachment {
+    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    for s in &segs {
+        let attached = read_attachments(s).map_err(|e| RebuildError::Attachment {
             name: "(all)".into(),
             log: s.display().to_string(),
             why: e.to_string(),
         })?;
-        if !a.is_empty() {
-            found = Some((s.clone(), a));
-            break;
+        for (name, data) in attached {
+            // Only plain relative paths: an attachment never writes outside the run directory.
+            if Path::new(&name)
+                .components()
+                .any(|c| !matches!(c, Component::Normal(_)))
+            {
+                return Err(RebuildError::Attachment {
+                    name,
+                    log: s.display().to_string(),
+                    why: "not a plain relative path".into(),
+                });
+            }
+            files.insert(name, data);
         }
     }
-    let (log, files) = found.ok_or_else(|| {
-        RebuildError::NoAttachments(
-            segs.last()
-                .map(|p| p.display().to_string())
-                .unwrap_or_default(),
-        )
-    })?;
-    let log_name = log.display().to_string();
-    for (name, data) in &files {
-        // Only plain relative paths: an attachment never writes outside the run directory.
-        let rel = Path::new(name);
-        if rel.components().any(|c| !matches!(c, Component::Normal(_))) {
-            return Err(RebuildError::Attachment {
-                name: name.clone(),
-                log: log_name,
-                why: "not a plain relative path".into(),
-            });
+    let mut not_recorded = Vec::new();
+    for (name, data) in report_inputs(from) {
+        let recorded = files.contains_key(&name);
+        if !recorded {
+            not_recorded.push(name.clone());
         }
-        let path = crate::layout::file_in(to, rel).map_err(|e| io(&to.join(rel), e))?;
+        if !recorded || name == RUN_RECORD_FILE {
+            files.insert(name, data);
+        }
+    }
+    let last_log = segs
+        .last()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let config = files
+        .get(CONFIG_FILE)
+        .ok_or_else(|| RebuildError::Attachment {
+            name: CONFIG_FILE.into(),
+            log: last_log.clone(),
+            why: "in neither the recording nor the run directory".into(),
+        })?;
+    let scenario = Scenario::from_toml(&String::from_utf8_lossy(config)).map_err(|e| {
+        RebuildError::Attachment {
+            name: CONFIG_FILE.into(),
+            log: last_log.clone(),
+            why: e.to_string(),
+        }
+    })?;
+    let mut record: RunRecord = match files.get(RUN_RECORD_FILE) {
+        Some(d) => serde_json::from_slice(d).map_err(|e| RebuildError::Attachment {
+            name: RUN_RECORD_FILE.into(),
+            log: last_log.clone(),
+            why: e.to_string(),
+        })?,
+        None => unrecorded_run(from, &scenario, &segs),
+    };
+    if !not_recorded.is_empty() {
+        record.problems.push(format!(
+            "the recording lacks {} (written after the logger had ended, or it did not end \
+             normally): read from the run directory",
+            name_files(&not_recorded)
+        ));
+    }
+    for (name, data) in &files {
+        let path =
+            crate::layout::file_in(to, Path::new(name)).map_err(|e| io(&to.join(name), e))?;
         crate::layout::write_file(&path, data).map_err(|e| io(&path, e))?;
     }
-    let get = |name: &str| {
-        files
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, d)| d.as_slice())
-            .ok_or_else(|| RebuildError::Attachment {
-                name: name.into(),
-                log: log_name.clone(),
-                why: "missing".into(),
-            })
-    };
-    let config = String::from_utf8_lossy(get(CONFIG_FILE)?).into_owned();
-    let scenario = Scenario::from_toml(&config).map_err(|e| RebuildError::Attachment {
-        name: CONFIG_FILE.into(),
-        log: log_name.clone(),
-        why: e.to_string(),
-    })?;
-    let record: RunRecord =
-        serde_json::from_slice(get(RUN_RECORD_FILE)?).map_err(|e| RebuildError::Attachment {
-            name: RUN_RECORD_FILE.into(),
-            log: log_name.clone(),
-            why: e.to_string(),
-        })?;
     let reference = reference_of(&scenario);
     write_reports(
         to,
@@ -136,4 +156,65 @@ pub fn rebuild(
         path: e.path,
         reason: e.reason,
     })
+}
+
+/// `run.json, stats/fast.json and 7 histogram files`.
+fn name_files(names: &[String]) -> String {
+    let hist = names
+        .iter()
+        .filter(|n| n.starts_with(crate::layout::HGRM_DIR))
+        .count();
+    let mut named: Vec<String> = names
+        .iter()
+        .filter(|n| !n.starts_with(crate::layout::HGRM_DIR))
+        .cloned()
+        .collect();
+    if hist > 0 {
+        named.push(format!("{hist} histogram file(s)"));
+    }
+    match named.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        Some((last, _)) => last.clone(),
+        None => String::new(),
+    }
+}
+
+/// The record of a run whose launcher left none (it was killed, or the run was cut short
+/// before its end): incomplete, with the reason; its run id and clock from `pids.json` where
+/// that survives, its wall time from the span of the recording.
+fn unrecorded_run(from: &Path, scenario: &Scenario, segs: &[std::path::PathBuf]) -> RunRecord {
+    let pids: Option<serde_json::Value> = std::fs::read_to_string(from.join(PIDS_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let run_id = pids
+        .as_ref()
+        .and_then(|p| u64::from_str_radix(p["run_id"].as_str()?, 16).ok())
+        .unwrap_or(0);
+    let clock = pids
+        .as_ref()
+        .and_then(|p| serde_json::from_value(p["clock"].clone()).ok())
+        .unwrap_or(scenario.scenario.clock);
+    let (mut first, mut last) = (u64::MAX, 0);
+    for s in segs {
+        if let Some((a, b)) = crate::recording::log_time_span(
+            s,
+            <crate::wire::JointState as crate::channels::Topic>::NAME,
+        ) {
+            first = first.min(a);
+            last = last.max(b);
+        }
+    }
+    RunRecord {
+        run_id,
+        clock,
+        wall_s: last.saturating_sub(first) as f64 * 1e-9,
+        exits: Vec::new(),
+        complete: false,
+        problems: vec![format!(
+            "the launcher left no record ({RUN_RECORD_FILE}): it was killed or the run was cut \
+             short, so how each process ended and which faults were applied are unknown; \
+             rebuilt from what was recorded up to then"
+        )],
+        applied_faults: serde_json::Value::Array(Vec::new()),
+    }
 }

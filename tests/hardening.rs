@@ -653,3 +653,75 @@ fn every_shared_memory_file_of_a_live_run_is_closed_to_other_users() {
     assert!(status.success(), "{stderr}");
     assert_all_gone(&guard);
 }
+
+#[test]
+fn no_process_of_the_run_outlives_a_killed_launcher_not_even_a_paused_one() {
+    let _lock = shared();
+    let dir = out_dir("paused-orphan");
+    let mut guard = RunGuard::new(&dir);
+    let cfg = config();
+    let mut args = args_for(&dir, &cfg, "realtime", "30");
+    args.extend(["--fault", "kind=pause,target=slow,at_s=1,duration_s=20"]);
+    guard.launcher = Some(spawn_launcher(&args));
+    wait_for_pids(&guard);
+    let id = guard.run_id().unwrap();
+    let slow = guard
+        .process_pids()
+        .into_iter()
+        .find(|(r, _)| r == "slow")
+        .map(|(_, p)| p)
+        .unwrap();
+    // Until the fault plan has stopped the slow loop.
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(format!("/proc/{slow}/stat"))
+        .unwrap_or_default()
+        .split(") ")
+        .nth(1)
+        .is_some_and(|s| s.starts_with('T'))
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "slow was never paused"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let launcher = guard.launcher.as_ref().unwrap().id() as i32;
+    // SAFETY: kill(2) on the launcher this test started.
+    unsafe { libc::kill(launcher, libc::SIGKILL) };
+    let killed = Instant::now();
+    let _ = wait_launcher(&mut guard, Duration::from_secs(5));
+    while guard.process_pids().iter().any(|(_, p)| alive(*p)) {
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "still alive 10 s after the launcher was killed: {:?}",
+            guard
+                .process_pids()
+                .into_iter()
+                .filter(|(_, p)| alive(*p))
+                .collect::<Vec<_>>()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let gone_after = killed.elapsed();
+    // The guard cleans the run's shared memory once the processes are gone.
+    while !cadence::channels::resource_files(Some(id)).is_empty() {
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "shared memory left 10 s after the launcher was killed: {:?}",
+            cadence::channels::resource_files(Some(id))
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    eprintln!(
+        "every process gone {:.0} ms and the shared memory {:.0} ms after SIGKILL to the launcher",
+        gone_after.as_secs_f64() * 1e3,
+        killed.elapsed().as_secs_f64() * 1e3
+    );
+    let log = std::fs::read_to_string(dir.join("logs/guard.log")).unwrap_or_default();
+    assert!(log.contains("SIGCONT + SIGTERM to slow"), "{log}");
+    // The stopped slow loop ran again, stopped in order and wrote its statistics.
+    assert!(dir.join("stats/slow.json").exists(), "{log}");
+    // The next run starts clean.
+    let (r, _next) = run_scenario("after-orphan", "double-integrator", "lockstep", Some("0.5"));
+    assert_eq!(r["complete"], true);
+}

@@ -784,7 +784,11 @@ fn a_run_starts_cleanly_over_the_shared_memory_of_a_crashed_one() {
     let dir = out_dir("crashed");
     let (mut guard, _) = start(&dir, "30");
     let id = guard.run_id().unwrap();
-    // Crash everything at once: launcher and every process, no clean-up of any kind.
+    // Crash everything at once: the run's guard, the launcher and every process, no clean-up
+    // of any kind.
+    let guard_pid = guard.pids().and_then(|p| p["guard"].as_i64()).unwrap() as i32;
+    // SAFETY: kill(2) on the guard this test's run started.
+    unsafe { libc::kill(guard_pid, libc::SIGKILL) };
     let mut launcher = guard.launcher.take().unwrap();
     let _ = launcher.kill();
     let _ = launcher.wait();

@@ -3,6 +3,7 @@
 //! run's shared memory, and writes the report.
 
 use crate::fault_driver::{schedule, Action, Applied, Scheduled};
+use crate::guard::Guard;
 use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario};
 use cadence::layout;
@@ -354,6 +355,14 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     let run_id = new_run_id();
+    // First the guard, which outlives a killed launcher and then stops the run's processes
+    // (a paused one included) and removes its shared memory.
+    let guard = Guard::start(&req.bin_dir, &dir, run_id).map_err(|e| LaunchError::Spawn {
+        role: Role::Launcher,
+        path: format!("{} guard", req.bin_dir.join("cadence").display()),
+        reason: e.to_string(),
+    })?;
+    let guard_pid = guard.pid();
     let endpoint = Endpoint::create(Role::Launcher, run_id)?;
     // iceoryx2 made the run's management segment open to every user; close it before any
     // other process of the run opens it.
@@ -382,7 +391,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
-    if let Err(e) = write_pids(&dir, run_id, clock, &procs, &[]) {
+    if let Err(e) = write_pids(&dir, run_id, clock, guard_pid, &procs, &[]) {
         problems.push(e);
     }
     say!(
@@ -459,6 +468,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             dir: &dir,
             run_id,
             clock,
+            guard_pid,
             epoch,
             endpoint: &endpoint,
             past_exits: Vec::new(),
@@ -581,6 +591,8 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         record: &record,
         reference: &|i, t| reference.sample(i, t).0,
     };
+    // Every process is gone and the memory is clean: the guard has nothing to do.
+    guard.dismiss();
     let written = report::write_reports(&dir, &info).map_err(|e| LaunchError::Io {
         path: e.path,
         reason: e.reason,
@@ -621,6 +633,7 @@ fn write_pids(
     dir: &Path,
     run_id: u64,
     clock: ClockMode,
+    guard_pid: u32,
     procs: &[Proc],
     burners: &[(usize, Child)],
 ) -> Result<(), String> {
@@ -630,6 +643,7 @@ fn write_pids(
     pids.insert("run_id".into(), format!("{run_id:016x}").into());
     pids.insert("clock".into(), clock.name().into());
     pids.insert("launcher".into(), std::process::id().into());
+    pids.insert("guard".into(), guard_pid.into());
     for p in procs {
         pids.insert(p.role.name().into(), p.pid().into());
     }
@@ -650,6 +664,7 @@ struct Supervision<'a> {
     dir: &'a Path,
     run_id: u64,
     clock: ClockMode,
+    guard_pid: u32,
     epoch: u64,
     endpoint: &'a Endpoint,
     /// Exits of processes that were restarted.
@@ -750,11 +765,17 @@ impl Supervision<'_> {
             pid,
             wall_ns: cadence::time::wall_clock_ns(),
         });
-        write_pids(self.dir, self.run_id, self.clock, procs, &self.burners).map_err(|reason| {
-            LaunchError::Io {
-                path: self.dir.join(layout::PIDS_FILE).display().to_string(),
-                reason,
-            }
+        write_pids(
+            self.dir,
+            self.run_id,
+            self.clock,
+            self.guard_pid,
+            procs,
+            &self.burners,
+        )
+        .map_err(|reason| LaunchError::Io {
+            path: self.dir.join(layout::PIDS_FILE).display().to_string(),
+            reason,
         })
     }
 }

@@ -42,6 +42,7 @@ macro_rules! out_part {
 pub mod campaign;
 pub mod compare;
 pub mod fault_driver;
+pub mod guard;
 pub mod ipc_bench;
 pub mod launcher;
 

@@ -98,13 +98,19 @@ impl Drop for RunGuard {
             let _ = c.kill();
             let _ = c.wait();
         }
-        let loads: Vec<i32> = self
+        let mut loads: Vec<i32> = self
             .pids()
             .and_then(|p| p["cpu_load"].as_array().cloned())
             .unwrap_or_default()
             .iter()
             .filter_map(|v| v.as_i64().map(|p| p as i32))
             .collect();
+        // The run's guard too (it outlives a killed launcher by design).
+        loads.extend(
+            self.pids()
+                .and_then(|p| p["guard"].as_i64())
+                .map(|p| p as i32),
+        );
         let all = self.process_pids().into_iter().map(|(_, p)| p).chain(loads);
         for pid in all {
             if alive(pid) {

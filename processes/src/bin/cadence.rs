@@ -80,6 +80,17 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+    /// Guard a run (the launcher starts it): when the launcher ends without saying it is done,
+    /// stop every process of the run by PID (SIGCONT + SIGTERM, SIGKILL after 3 s) and remove
+    /// the run's shared memory.
+    Guard {
+        /// The run directory (its pids.json names the processes).
+        #[arg(long)]
+        run_dir: PathBuf,
+        /// The run id, hexadecimal.
+        #[arg(long, value_parser = cadence_processes::parse_hex)]
+        run_id: u64,
+    },
     /// A busy process pinned to a core, until killed (the cpu_load fault).
     Burn {
         /// Core to load.
@@ -444,6 +455,7 @@ fn main() -> ExitCode {
             }
         }
         Cmd::Burn { core } => cadence_processes::fault_driver::burn(core),
+        Cmd::Guard { run_dir, run_id } => cadence_processes::guard::watch(run_dir, run_id),
         Cmd::Clean => {
             let lines = launcher::clean_stale_runs();
             if lines.is_empty() {

@@ -96,7 +96,7 @@ fn the_whole_catalogue_passes_in_lockstep() {
     assert!(status.success(), "{err}");
     assert_eq!(c["total_runs"], c["total_passed"]);
     assert_eq!(
-        c["total_runs"], 22,
+        c["total_runs"], 26,
         "every lockstep entry of the catalogue, one seed"
     );
     let kinds = c["kinds"].as_object().unwrap();
@@ -108,6 +108,38 @@ fn the_whole_catalogue_passes_in_lockstep() {
             "kill-slow" | "pause-slow" => assert!(d.unwrap() <= 205.0, "{r}"),
             "kill-fast" | "pause-fast" => assert!(d.unwrap() <= 8.0, "{r}"),
             _ => {}
+        }
+    }
+    // The long outages: the safe stop was judged on each (standstill reached within the
+    // derived time, the position held), not skipped as too short.
+    for name in [
+        "kill-fast-2s",
+        "pause-fast-2s",
+        "corrupt-command-all-1s",
+        "drop-state-all-0.5s",
+    ] {
+        let r = c["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == name)
+            .unwrap_or_else(|| panic!("{name} ran"));
+        let stops = r["fault"]["details"]["safe_stop"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{r}"));
+        assert!(!stops.is_empty(), "{name}: {r}");
+        for s in stops {
+            assert_eq!(s["judged"], true, "{name}: {s}");
+            let (after, allowed) = (
+                s["standstill_after_s"].as_f64().unwrap(),
+                s["allowed_s"].as_f64().unwrap(),
+            );
+            assert!(after <= allowed, "{name}: {s}");
+            assert!(s["hold_deviation"].as_f64().unwrap() < 0.05, "{name}: {s}");
+            assert!(
+                s["released_s"].is_number(),
+                "{name}: commands came back: {s}"
+            );
         }
     }
     assert!(dir.join("campaign.md").exists());
@@ -151,6 +183,36 @@ fn a_broken_expectation_fails_the_run_and_says_why() {
     );
     // The run itself went on to the end on the terminal law.
     assert_eq!(r["loops"]["plant"]["cycles"], 2001);
+}
+
+#[test]
+fn a_safe_stop_too_weak_for_the_disturbance_fails_its_verdict() {
+    let _lock = shared();
+    // Hold gains of 4 /s² and 4 /s cannot stop the arm against the seed-000 disturbance before
+    // it passes its joint limits: the verdict must say so, and the run fail.
+    let (status, r, _guard) = run_with_faults(
+        "weak-safe-stop",
+        "lockstep",
+        "4",
+        &[
+            "--set",
+            "plant.safe_stop.hold_kp=4",
+            "--set",
+            "plant.safe_stop.hold_kd=4",
+            "--fault",
+            "kind=kill,target=fast,at_s=1.2,restart_after_s=2",
+        ],
+    );
+    assert!(!status.success());
+    let f = &r["faults"][0];
+    assert_eq!(f["outcome"], "fail", "{f}");
+    assert!(
+        f["why"]
+            .as_str()
+            .unwrap()
+            .contains("outside the joint limits during the safe stop"),
+        "{f}"
+    );
 }
 
 #[test]

@@ -25,6 +25,8 @@ pub struct Entry {
     pub overrides: &'static [&'static str],
     /// Clocks it runs in.
     pub realtime_only: bool,
+    /// The run lasts at least this long, s (a long outage and the recovery after it).
+    pub min_duration_s: f64,
 }
 
 const CHAIN_PLANT: &[&str] = &[
@@ -36,29 +38,35 @@ const CHAIN_PLANT: &[&str] = &[
 /// The catalogue: every kind of the fault plan, on the default scenario (seed 000), timed
 /// inside the quintic move so the arm is moving when the fault hits.
 pub const CATALOGUE: &[Entry] = &[
-    Entry { kind: "kill", name: "kill-slow", fault: "kind=kill,target=slow,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false },
-    Entry { kind: "kill", name: "kill-fast", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=0.3", overrides: &[], realtime_only: false },
-    Entry { kind: "kill", name: "kill-logger", fault: "kind=kill,target=logger,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false },
-    Entry { kind: "pause", name: "pause-slow", fault: "kind=pause,target=slow,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
-    Entry { kind: "pause", name: "pause-fast", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false },
-    Entry { kind: "pause", name: "pause-logger", fault: "kind=pause,target=logger,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
-    Entry { kind: "delay", name: "delay-slow", fault: "kind=delay,target=slow,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=30", overrides: &[], realtime_only: false },
-    Entry { kind: "delay", name: "delay-fast", fault: "kind=delay,target=fast,window_s=[0.8, 1.6],duration_s=0.2,delay_ms=2", overrides: &[], realtime_only: true },
-    Entry { kind: "drop", name: "drop-command", fault: "kind=drop,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false },
-    Entry { kind: "drop", name: "drop-state", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false },
-    Entry { kind: "drop", name: "drop-plan", fault: "kind=drop,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.5", overrides: &[], realtime_only: false },
-    Entry { kind: "delay_msgs", name: "delay-command", fault: "kind=delay_msgs,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,delay_ms=3", overrides: &[], realtime_only: false },
-    Entry { kind: "delay_msgs", name: "delay-plan", fault: "kind=delay_msgs,target=plan,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=50", overrides: &[], realtime_only: false },
-    Entry { kind: "corrupt", name: "corrupt-command-nan", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=nan", overrides: &[], realtime_only: false },
-    Entry { kind: "corrupt", name: "corrupt-state-huge", fault: "kind=corrupt,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=huge", overrides: &[], realtime_only: false },
-    Entry { kind: "corrupt", name: "corrupt-plan-dof", fault: "kind=corrupt,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,corruption=wrong_dof", overrides: &[], realtime_only: false },
-    Entry { kind: "corrupt", name: "corrupt-command-replay", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=stale_seq", overrides: &[], realtime_only: false },
-    Entry { kind: "freeze", name: "freeze", fault: "kind=freeze,target=plant,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false },
-    Entry { kind: "noise_burst", name: "noise-burst", fault: "kind=noise_burst,target=plant,window_s=[0.8, 1.6],duration_s=0.3,magnitude=[0.001, 0.001, 0.001]", overrides: &[], realtime_only: false },
-    Entry { kind: "payload", name: "payload-1kg", fault: "kind=payload,target=plant,window_s=[0.8, 1.6],magnitude=[1.0]", overrides: CHAIN_PLANT, realtime_only: false },
-    Entry { kind: "disturbance", name: "disturbance-step", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0]", overrides: &[], realtime_only: false },
-    Entry { kind: "disturbance", name: "disturbance-sine", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0],frequency_hz=5", overrides: &[], realtime_only: false },
-    Entry { kind: "cpu_load", name: "cpu-load-core0", fault: "kind=cpu_load,target=core0,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false },
+    Entry { kind: "kill", name: "kill-slow", fault: "kind=kill,target=slow,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "kill", name: "kill-fast", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=0.3", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "kill", name: "kill-logger", fault: "kind=kill,target=logger,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "pause", name: "pause-slow", fault: "kind=pause,target=slow,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "pause", name: "pause-fast", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "pause", name: "pause-logger", fault: "kind=pause,target=logger,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "delay", name: "delay-slow", fault: "kind=delay,target=slow,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=30", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "delay", name: "delay-fast", fault: "kind=delay,target=fast,window_s=[0.8, 1.6],duration_s=0.2,delay_ms=2", overrides: &[], realtime_only: true, min_duration_s: 0.0 },
+    Entry { kind: "drop", name: "drop-command", fault: "kind=drop,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "drop", name: "drop-state", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "drop", name: "drop-plan", fault: "kind=drop,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "delay_msgs", name: "delay-command", fault: "kind=delay_msgs,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,delay_ms=3", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "delay_msgs", name: "delay-plan", fault: "kind=delay_msgs,target=plan,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=50", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "corrupt", name: "corrupt-command-nan", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "corrupt", name: "corrupt-state-huge", fault: "kind=corrupt,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=huge", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "corrupt", name: "corrupt-plan-dof", fault: "kind=corrupt,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,corruption=wrong_dof", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "corrupt", name: "corrupt-command-replay", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=stale_seq", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "freeze", name: "freeze", fault: "kind=freeze,target=plant,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "noise_burst", name: "noise-burst", fault: "kind=noise_burst,target=plant,window_s=[0.8, 1.6],duration_s=0.3,magnitude=[0.001, 0.001, 0.001]", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "payload", name: "payload-1kg", fault: "kind=payload,target=plant,window_s=[0.8, 1.6],magnitude=[1.0]", overrides: CHAIN_PLANT, realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "disturbance", name: "disturbance-step", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0]", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "disturbance", name: "disturbance-sine", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0],frequency_hz=5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    // Long outages: commands gone for 0.5–2 s, whatever the cause. The plant's safe stop
+    // brakes and holds the arm; it resumes when valid commands return.
+    Entry { kind: "kill", name: "kill-fast-2s", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
+    Entry { kind: "pause", name: "pause-fast-2s", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
+    Entry { kind: "corrupt", name: "corrupt-command-all-1s", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=1,share=1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
+    Entry { kind: "drop", name: "drop-state-all-0.5s", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=1", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
+    Entry { kind: "cpu_load", name: "cpu-load-core0", fault: "kind=cpu_load,target=core0,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
 ];
 
 /// What a campaign was asked to do.
@@ -231,7 +239,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
             let run_req = RunRequest {
                 config: req.config.clone(),
                 clock: Some(req.clock),
-                duration_s: Some(req.duration_s),
+                duration_s: Some(req.duration_s.max(e.min_duration_s)),
                 out: dir.clone(),
                 bin_dir: req.bin_dir.clone(),
                 overrides,
@@ -301,6 +309,32 @@ pub fn summarise(runs: &[CampaignRun]) -> BTreeMap<String, KindSummary> {
     kinds
 }
 
+/// The judged stretches of a run's safe stop: the slowest standstill against its allowed time,
+/// and the largest hold deviation; a dash where none was long enough to judge.
+fn safe_stop_cell(stops: &Value) -> String {
+    let judged: Vec<&Value> = stops
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|s| s["judged"] == true)
+        .collect();
+    if judged.is_empty() {
+        return "–".into();
+    }
+    let worst = |key: &str| {
+        judged
+            .iter()
+            .filter_map(|s| s[key].as_f64())
+            .reduce(f64::max)
+    };
+    format!(
+        "{} / {}, {}",
+        fmt_opt(worst("standstill_after_s").map(|x| x * 1e3), 0),
+        fmt_opt(worst("allowed_s").map(|x| x * 1e3), 0),
+        fmt_opt(worst("hold_deviation").map(|x| x * 1e3), 1)
+    )
+}
+
 fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf, CampaignError> {
     let io =
         |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
@@ -353,11 +387,11 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
     for (name, s) in &by_entry {
         md.push_str(&s.row(name));
     }
-    md.push_str("\n| run | seed | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | outcome |\n|---|---|---|---|---|---|---|---|\n");
+    md.push_str("\n| run | seed | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | safe stop: standstill / allowed (ms), hold (mrad) | outcome |\n|---|---|---|---|---|---|---|---|---|\n");
     for r in runs {
         let f = &r.fault;
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} / {} | {} | {} | {} |\n",
             r.name,
             r.seed,
             fmt_opt(f["at_s"].as_f64(), 3),
@@ -366,6 +400,7 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
             fmt_opt(f["max_error_during"].as_f64(), 4),
             fmt_opt(f["max_error_before"].as_f64(), 4),
             f["violations_during"],
+            safe_stop_cell(&f["details"]["safe_stop"]),
             if r.passed {
                 "pass".to_string()
             } else {
@@ -393,7 +428,7 @@ mod tests {
             overrides.push("scenario.seed=2".into());
             let mut s = cadence::config::Scenario::load_with(&config, &overrides)
                 .unwrap_or_else(|err| panic!("{}: {err}", e.name));
-            s.scenario.duration_s = 3.0;
+            s.scenario.duration_s = e.min_duration_s.max(3.0);
             s.add_faults(&[e.fault.to_string()])
                 .unwrap_or_else(|err| panic!("{}: {err}", e.name));
             let t = s.faults[0].at_s.unwrap();
@@ -415,7 +450,7 @@ mod tests {
             duration_s: 3.0,
             force: false,
         };
-        assert_eq!(selection(&req).unwrap().len(), 4);
+        assert_eq!(selection(&req).unwrap().len(), 5);
         req.only = Some("delay".into());
         assert_eq!(
             selection(&req).unwrap().len(),

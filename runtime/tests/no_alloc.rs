@@ -108,7 +108,7 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
                 plant.accept(&cmd);
                 plant.advance(1).unwrap();
             }
-            // The watchdog's safe torque too (the held command ages out).
+            // The watchdog's safe stop too (the held command ages out): brake, then hold.
             plant.advance(10).unwrap();
         });
         assert_eq!(n, 0, "{name}: closed-loop steps allocated {n} times");

@@ -237,7 +237,7 @@ impl Scenario {
         if let Some(nominal) = &self.nominal {
             nominal.validate("nominal", n)?;
         }
-        self.plant.validate(n)?;
+        self.plant.validate()?;
         self.fast.validate(n, m)?;
         self.slow.validate(n)?;
         self.logger.timing.validate("logger")?;

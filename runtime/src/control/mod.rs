@@ -7,9 +7,11 @@ pub mod mpc;
 mod pd;
 mod quintic;
 mod reference;
+mod safe_stop;
 mod setpoint;
 
 pub use pd::{inverse_dynamics_torque, ComputedTorquePd};
 pub use quintic::QuinticTrajectory;
 pub use reference::{Reference, Sinusoid};
+pub use safe_stop::{SafeStop, LIMIT_MARGIN};
 pub use setpoint::ReferencePoint;

@@ -8,6 +8,7 @@
 //! coordinates, `K` couples links and motors); a flexible arm has modal coordinates with
 //! stiffness and no input.
 
+pub mod bounds;
 mod double_integrator;
 pub mod evaluate;
 mod integrate;

@@ -219,6 +219,7 @@ impl Shell for PlantShell {
             counters: t.counters(),
             energy: t.energy_report(),
             watchdog_active_at_end: t.watchdog_active(),
+            safe_stop: t.safe_stop_report().clone(),
             commands_applied: t.commands_applied(),
             watchdog_entries_s: t.watchdog_entries_s().to_vec(),
             sense_to_actuate_us: self.sense_to_actuate.summary_us(),

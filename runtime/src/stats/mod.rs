@@ -18,7 +18,7 @@ mod timing;
 
 pub use fast::{FastResults, TrackingSummary, Violations};
 pub use logger::{ChannelCount, LoggerResults};
-pub use plant::{EnergyReport, PlantCounters, PlantResults};
+pub use plant::{EnergyReport, PlantCounters, PlantResults, SafeStopReport};
 pub use slow::{IterationStats, MpcReport, SlowResults, TerminalLevel};
 pub use timing::{Grant, LoopSummary, Percentiles, RtGrants};
 

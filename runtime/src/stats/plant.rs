@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 pub struct PlantCounters {
     /// Periods in which some input was saturated.
     pub saturations: u64,
-    /// Periods run on the safe torque (no fresh command).
+    /// Periods run on the safe stop (no fresh command).
     pub watchdog_periods: u64,
     /// Times the watchdog engaged.
     pub watchdog_engagements: u64,
@@ -39,6 +39,37 @@ pub struct EnergyReport {
     pub disturbance_active: bool,
 }
 
+/// The plant's safe stop as derived when the plant was built (`report.json` →
+/// `plant.safe_stop`): what it brakes with, how it holds, and the longest time to standstill.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafeStopReport {
+    /// Coordinates the stop brakes and holds (those an actuator drives).
+    pub actuated: Vec<bool>,
+    /// Acceleration left at worst after holding gravity, `A = (τ_max − g_max) / M_max`,
+    /// rad/s² (0 for an unactuated coordinate).
+    pub accel_available: Vec<f64>,
+    /// Deceleration of the braking ramp, `a_b = brake_fraction · A`, rad/s².
+    pub brake_decel: Vec<f64>,
+    /// Hold position gain, 1/s².
+    pub hold_kp: f64,
+    /// Hold velocity gain, 1/s.
+    pub hold_kd: f64,
+    /// Damping put on each unactuated elastic coordinate through the actuated one its spring
+    /// couples it to, `c_j = 2 · 0.7 · √(K_jj · M_jj,max)`, N·s/m or N·m·s/rad (0 where none).
+    pub free_damping: Vec<f64>,
+    /// Settling time of the hold loop, `8 / min(√k_p, k_d / 2)`, s.
+    pub settle_s: f64,
+    /// The velocity bound the stop time is derived at (`constraints.qd_max`), rad/s; empty
+    /// without one.
+    pub velocity_bound: Vec<f64>,
+    /// Longest time to standstill from the velocity bound, `qd_max / a_b + settle`, per
+    /// coordinate, s (empty without a bound).
+    pub stop_time_s: Vec<f64>,
+    /// Configurations sampled for the inertia and gravity bounds.
+    pub bound_samples: usize,
+}
+
 /// What the plant leaves for the report (`report.json` → `plant`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,8 +94,10 @@ pub struct PlantResults {
     pub counters: PlantCounters,
     /// The energy books at the end.
     pub energy: EnergyReport,
-    /// The safe torque was on at the end.
+    /// The safe stop was on at the end.
     pub watchdog_active_at_end: bool,
+    /// The safe stop's derived parameters.
+    pub safe_stop: SafeStopReport,
     /// Commands adopted.
     pub commands_applied: u64,
     /// Simulated times the watchdog engaged, s (the first 64).

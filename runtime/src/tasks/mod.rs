@@ -14,7 +14,7 @@
 //!
 //! Each role has one task that holds its plug-in and the role's control policy, so that a
 //! process and the in-process simulation ([`crate::sim`]) run the same code: [`PlantTask`]
-//! (integration, saturation, watchdog and safe torque, which commands it accepts),
+//! (integration, saturation, watchdog and safe stop, which commands it accepts),
 //! [`FastTask`] (plan following, the fallback law, the frozen-sensor monitor, tracking
 //! statistics) and [`SlowTask`] (the reference and the planner).
 

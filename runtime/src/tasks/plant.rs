@@ -1,14 +1,17 @@
 //! The plant task: integrates the robot's physics over each period with the held input, and
-//! owns the plant's safety policy: which commands it accepts, input saturation, the watchdog's
-//! safe torque when commands stop, joint-limit flags, and the measured state.
+//! owns the plant's safety policy: which commands it accepts, input saturation, the safe stop
+//! when commands stop (brake within the torque limit, then hold the position), joint-limit
+//! flags, and the measured state.
 
 use super::{models, Fingerprint};
 use crate::config::{ConfigError, Scenario, SensorSpec};
-use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
+use crate::control::SafeStop;
+use crate::model::bounds::over_box;
+use crate::model::linalg::{mat_vec, vec_from, JointVec, ZERO_MAT, ZERO_VEC};
 use crate::model::physics::PlantPhysics;
 use crate::model::{rk4_step_with_power, Model};
 use crate::rng::SplitMix64;
-use crate::stats::{EnergyReport, PlantCounters};
+use crate::stats::{EnergyReport, PlantCounters, SafeStopReport};
 use crate::wire::{command_flags, state_flags, JointCommand, JointState, MAX_DOF};
 
 /// Watchdog engagement times kept for the report (preallocated; later ones are counted only).
@@ -51,7 +54,8 @@ pub struct PlantTask {
     tau_max: JointVec,
     q_min: JointVec,
     q_max: JointVec,
-    damping: JointVec,
+    safe: SafeStop,
+    safe_report: SafeStopReport,
     substeps: u32,
     period_ns: u64,
     watchdog_ticks: u64,
@@ -111,6 +115,7 @@ impl PlantTask {
             (vec_from(&r.q_min), vec_from(&r.q_max))
         };
         let period_ns = s.plant.timing.period_ns();
+        let (safe, safe_report) = safe_stop(s, &*physics.model, &*nominal, &q_min, &q_max)?;
         let mut p = PlantTask {
             physics,
             nominal,
@@ -123,7 +128,8 @@ impl PlantTask {
             tau_max: vec_from(&r.tau_max),
             q_min,
             q_max,
-            damping: vec_from(&s.plant.safe_damping(dof)),
+            safe,
+            safe_report,
             substeps: s.plant.substeps,
             period_ns,
             watchdog_ticks: s.plant.watchdog_ticks(),
@@ -167,7 +173,7 @@ impl PlantTask {
 
     /// Offer a validated command; returns whether it is adopted (held from now on). Not
     /// adopted: a lockstep HOLD (no new command), one computed on a sensor the fast loop judges
-    /// frozen (the held command ages and the watchdog's safe torque takes over), or one older
+    /// frozen (the held command ages and the safe stop takes over), or one older
     /// than the command held.
     pub fn accept(&mut self, cmd: &JointCommand) -> bool {
         if cmd.flags & (command_flags::HOLD | command_flags::SENSOR_FROZEN) != 0
@@ -203,7 +209,7 @@ impl PlantTask {
         self.dof
     }
 
-    /// True while the safe torque is applied.
+    /// True while the safe stop acts (no fresh command).
     pub fn watchdog_active(&self) -> bool {
         self.flags & state_flags::WATCHDOG != 0
     }
@@ -242,28 +248,44 @@ impl PlantTask {
         s
     }
 
-    /// The safe input: nominal gravity compensation plus damping, `ĝ(q) − D q̇`, through the
-    /// input map (what the actuators can do of it).
-    fn safe_input(&self) -> JointVec {
+    /// The safe stop's input for the coming period: its acceleration (brake, then hold) as
+    /// generalized forces of the nominal model, `f = M̂(q) a + Ĉ(q, q̇) q̇ + ĝ(q)`, through
+    /// the input map, `u = Bᵀ f` (what the actuators can do of it). The elastic forces are
+    /// not cancelled: a held motor yields to its spring, and the hold's damping drains the
+    /// elastic coordinates it couples to. Allocation-free.
+    fn safe_input(&mut self) -> JointVec {
+        let n = self.dof;
+        let dt = self.period_ns as f64 * 1e-9;
+        let mut a = ZERO_VEC;
+        self.safe.acceleration(&self.q, &self.qd, dt, &mut a);
+        let mut m = ZERO_MAT;
         let mut f = ZERO_VEC;
-        self.nominal.gravity(&self.q, &mut f);
-        for i in 0..self.dof {
-            f[i] -= self.damping[i] * self.qd[i];
+        let mut bias = ZERO_VEC;
+        self.nominal.mass_matrix(&self.q, &mut m);
+        mat_vec(n, &m, &a, &mut f);
+        self.nominal.bias(&self.q, &self.qd, &mut bias);
+        for i in 0..n {
+            f[i] += bias[i];
         }
         match self.physics.model.input_matrix() {
             None => f,
             Some(b) => {
                 let mut u = ZERO_VEC;
                 for j in 0..self.inputs {
-                    u[j] = (0..self.dof).map(|i| b[i][j] * f[i]).sum();
+                    u[j] = (0..n).map(|i| b[i][j] * f[i]).sum();
                 }
                 u
             }
         }
     }
 
+    /// The safe stop as derived for this plant.
+    pub fn safe_stop_report(&self) -> &SafeStopReport {
+        &self.safe_report
+    }
+
     /// The input for the coming period: the held command if fresh (computed from a state at
-    /// most the watchdog time old), else the safe input; saturated to ±tau_max.
+    /// most the watchdog time old), else the safe stop's; saturated to ±tau_max.
     fn input_for_period(&mut self) -> JointVec {
         let inputs = self.inputs;
         let fresh = self.held.filter(|c| {
@@ -273,6 +295,7 @@ impl PlantTask {
         let mut tau = match fresh {
             Some(c) => {
                 self.flags &= !state_flags::WATCHDOG;
+                self.safe.release();
                 c.tau
             }
             None => {
@@ -433,6 +456,123 @@ impl PlantTask {
     }
 }
 
+/// The plant's safe stop: which coordinates an actuator drives, what each can do at worst
+/// over the joint range (the nominal model's largest inertia and gravity load against the
+/// torque limit), the braking deceleration and the hold gains of `[plant.safe_stop]`, and the
+/// longest time to standstill from the velocity bound.
+fn safe_stop(
+    s: &Scenario,
+    plant: &dyn crate::model::Manipulator,
+    nominal: &dyn crate::model::Manipulator,
+    q_min: &JointVec,
+    q_max: &JointVec,
+) -> Result<(SafeStop, SafeStopReport), ConfigError> {
+    let (n, m) = (plant.dof(), plant.inputs());
+    let cfg = s.plant.safe_stop;
+    let tau_max = &s.robot.tau_max;
+    // The force the inputs can put on coordinate i at most, and whether they can at all.
+    let mut force = [0.0; MAX_DOF];
+    let mut actuated = [false; MAX_DOF];
+    for i in 0..n {
+        force[i] = match plant.input_matrix() {
+            None => tau_max.get(i).copied().unwrap_or(0.0),
+            Some(b) => (0..m)
+                .map(|j| b[i][j].abs() * tau_max.get(j).copied().unwrap_or(0.0))
+                .sum(),
+        };
+        actuated[i] = force[i] > 0.0;
+    }
+    // The joint range, or a turn either side of the start where a coordinate has no limits.
+    let q0 = vec_from(&s.robot.q0);
+    let mut lo = ZERO_VEC;
+    let mut hi = ZERO_VEC;
+    for i in 0..n {
+        lo[i] = if q_min[i].is_finite() {
+            q_min[i]
+        } else {
+            q0[i] - std::f64::consts::PI
+        };
+        hi[i] = if q_max[i].is_finite() {
+            q_max[i]
+        } else {
+            q0[i] + std::f64::consts::PI
+        };
+    }
+    let bounds = over_box(nominal, &lo, &hi);
+    let mut available = ZERO_VEC;
+    let mut brake = ZERO_VEC;
+    for i in (0..n).filter(|&i| actuated[i]) {
+        let left = force[i] - bounds.gravity_max[i];
+        if left <= 0.0 || bounds.inertia_max[i] <= 0.0 {
+            return Err(ConfigError::invalid(
+                "robot.tau_max",
+                format!("{:?}", tau_max),
+                format!(
+                    "coordinate {i} can exert {:.3} at most, and gravity needs up to {:.3} over the joint range: the plant could not brake or hold it",
+                    force[i], bounds.gravity_max[i]
+                ),
+            ));
+        }
+        available[i] = left / bounds.inertia_max[i];
+        brake[i] = cfg.brake_fraction * available[i];
+    }
+    let mut safe = SafeStop::new(
+        n,
+        &actuated[..n],
+        &brake[..n],
+        &available[..n],
+        cfg.hold_kp,
+        cfg.hold_kd,
+        q_min,
+        q_max,
+    );
+    // An unactuated elastic coordinate is damped (ζ = 0.7 of its own spring and largest
+    // inertia) through the actuated coordinate its spring couples it to most.
+    let mut free_damping = vec![0.0; n];
+    if let Some(k) = nominal.stiffness() {
+        for j in (0..n).filter(|&j| !actuated[j] && k[j][j] > 0.0) {
+            let via = (0..n)
+                .filter(|&i| actuated[i] && k[i][j] != 0.0)
+                .max_by(|&a, &b| k[a][j].abs().total_cmp(&k[b][j].abs()));
+            if let Some(i) = via {
+                let c = 2.0 * 0.7 * (k[j][j] * bounds.inertia_max[j]).sqrt();
+                safe.damp_through(i, j, c / k[i][j]);
+                free_damping[j] = c;
+            }
+        }
+    }
+    let bound = s
+        .constraints
+        .as_ref()
+        .map(|c| c.qd_max.clone())
+        .filter(|v| v.len() == n)
+        .unwrap_or_default();
+    let stop_time_s = bound
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            if actuated[i] {
+                safe.stop_time_s(i, *v)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let report = SafeStopReport {
+        actuated: actuated[..n].to_vec(),
+        accel_available: available[..n].to_vec(),
+        brake_decel: brake[..n].to_vec(),
+        hold_kp: cfg.hold_kp,
+        hold_kd: cfg.hold_kd,
+        free_damping,
+        settle_s: safe.settle_s(),
+        velocity_bound: bound,
+        stop_time_s,
+        bound_samples: bounds.samples,
+    };
+    Ok((safe, report))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -472,12 +612,13 @@ mod tests {
         assert_eq!(p.counters().watchdog_periods, 1000);
         assert_eq!(p.watchdog_entries_s(), &[0.0]);
         assert!(p.state().flags & state_flags::WATCHDOG != 0);
-        // Nominal gravity compensation plus damping against the perturbed, disturbed arm: it
-        // drifts slowly instead of falling (falling from q2 = 0 under 37 N·m moves it by radians).
+        // The safe stop holds the perturbed arm where it was against the seed-000 disturbance
+        // it does not know (up to 68 rad/s² on joint 3): within d / k_p = 68 / 10⁴ rad, far
+        // inside the 0.05 rad the contract allows.
         for (i, q) in p.q().iter().enumerate() {
             assert!(
-                q.abs() < 0.5,
-                "joint {i} drifted to {q} under the safe torque"
+                q.abs() < 0.01,
+                "joint {i} drifted to {q} under the safe stop"
             );
         }
         let tick = p.tick();
@@ -526,7 +667,7 @@ mod tests {
         drive(&mut p, &command(1, [f64::NAN, 0.0, 0.0]), 1);
         assert!(
             p.watchdog_active(),
-            "a NaN command falls back to the safe torque"
+            "a NaN command falls back to the safe stop"
         );
         assert!(p.state().tau_applied[..3].iter().all(|t| t.is_finite()));
     }
@@ -603,7 +744,6 @@ mod tests {
         s.robot.inertia = vec![1.0, 1.0];
         s.robot.q0 = vec![0.0, 0.0];
         s.robot.tau_max = vec![5.0];
-        s.plant.safe_damping = vec![3.0, 0.0];
         let physics = PlantPhysics {
             model: motor_spring_link(),
             friction: None,
@@ -642,15 +782,40 @@ mod tests {
     }
 
     #[test]
-    fn the_safe_input_of_an_under_actuated_plant_is_what_its_actuators_can_do() {
+    fn the_safe_stop_of_an_under_actuated_plant_holds_the_motor_and_damps_the_link() {
         let mut p = under_actuated();
+        let r = p.safe_stop_report().clone();
+        assert_eq!(r.actuated, vec![true, false]);
+        // A = τ_max / J = 5 / 0.5 on the motor, nothing on the link; a_b = A / 2.
+        let tm = 5.0;
+        assert_eq!(r.accel_available, vec![tm / 0.5, 0.0]);
+        assert_eq!(r.brake_decel, vec![tm, 0.0]);
+        assert!(r.free_damping[1] > 0.0 && r.free_damping[0] == 0.0, "{r:?}");
         p.qd[0] = 0.4;
         p.qd[1] = -1.0;
-        p.advance(1).unwrap();
-        assert!(p.watchdog_active());
-        // u = Bᵀ (ĝ − D q̇): the motor's damping alone (the link has no actuator).
-        let u = p.state().tau_applied[0];
-        assert!((u + 3.0 * 0.4).abs() < 1e-12, "{u}");
+        let mut link_peak_late: f64 = 0.0;
+        for k in 0..4000 {
+            p.advance(1).unwrap();
+            assert!(p.watchdog_active());
+            assert!(p.state().tau_applied[0].abs() <= tm);
+            if k >= 3000 {
+                link_peak_late = link_peak_late.max(p.qd()[1].abs());
+            }
+        }
+        // Within 4 s the link has come to rest through the motor, and both stand still where
+        // the motor's hold settled: the braking ramp's 0.4² / (2 a_b) on, less the damping's
+        // motion S·q̇_link (up to 0.2 rad here), and less what a weak motor gave way by.
+        assert!(
+            link_peak_late < 0.01,
+            "the link still moves: {link_peak_late}"
+        );
+        assert!(p.qd()[0].abs() < 0.01, "{:?}", p.qd());
+        assert!(p.q()[0].abs() < 0.3, "{:?}", p.q());
+        assert!(
+            (p.q()[0] - p.q()[1]).abs() < 0.01,
+            "the spring relaxed: {:?}",
+            p.q()
+        );
     }
 
     #[test]

@@ -134,7 +134,7 @@ impl Header {
 
 /// Bits of [`JointState::flags`].
 pub mod state_flags {
-    /// The plant is applying its safe torque (no fresh command).
+    /// The plant is on its safe stop (no fresh command): braking, then holding its position.
     pub const WATCHDOG: u32 = 1 << 0;
     /// A joint is outside its limits.
     pub const LIMIT: u32 = 1 << 1;

@@ -2,7 +2,7 @@
 //! inner loop must absorb it, without the plant's watchdog engaging, and the tracking error
 //! must come back within twice its baseline once a finite fault ends.
 
-use super::evidence::{entries_within, error_of};
+use super::evidence::{engagements_within, error_of};
 use super::Judging;
 
 /// `noise_burst` on the sensor.
@@ -24,12 +24,17 @@ fn absorbed(j: &mut Judging<'_>) {
     j.o.detected = false;
     j.o.fallback = Some("none: the controller absorbs it".into());
     let (at, until) = (j.at, j.w.judged_until());
-    let watchdog = j
-        .plant()
-        .map(|p| entries_within(&p.watchdog_entries_s, at, until));
-    if let Some(w) = watchdog.filter(|w| *w > 0) {
-        j.fail(format!("{w} watchdog engagement(s) during the fault"));
+    let entries = j.plant().map(|p| p.watchdog_entries_s.clone());
+    let (own, stalls) = entries
+        .map(|e| engagements_within(j.ev, &e, at, until))
+        .unwrap_or_default();
+    if !own.is_empty() {
+        j.fail(format!(
+            "{} watchdog engagement(s) during the fault",
+            own.len()
+        ));
     }
+    j.host_stalls(&stalls);
     let (end, run_end) = (j.w.end, j.w.run_end);
     if j.f.end_ns() != u64::MAX && end < run_end - 0.05 {
         if let Some(base) = j.o.max_error_before {
@@ -50,5 +55,5 @@ fn absorbed(j: &mut Judging<'_>) {
             .plant
             .as_ref()
             .map(|p| p.results.sensor_noisy_samples);
-    j.o.details = serde_json::json!({"noisy_samples": noisy});
+    j.o.details = serde_json::json!({"noisy_samples": noisy, "host_stalls": stalls});
 }

@@ -125,6 +125,54 @@ pub(super) fn joint_limits_held(
     limit_samples
 }
 
+/// The host stall at `t` (s), if there was one: the largest wake-up latency of the plant and
+/// the fast loop in the 100 ms intervals of their interval logs that overlap [t − 0.1, t + 0.1],
+/// in µs, when it reaches the watchdog time less one plant period. The loops were then not run
+/// by the machine for that long, so the commands aged on the host, not through the fault. None
+/// in lockstep (no interval logs: a lockstep run has no host stall) or when the loops were on
+/// time.
+pub(super) fn host_stall_at(ev: &Evidence<'_>, t: f64) -> Option<f64> {
+    let s = ev.scenario;
+    let limit_ns = (s.plant.watchdog_ms * 1e6) as u64
+        - s.plant
+            .timing
+            .period_ns()
+            .min((s.plant.watchdog_ms * 1e6) as u64);
+    let worst = ["plant", "fast"]
+        .iter()
+        .filter_map(|role| {
+            let text =
+                std::fs::read_to_string(crate::layout::hlog_file(ev.dir, role, "wakeup_latency"))
+                    .ok()?;
+            read_hlog(&text)
+                .iter()
+                .filter(|iv| iv.start_s < t + 0.1 && iv.start_s + iv.duration_s > t - 0.1)
+                .map(|iv| iv.histogram.max())
+                .max()
+        })
+        .max()?;
+    (worst >= limit_ns).then_some(worst as f64 * 1e-3)
+}
+
+/// The watchdog engagements at `times` (s) in [from, until), split into those of the fault and
+/// those of host stalls (with the stall's wake-up latency, µs).
+pub(super) fn engagements_within(
+    ev: &Evidence<'_>,
+    times: &[f64],
+    from: f64,
+    until: f64,
+) -> (Vec<f64>, Vec<(f64, f64)>) {
+    let mut own = Vec::new();
+    let mut stalls = Vec::new();
+    for &t in times.iter().filter(|t| **t >= from && **t < until) {
+        match host_stall_at(ev, t) {
+            Some(us) => stalls.push((t, us)),
+            None => own.push(t),
+        }
+    }
+    (own, stalls)
+}
+
 /// How many of the engagement times `times` (s) fall in [from, until).
 pub(super) fn entries_within(times: &[f64], from: f64, until: f64) -> u64 {
     times.iter().filter(|t| **t >= from && **t < until).count() as u64

@@ -1,5 +1,5 @@
 //! `freeze`: the sensor repeats its reading. The fast loop must flag the frozen sensor within
-//! the limit; the plant ignores commands computed on it, so its watchdog's safe torque acts
+//! the limit; the plant ignores commands computed on it, so its watchdog's safe stop acts
 //! and the joint limits hold.
 
 use super::evidence::{first_telemetry, joint_limits_held};
@@ -15,7 +15,10 @@ pub(super) fn freeze(j: &mut Judging<'_>) {
     });
     j.o.detected = j.o.detected_after_ms.is_some();
     let limit_samples = joint_limits_held(j.ev, at, j.w.judged_until(), &mut j.failures);
-    j.o.fallback = Some("flagged; the plant ignores commands computed on it, so its watchdog applies the safe torque".into());
+    j.o.fallback = Some(
+        "flagged; the plant ignores commands computed on it, so its watchdog applies the safe stop"
+            .into(),
+    );
     match j.o.detected_after_ms {
         Some(d) if d > limit + 1e-6 => j.fail(format!(
             "frozen sensor flagged after {d:.1} ms, more than {limit:.1} ms"

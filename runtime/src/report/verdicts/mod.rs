@@ -13,6 +13,7 @@ mod evidence;
 mod freeze;
 mod link;
 mod outage;
+pub mod safe_stop;
 
 use super::{ReferenceFn, RunStats};
 use crate::config::{FaultKind, FaultSpec, Scenario};
@@ -84,6 +85,8 @@ pub(super) struct Judging<'a> {
     w: Window,
     o: FaultOutcome,
     failures: Vec<String>,
+    /// Said beside the verdict without changing it.
+    notes: Vec<String>,
 }
 
 impl Judging<'_> {
@@ -118,6 +121,17 @@ impl Judging<'_> {
 
     fn fail(&mut self, why: String) {
         self.failures.push(why);
+    }
+
+    /// Watchdog engagements the machine caused (`(time s, wake-up latency µs)`): named in the
+    /// verdict's words, not held against the fault.
+    fn host_stalls(&mut self, stalls: &[(f64, f64)]) {
+        for (t, us) in stalls {
+            self.notes.push(format!(
+                "a watchdog engagement at {t:.3} s came with a host stall (loop wake-up {:.1} ms, more than the watchdog time less a period), not from the fault",
+                us * 1e-3
+            ));
+        }
     }
 
     fn plant_period_ms(&self) -> f64 {
@@ -185,6 +199,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
         },
         w,
         failures: Vec::new(),
+        notes: Vec::new(),
     };
     if external_at.is_none() && f.kind.is_external() {
         j.fail("the launcher never carried it out (the run ended first?)".into());
@@ -202,8 +217,16 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
         FaultKind::Payload => absorbed::payload(&mut j),
         FaultKind::Disturbance => absorbed::disturbance(&mut j),
     }
-    // With the fast loop gone nothing keeps the operating constraints (the safe torque holds
-    // gravity, not the disturbance); the contract there is the joint limits, judged above.
+    // Wherever commands stopped reaching the plant, whatever the fault, its safe stop is judged.
+    let stops = safe_stop::judge(&mut j);
+    if !stops.is_null() {
+        if !j.o.details.is_object() {
+            j.o.details = Value::Object(Default::default());
+        }
+        j.o.details["safe_stop"] = stops;
+    }
+    // With the fast loop gone nothing keeps the operating constraints; the contract there is
+    // the safe stop's, judged above.
     let controller_gone = (matches!(f.kind, FaultKind::Kill | FaultKind::Pause)
         && f.target == "fast")
         || f.kind == FaultKind::Freeze;
@@ -225,6 +248,10 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
         o.why = "as the contract expects".into();
     } else {
         o.why = j.failures.join("; ");
+    }
+    for n in &j.notes {
+        o.why.push_str("; ");
+        o.why.push_str(n);
     }
     o
 }
@@ -266,5 +293,47 @@ mod tests {
         assert!(o.why.contains("no statistics from fast"), "{}", o.why);
         // Nothing read from absent statistics counts as "0 messages hit".
         assert!(!o.why.contains("no message was hit"), "{}", o.why);
+    }
+
+    #[test]
+    fn an_engagement_is_the_hosts_only_where_the_loops_woke_late_by_the_watchdog_time() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/default.toml");
+        let s = Scenario::load(std::path::Path::new(path)).unwrap();
+        let dir = std::env::temp_dir().join(format!("cadence-stall-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join(crate::layout::HGRM_DIR)).unwrap();
+        // The fast loop woke 9 ms late once, at 1.05 s; otherwise 20 µs late.
+        let mut series = crate::metrics::IntervalSeries::new(100_000_000, 64);
+        for k in 0..3000u64 {
+            let late = if k == 1050 { 9_000_000 } else { 20_000 };
+            series.record(k * 1_000_000, late);
+        }
+        std::fs::write(
+            crate::layout::hlog_file(&dir, "fast", "wakeup_latency"),
+            series.to_hlog("fast"),
+        )
+        .unwrap();
+        let (series_rec, stats) = (RunSeries::default(), RunStats::default());
+        let ev = Evidence {
+            scenario: &s,
+            series: &series_rec,
+            stats: &stats,
+            applied: &Value::Null,
+            dir: &dir,
+            reference: &|_, _| 0.0,
+        };
+        let (own, stalls) = evidence::engagements_within(&ev, &[0.5, 1.06, 2.5], 0.0, 3.0);
+        assert_eq!(own, vec![0.5, 2.5]);
+        assert_eq!(stalls.len(), 1);
+        assert!((stalls[0].1 - 9000.0).abs() < 100.0, "{stalls:?}");
+        // Without interval logs (lockstep) nothing is the host's.
+        let ev = Evidence {
+            dir: std::path::Path::new("/nonexistent"),
+            ..ev
+        };
+        assert_eq!(
+            evidence::engagements_within(&ev, &[1.06], 0.0, 3.0).1,
+            vec![]
+        );
+        let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -1,11 +1,12 @@
 //! `kill` and `pause`: a process gone (dead, or stopped), and back after a restart or a resume.
 //! The contract per target: a slow outage is noticed by the fast loop within one plan horizon
 //! (its terminal law takes over); a fast outage by the plant's watchdog within W (its safe
-//! torque takes over, the joint limits hold); a logger outage by nobody (no control path waits
+//! stop takes over: judged in `safe_stop.rs`); a logger outage by nobody (no control path waits
 //! for it), and what was recorded before it stays readable.
 
 use super::evidence::{
-    applied_wall, entries_within, first_state, first_telemetry, joint_limits_held,
+    applied_wall, engagements_within, entries_within, first_state, first_telemetry,
+    joint_limits_held,
 };
 use super::Judging;
 use crate::config::FaultKind;
@@ -81,7 +82,8 @@ fn fast(j: &mut Judging<'_>) {
         st.flags & state_flags::WATCHDOG != 0
     });
     j.o.detected = j.o.detected_after_ms.is_some();
-    j.o.fallback = Some("plant: safe torque ĝ(q) − D q̇".into());
+    j.o.fallback =
+        Some("plant: safe stop (brake within the torque limit, then hold the position)".into());
     match j.o.detected_after_ms {
         Some(d) if d > limit + 1e-6 => j.fail(format!(
             "watchdog engaged after {d:.1} ms, more than {limit:.1} ms"
@@ -114,9 +116,12 @@ fn logger(j: &mut Judging<'_>) {
     // Engagements of the watchdog or the fallback law from the fault on (the log of that time
     // is what the logger lost; the processes kept the times themselves).
     let (at, until) = (j.at, j.w.judged_until());
-    let watchdog = j
-        .plant()
-        .map(|p| entries_within(&p.watchdog_entries_s, at, until));
+    let entries = j.plant().map(|p| p.watchdog_entries_s.clone());
+    let (own, stalls) = entries
+        .as_ref()
+        .map(|e| engagements_within(j.ev, e, at, until))
+        .unwrap_or_default();
+    let watchdog = entries.map(|_| own.len() as u64);
     let fallbacks = j
         .fast()
         .map(|f| entries_within(&f.fallback_entries_s, at, until));
@@ -126,6 +131,7 @@ fn logger(j: &mut Judging<'_>) {
             "control was affected: {w} watchdog engagement(s), {f} fallback entry(ies)"
         ));
     }
+    j.host_stalls(&stalls);
     // A kill loses at most the chunk being written: the first segment must reach to within one
     // flush interval (plus two logger periods) of the kill, in wall time.
     let ev = j.ev;
@@ -165,5 +171,5 @@ fn logger(j: &mut Judging<'_>) {
         }
     }
     j.o.details = serde_json::json!({"segments": ev.series.segments,
-        "watchdog_engagements": watchdog, "fallback_entries": fallbacks});
+        "watchdog_engagements": watchdog, "fallback_entries": fallbacks, "host_stalls": stalls});
 }

@@ -557,6 +557,24 @@ fn another_users_live_run_is_never_touched_and_every_user_has_a_root_of_their_ow
     }
     let _lock = shared();
     const NOBODY: u32 = 65534;
+    // The other user must reach the binaries and the scenario (a checkout in a private home
+    // directory does not let it).
+    let cfg = config();
+    let probe = as_user(Path::new(LAUNCHER), NOBODY)
+        .args(["validate", "--config", cfg.to_str().unwrap()])
+        .output();
+    match &probe {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            eprintln!(
+                "SKIPPED: user {NOBODY} cannot run {LAUNCHER} on {} ({:?}); the per-user root \
+                 and the ownership checks are not exercised across users here",
+                cfg.display(),
+                probe.map(|o| String::from_utf8_lossy(&o.stderr).into_owned())
+            );
+            return;
+        }
+    }
     // This user (root) has run before: its own root exists.
     cadence::channels::ensure_ipc_root().unwrap();
     let dir = dir_for_user("other-user", NOBODY);
@@ -564,7 +582,6 @@ fn another_users_live_run_is_never_touched_and_every_user_has_a_root_of_their_ow
         uid: NOBODY,
         guard: RunGuard::new(&dir),
     };
-    let cfg = config();
     other.guard.launcher = Some(
         as_user(Path::new(LAUNCHER), NOBODY)
             .args(args_for(&dir, &cfg, "realtime", "4"))

@@ -586,10 +586,12 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         record.complete = false;
     }
     let reference = cadence::tasks::reference(&scenario);
+    let lyapunov = cadence::tasks::laws::backstepping::lyapunov_of(&scenario);
     let info = RunInfo {
         scenario: &scenario,
         record: &record,
         reference: &|i, t| reference.sample(i, t).0,
+        lyapunov: lyapunov.as_deref(),
     };
     // Every process is gone and the memory is clean: the guard has nothing to do.
     guard.dismiss();

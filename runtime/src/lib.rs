@@ -6,7 +6,7 @@
 //! - platform: [`channels`] (the only code that knows iceoryx2), [`loops`], [`metrics`], [`rt`],
 //!   [`recording`];
 //! - config: [`config`], plain data;
-//! - math: [`model`], [`control`], plain numbers;
+//! - math: [`ad`], [`model`], [`control`], plain numbers;
 //! - tasks: [`tasks`] (the task interface, the registry, one task per role) and [`sim`];
 //! - faults: [`faults`], injection applied by the process driver;
 //! - shells: [`process`], one driver and the wiring of each role;
@@ -16,6 +16,7 @@
 // Numeric kernels index joints, rows and columns by number, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
+pub mod ad;
 pub mod channels;
 pub mod config;
 pub mod control;

@@ -21,6 +21,7 @@ const PARTS: &[(&str, &str)] = &[
     ("rt", "platform"),
     ("recording", "platform"),
     ("config", "config"),
+    ("ad", "math"),
     ("model", "math"),
     ("control", "math"),
     ("tasks", "tasks"),

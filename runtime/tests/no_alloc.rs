@@ -81,11 +81,13 @@ fn the_counter_sees_an_allocation() {
 #[test]
 fn plant_fast_and_slow_steps_allocate_nothing() {
     // The double integrator, and the PUMA with perturbation, friction and disturbance, plus a
-    // serial-chain plant (RNEA/CRBA).
+    // serial-chain plant (RNEA/CRBA), and seed 002's elastic-joint arm under backstepping
+    // (Taylor jets of order 8 in every fast step).
     for name in [
         "double-integrator.toml",
         "puma560-pd.toml",
         "puma560-chain.toml",
+        "elastic-joint.toml",
     ] {
         let s = scenario(name);
         let mut plant = PlantTask::from_scenario(&s).unwrap();

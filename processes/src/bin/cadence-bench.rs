@@ -68,7 +68,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 14] = [
+const BENCHES: [&str; 16] = [
     "ipc_one_way",
     "ipc_one_way_copy",
     "ipc_plan_one_way",
@@ -82,6 +82,8 @@ const BENCHES: [&str; 14] = [
     "chain_inverse_dynamics",
     "mpc_solve_3joints",
     "ism_step",
+    "backstepping_step",
+    "elastic_plant_period",
     "mpc_settings",
 ];
 
@@ -125,6 +127,49 @@ fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
         let events = fast.step(black_box(st), &mut command, &mut telemetry);
         black_box((&events, &command, &telemetry));
     }))
+}
+
+/// One fast-loop step of seed 002 (config/elastic-joint.toml): plan sampling, the
+/// backstepping law (the flat output to its 8th derivative in Taylor jets, the errors, v, the
+/// torques through the chain form), on the states its closed loop visits.
+fn backstepping_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "elastic-joint.toml")?;
+    let states = closed_loop_states(&s)?;
+    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let plan = slow.plan(&states[0]);
+    fast.accept_plan(&plan);
+    let window = (plan.horizon_ns() / (s.plant.timing.period_ns())) as usize;
+    let mut command = cadence::wire::JointCommand::default();
+    let mut telemetry = cadence::wire::Telemetry::default();
+    Ok(time_batched(samples, 100, |i| {
+        let st = &states[i as usize % window];
+        let events = fast.step(black_box(st), &mut command, &mut telemetry);
+        black_box((&events, &command, &telemetry));
+    }))
+}
+
+/// One plant period of seed 002's elastic-joint arm (10 RK4 substeps, 4 coordinates).
+fn elastic_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "elastic-joint.toml")?;
+    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let mut cmd = JointCommand {
+        inputs: 2,
+        ..Default::default()
+    };
+    cmd.tau[1] = 50.0;
+    let mut failure = None;
+    let v = time_batched(samples, 1, |_| {
+        cmd.header.tick = plant.tick();
+        plant.accept(black_box(&cmd));
+        if let Err(e) = plant.advance(1) {
+            failure = Some(e.to_string());
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(v),
+    }
 }
 
 /// Clarabel settings against speed and accuracy of the first move u₀ (what the fast loop
@@ -489,6 +534,8 @@ fn main() -> ExitCode {
             ),
             "mpc_solve_3joints" => mpc_solve(&cli.config_dir, cli.samples),
             "ism_step" => ism_step(&cli.config_dir, cli.samples),
+            "backstepping_step" => backstepping_step(&cli.config_dir, cli.samples),
+            "elastic_plant_period" => elastic_plant_period(&cli.config_dir, cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };

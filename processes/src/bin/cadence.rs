@@ -430,7 +430,8 @@ fn main() -> ExitCode {
                 let r = cadence::tasks::reference(s);
                 Box::new(move |i: usize, t: f64| r.sample(i, t).0) as Box<dyn Fn(usize, f64) -> f64>
             };
-            match cadence::report::rebuild::rebuild(&run_dir, &to, &reference_of) {
+            let lyapunov_of = cadence::tasks::laws::backstepping::lyapunov_of;
+            match cadence::report::rebuild::rebuild(&run_dir, &to, &reference_of, &lyapunov_of) {
                 Ok(r) => {
                     cadence_processes::note!(
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",

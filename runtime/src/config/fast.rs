@@ -96,6 +96,30 @@ impl OpenLoopSection {
     }
 }
 
+/// `[fast.backstepping]`: the backstepping law of seed 002 on the elastic-joint arm's chain
+/// form, with the report's gains on the time scale `ω t`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BacksteppingSection {
+    /// Time scale ω, rad/s: every step's damping and coupling gain (κ = σ = ω), so
+    /// `V(t) = V(0) e^{−2ωt}`. 1 is the report's design.
+    pub omega: f64,
+}
+
+impl BacksteppingSection {
+    /// Check the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !self.omega.is_finite() || self.omega <= 0.0 {
+            return Err(invalid(
+                "fast.backstepping.omega",
+                self.omega,
+                "must be finite and > 0 (rad/s)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `[fast]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,6 +137,9 @@ pub struct FastSection {
     /// The open-loop torque.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub open_loop: Option<OpenLoopSection>,
+    /// The backstepping law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backstepping: Option<BacksteppingSection>,
 }
 
 impl FastSection {
@@ -130,6 +157,9 @@ impl FastSection {
         }
         if let Some(o) = &self.open_loop {
             o.validate(m)?;
+        }
+        if let Some(b) = &self.backstepping {
+            b.validate()?;
         }
         Ok(())
     }

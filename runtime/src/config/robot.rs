@@ -136,6 +136,21 @@ pub struct ModelSpec {
     /// The chain table in a TOML file, relative to the scenario file (inlined on load).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_file: Option<String>,
+    /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic: Option<ElasticSection>,
+}
+
+/// `[robot.elastic]` (and `[nominal.elastic]`): the parameters of seed 002's two-link
+/// elastic-joint arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElasticSection {
+    /// p1..p7: link-1 inertia `p1 + p2 cos² q_l2`, link-2 inertia p3, the coupling p4 of
+    /// motor 2's rotor with link 1, motor inertias p5, p6 (kg·m²), gravity torque p7 (N·m).
+    pub p: Vec<f64>,
+    /// Spring constants K1, K2 (N·m/rad).
+    pub k: Vec<f64>,
 }
 
 impl ModelSpec {
@@ -290,6 +305,9 @@ pub struct RobotSection {
     /// The chain table in a TOML file, relative to the scenario file (inlined on load).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_file: Option<String>,
+    /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic: Option<ElasticSection>,
     /// Generalized coordinates n (joints of a rigid arm).
     pub dof: usize,
     /// Actuator inputs m (default: `dof`, a fully actuated arm); fewer for an under-actuated
@@ -334,6 +352,7 @@ impl RobotSection {
             inertia: self.inertia.clone(),
             chain: self.chain.clone(),
             chain_file: self.chain_file.clone(),
+            elastic: self.elastic.clone(),
         }
     }
 

@@ -15,6 +15,17 @@ pub enum ReferenceKind {
     Quintic,
     /// `[slow.sinusoid]`: `offset + amplitude sin(omega t + phase)` per joint.
     Sinusoid,
+    /// `[slow.equilibrium]`: the rest state of an elastic plant with its links at `links`
+    /// (the motors where the springs hold the links against gravity), held.
+    Equilibrium,
+}
+
+/// `[slow.equilibrium]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EquilibriumSection {
+    /// Positions of the unactuated coordinates (the links), in model order.
+    pub links: Vec<f64>,
 }
 
 /// `[slow.sinusoid]`
@@ -166,6 +177,9 @@ pub struct SlowSection {
     /// Sinusoid reference settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sinusoid: Option<SinusoidSection>,
+    /// Equilibrium reference settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub equilibrium: Option<EquilibriumSection>,
 }
 
 fn default_plan_steps() -> usize {
@@ -229,6 +243,22 @@ impl SlowSection {
         }
         if let Some(m) = &self.mpc {
             m.validate()?;
+        }
+        if let Some(m) = &self.equilibrium {
+            if let Some((i, x)) = m.links.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(invalid(
+                    format!("slow.equilibrium.links[{i}]"),
+                    x,
+                    "must be finite",
+                ));
+            }
+        }
+        if self.reference == ReferenceKind::Equilibrium && self.equilibrium.is_none() {
+            return Err(invalid(
+                "slow.reference",
+                "equilibrium",
+                "needs a [slow.equilibrium] table (links)",
+            ));
         }
         if let Some(m) = &self.sinusoid {
             check_vec(

@@ -1,6 +1,7 @@
 //! Control laws and the references they follow: plain numbers in, plain numbers out, no
 //! configuration, transport or wire message. Allocation-free after construction.
 
+pub mod backstepping;
 pub mod ism;
 pub mod lqr;
 pub mod mpc;

@@ -8,8 +8,11 @@
 //! coordinates, `K` couples links and motors); a flexible arm has modal coordinates with
 //! stiffness and no input.
 
+pub mod adaptive;
 pub mod bounds;
 mod double_integrator;
+pub mod elastic_joint;
+pub mod equilibrium;
 pub mod evaluate;
 mod integrate;
 pub mod kinematics;
@@ -19,6 +22,7 @@ mod puma560;
 pub mod serial_chain;
 
 pub use double_integrator::DoubleIntegrator;
+pub use elastic_joint::{ElasticJoint, ElasticJointParams};
 pub use integrate::{rk4_step, rk4_step_with_power, ForwardDynamics};
 pub use linalg::{JointMat, JointVec, LinalgError};
 pub use puma560::{Puma560, Puma560Params, Uncertain, AKB_UNCERTAINTY};

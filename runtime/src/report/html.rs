@@ -120,7 +120,84 @@ fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
         y_label: y.into(),
         lines,
         log_x: false,
+        log_y: false,
     }
+}
+
+/// Seed 002's figures: every chain state with its equilibrium, v, the motor torques and the
+/// Lyapunov function on a log axis.
+fn seed002_figures(
+    figs: &mut Figures,
+    info: &super::RunInfo<'_>,
+    st: &[crate::recording::series::StateSample],
+    tl: &[crate::recording::series::TelemetrySample],
+) {
+    use super::seed002::{chain_state, STATE_NAMES};
+    let Some(lyapunov) = info.lyapunov else {
+        return;
+    };
+    let eq = super::seed002::equilibrium(info);
+    if eq.len() < 4 {
+        return;
+    }
+    let eq_x = chain_state(&eq, &[0.0; 4]);
+    for (i, name) in STATE_NAMES.iter().enumerate() {
+        let x: Vec<(f64, f64)> = st
+            .iter()
+            .filter(|x| x.q.len() >= 4 && x.qd.len() >= 4)
+            .map(|x| (x.t, chain_state(&x.q, &x.qd)[i]))
+            .collect();
+        let e: Vec<(f64, f64)> = x.iter().map(|(t, _)| (*t, eq_x[i])).collect();
+        let unit = if name.starts_with("qd") {
+            "rad/s"
+        } else {
+            "rad"
+        };
+        figs.add(
+            &format!("seed002-x{}", i + 1),
+            &plot(
+                &format!("x{} = {name} and its equilibrium", i + 1),
+                unit,
+                vec![line(*name, x), line("equilibrium", e)],
+            ),
+            "Chain state (the report's order) against the equilibrium it converges to.",
+        );
+    }
+    let v: Vec<(f64, f64)> = tl
+        .iter()
+        .filter_map(|x| Some((x.t, *x.v.first()?)))
+        .collect();
+    figs.add(
+        "seed002-v",
+        &plot("Chain input v = q̈_m1", "rad/s²", vec![line("v", v)]),
+        "The backstepping law's input to the chain of integrators.",
+    );
+    let tau = (0..2)
+        .map(|j| {
+            line(
+                format!("τ{} (motor {})", j + 1, j + 1),
+                st.iter()
+                    .filter_map(|x| Some((x.t, *x.tau.get(j)?)))
+                    .collect(),
+            )
+        })
+        .collect();
+    figs.add(
+        "seed002-tau",
+        &plot("Motor torques (applied)", "N·m", tau),
+        "What the plant applied over each period, after its saturation.",
+    );
+    let mut p = plot(
+        "Lyapunov function V = ½ Σ e²",
+        "V",
+        vec![line("V", super::seed002::lyapunov_series(lyapunov, st))],
+    );
+    p.log_y = true;
+    figs.add(
+        "seed002-lyapunov",
+        &p,
+        "The design's V along the sampled run, log axis: a straight line is exponential decay.",
+    );
 }
 
 /// The page for the report `r` of the run in `dir`, with its recording `series`.
@@ -288,7 +365,11 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
         &plot("Tracking error q − q_ref", "rad", errors),
         "Per joint, against the reference.",
     );
-    for i in 0..dof {
+    let backstepping = info.lyapunov.is_some();
+    if backstepping {
+        seed002_figures(&mut figs, info, st, tl);
+    }
+    for i in (0..dof).filter(|_| !backstepping) {
         let v: Vec<(f64, f64)> = tl
             .iter()
             .filter_map(|x| Some((x.t, *x.v.get(i)?)))
@@ -366,6 +447,7 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
                 y_label: "µs".into(),
                 lines,
                 log_x: true,
+                log_y: false,
             },
             "HdrHistogram percentile distribution (the .hgrm files).",
         );

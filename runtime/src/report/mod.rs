@@ -10,6 +10,7 @@ pub mod plots;
 pub mod rebuild;
 pub mod recorded;
 mod run_stats;
+pub mod seed002;
 pub mod verdicts;
 
 pub use run_stats::RunStats;
@@ -200,7 +201,13 @@ pub struct RunInfo<'a> {
     pub record: &'a RunRecord,
     /// The reference the run tracks.
     pub reference: ReferenceFn<'a>,
+    /// The fast-loop law's Lyapunov function at a measured state (q, q̇), for a law that has
+    /// one (seed 002's backstepping); the launcher builds it from the scenario.
+    pub lyapunov: Option<LyapunovFn<'a>>,
 }
+
+/// A law's Lyapunov function at a measured state (q, q̇).
+pub type LyapunovFn<'a> = &'a dyn Fn(&[f64], &[f64]) -> f64;
 
 fn kernel() -> String {
     std::fs::read_to_string("/proc/sys/kernel/osrelease")
@@ -307,7 +314,8 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let fast = stats.fast.as_ref().map(|f| &f.results);
     // The recording is read where the verdicts need it, or where it must stand in for the
     // fast loop's missing statistics.
-    let series = (!s.faults.is_empty() || fast.is_none()).then(|| RunSeries::load(dir));
+    let needs_series = !s.faults.is_empty() || fast.is_none() || info.lyapunov.is_some();
+    let series = needs_series.then(|| RunSeries::load(dir));
     let faults = match (&series, s.faults.is_empty()) {
         (Some(series), false) => json!(evaluate(&Evidence {
             scenario: s,
@@ -366,6 +374,10 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             "step_us": f.law_step_us,
             "sigma_abs_max": f.sigma_abs_max,
         }))),
+        "seed002": series
+            .as_ref()
+            .map(|x| seed002::section(info, &x.states, &x.telemetry))
+            .unwrap_or(Value::Null),
         "plant": value(plant.map(|p| json!(p))),
         "fast": value(fast.map(|p| json!(p))),
         "slow": value(slow.map(|p| json!(p))),

@@ -27,6 +27,8 @@ pub struct Plot {
     pub lines: Vec<Line>,
     /// Logarithmic x axis (the percentile plots' 1/(1−p)).
     pub log_x: bool,
+    /// Logarithmic y axis (a Lyapunov function over decades); points with y ≤ 0 are left out.
+    pub log_y: bool,
 }
 
 /// Most points drawn per line.
@@ -67,11 +69,10 @@ pub fn thin(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
-fn bounds(lines: &[Line], log_x: bool) -> Option<((f64, f64), (f64, f64))> {
-    let pts = lines
-        .iter()
-        .flat_map(|l| l.points.iter())
-        .filter(|(x, y)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0));
+fn bounds(lines: &[Line], log_x: bool, log_y: bool) -> Option<((f64, f64), (f64, f64))> {
+    let pts = lines.iter().flat_map(|l| l.points.iter()).filter(|(x, y)| {
+        x.is_finite() && y.is_finite() && (!log_x || *x > 0.0) && (!log_y || *y > 0.0)
+    });
     let mut b: Option<((f64, f64), (f64, f64))> = None;
     for &(x, y) in pts {
         b = Some(match b {
@@ -82,6 +83,10 @@ fn bounds(lines: &[Line], log_x: bool) -> Option<((f64, f64), (f64, f64))> {
     let ((x0, mut x1), (mut y0, mut y1)) = b?;
     if x1 <= x0 {
         x1 = if log_x { x0 * 10.0 } else { x0 + 1.0 };
+    }
+    if log_y {
+        // A decade of margin below and a little above, at least one decade in all.
+        return Some(((x0, x1), (y0 / 2.0, (y1 * 2.0).max(y0 * 10.0))));
     }
     let pad = ((y1 - y0) * 0.05).max(1e-9 * y1.abs().max(1.0));
     y0 -= pad;
@@ -96,31 +101,34 @@ fn bounds(lines: &[Line], log_x: bool) -> Option<((f64, f64), (f64, f64))> {
 /// Render `plot` as an SVG document of `width` × `height` pixels. An empty plot (no finite
 /// point) is an error naming it.
 pub fn render(plot: &Plot, width: u32, height: u32) -> Result<String, String> {
-    let ((x0, x1), (y0, y1)) = bounds(&plot.lines, plot.log_x)
+    let ((x0, x1), (y0, y1)) = bounds(&plot.lines, plot.log_x, plot.log_y)
         .ok_or_else(|| format!("plot '{}' has no data", plot.title))?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        if plot.log_x {
-            draw(&root, plot, (x0..x1).log_scale(), y0..y1)?;
-        } else {
-            draw(&root, plot, x0..x1, y0..y1)?;
+        match (plot.log_x, plot.log_y) {
+            (true, true) => draw(&root, plot, (x0..x1).log_scale(), (y0..y1).log_scale())?,
+            (true, false) => draw(&root, plot, (x0..x1).log_scale(), y0..y1)?,
+            (false, true) => draw(&root, plot, x0..x1, (y0..y1).log_scale())?,
+            (false, false) => draw(&root, plot, x0..x1, y0..y1)?,
         }
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
 }
 
-fn draw<X>(
+fn draw<X, Y>(
     root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     plot: &Plot,
     x: X,
-    y: std::ops::Range<f64>,
+    y: Y,
 ) -> Result<(), String>
 where
     X: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64>,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
 {
     let mut chart = ChartBuilder::on(root)
         .caption(&plot.title, ("sans-serif", 16))
@@ -142,7 +150,7 @@ where
         let color = PALETTE[i % PALETTE.len()];
         let pts: Vec<(f64, f64)> = thin(&line.points)
             .into_iter()
-            .filter(|(x, _)| !plot.log_x || *x > 0.0)
+            .filter(|(x, y)| (!plot.log_x || *x > 0.0) && (!plot.log_y || *y > 0.0))
             .collect();
         chart
             .draw_series(LineSeries::new(pts, color.stroke_width(1)))
@@ -193,6 +201,7 @@ mod tests {
                     .collect(),
             }],
             log_x: false,
+            log_y: false,
         };
         let svg = render(&plot, 600, 300).unwrap();
         assert!(svg.starts_with("<svg"), "{}", &svg[..100]);
@@ -200,6 +209,7 @@ mod tests {
         assert!(svg.contains("sine\n</text>"), "the title is text");
         let log = Plot {
             log_x: true,
+            log_y: false,
             lines: vec![Line {
                 label: "p".into(),
                 points: vec![(1.0, 2.0), (10.0, 3.0), (1000.0, 9.0)],

@@ -43,6 +43,10 @@ pub enum RebuildError {
 /// gives it: evaluating a scenario's reference is the task layer's part.
 pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
 
+/// The fast-loop law's Lyapunov function of a scenario, at a measured state (q, q̇), for a law
+/// that has one; the caller gives it, as it gives the reference.
+pub type LyapunovOf = dyn Fn(&Scenario) -> Option<Box<dyn Fn(&[f64], &[f64]) -> f64>>;
+
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
 ///
@@ -55,6 +59,7 @@ pub fn rebuild(
     from: &Path,
     to: &Path,
     reference_of: &ReferenceOf,
+    lyapunov_of: &LyapunovOf,
 ) -> Result<Reports, RebuildError> {
     let segs = segments(from);
     if segs.is_empty() {
@@ -144,12 +149,14 @@ pub fn rebuild(
         crate::layout::write_file(&path, data).map_err(|e| io(&path, e))?;
     }
     let reference = reference_of(&scenario);
+    let lyapunov = lyapunov_of(&scenario);
     write_reports(
         to,
         &RunInfo {
             scenario: &scenario,
             record: &record,
             reference: &*reference,
+            lyapunov: lyapunov.as_deref(),
         },
     )
     .map_err(|e| RebuildError::Io {

@@ -58,8 +58,12 @@ pub struct SafeStopReport {
     /// Damping put on each unactuated elastic coordinate through the actuated one its spring
     /// couples it to, `c_j = 2 · 0.7 · √(K_jj · M_jj,max)`, N·s/m or N·m·s/rad (0 where none).
     pub free_damping: Vec<f64>,
-    /// Settling time of the hold loop, `8 / min(√k_p, k_d / 2)`, s.
+    /// Settling time of the stop, s: the hold loop's `8 / min(√k_p, k_d / 2)`, or the decay
+    /// of the damped unactuated coordinates (`free_settle_s`) if longer.
     pub settle_s: f64,
+    /// Decay of the damped unactuated coordinates, s: 8 time constants at the slowest rate
+    /// their damping gives, `16 M_jj,max / c_j` (0 for a rigid plant).
+    pub free_settle_s: f64,
     /// The velocity bound the stop time is derived at (`constraints.qd_max`), rad/s; empty
     /// without one.
     pub velocity_bound: Vec<f64>,

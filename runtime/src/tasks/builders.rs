@@ -3,10 +3,14 @@
 //! published ranges).
 
 use crate::config::{
-    ChainSection, ConfigError, DhConvention as DhName, JointKind as JointName, ModelSpec,
+    ChainSection, ConfigError, DhConvention as DhName, ElasticSection, JointKind as JointName,
+    ModelSpec,
 };
 use crate::model::serial_chain::{DhConvention, JointKind, LinkSpec};
-use crate::model::{DoubleIntegrator, Model, Puma560, Puma560Params, SerialChain, AKB_UNCERTAINTY};
+use crate::model::{
+    DoubleIntegrator, ElasticJoint, ElasticJointParams, Model, Puma560, Puma560Params, SerialChain,
+    AKB_UNCERTAINTY,
+};
 use crate::rng::SplitMix64;
 
 /// Random stream ids, so each use of the scenario seed draws independent numbers.
@@ -119,4 +123,59 @@ pub fn serial_chain_perturbed(
         }
     }
     Ok(Box::new(chain(&table, "robot")?))
+}
+
+/// The parameters of an `[elastic]` section; errors name `<section>.elastic`.
+pub fn elastic_params(spec: &ModelSpec, section: &str) -> Result<ElasticJointParams, ConfigError> {
+    let e: &ElasticSection = spec.elastic.as_ref().ok_or_else(|| {
+        ConfigError::missing(
+            format!("{section}.elastic"),
+            "model = \"elastic_joint\" needs [elastic] with p (7 values) and k (2 values)",
+        )
+    })?;
+    let field = |name: &str| format!("{section}.elastic.{name}");
+    let p: [f64; 7] = e.p.as_slice().try_into().map_err(|_| {
+        ConfigError::invalid(field("p"), format!("{:?}", e.p), "needs 7 values, p1..p7")
+    })?;
+    let k: [f64; 2] = e.k.as_slice().try_into().map_err(|_| {
+        ConfigError::invalid(
+            field("k"),
+            format!("{:?}", e.k),
+            "needs 2 values, K1 and K2",
+        )
+    })?;
+    let params = ElasticJointParams { p, k };
+    match params.invalid() {
+        Some(why) => Err(ConfigError::invalid(
+            format!("{section}.elastic"),
+            format!("p = {:?}, k = {:?}", e.p, e.k),
+            why,
+        )),
+        None => Ok(params),
+    }
+}
+
+/// `elastic_joint`: seed 002's two-link arm with elastic joints (4 coordinates, 2 motors).
+pub fn elastic_joint(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
+    Ok(Box::new(ElasticJoint::new(elastic_params(spec, section)?)))
+}
+
+/// `elastic_joint` with each of p1..p7, K1, K2 scaled by 1 ± scale·10 % (uniform).
+pub fn elastic_joint_perturbed(
+    spec: &ModelSpec,
+    scale: f64,
+    rng: &mut SplitMix64,
+) -> Result<Model, ConfigError> {
+    let mut params = elastic_params(spec, "robot")?;
+    for x in params.p.iter_mut().chain(params.k.iter_mut()) {
+        *x *= 1.0 + scale * 0.1 * rng.symmetric();
+    }
+    if let Some(why) = params.invalid() {
+        return Err(ConfigError::invalid(
+            "robot.uncertainty.scale",
+            scale,
+            format!("the perturbed elastic-joint parameters make no arm: {why}"),
+        ));
+    }
+    Ok(Box::new(ElasticJoint::new(params)))
 }

@@ -15,6 +15,11 @@ pub fn check(s: &Scenario) -> Result<(), ConfigError> {
     }
     registry::law(&s.fast.law)?;
     registry::planner(&s.slow.planner)?;
+    if let (crate::config::ReferenceKind::Equilibrium, Some(e)) =
+        (s.slow.reference, &s.slow.equilibrium)
+    {
+        super::reference::equilibrium(s, &e.links)?;
+    }
     let mut plant = PlantTask::from_scenario(s)?;
     FastTask::from_scenario(s)?;
     SlowTask::from_scenario(s)?;

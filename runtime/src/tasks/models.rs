@@ -40,6 +40,12 @@ pub const MODELS: &[ModelEntry] = &[
         perturbed: Some(builders::puma560_perturbed),
     },
     ModelEntry {
+        name: "elastic_joint",
+        about: "two-link arm with elastic joints, links and motors ([elastic] p1..p7, K1, K2)",
+        build: builders::elastic_joint,
+        perturbed: Some(builders::elastic_joint_perturbed),
+    },
+    ModelEntry {
         name: "serial_chain",
         about: "a serial chain from a D-H table, RNEA/CRBA (chain or chain_file)",
         build: builders::serial_chain,

@@ -529,6 +529,7 @@ fn safe_stop(
     // An unactuated elastic coordinate is damped (ζ = 0.7 of its own spring and largest
     // inertia) through the actuated coordinate its spring couples it to most.
     let mut free_damping = vec![0.0; n];
+    let mut free_settle_s = 0.0f64;
     if let Some(k) = nominal.stiffness() {
         for j in (0..n).filter(|&j| !actuated[j] && k[j][j] > 0.0) {
             let via = (0..n)
@@ -538,6 +539,8 @@ fn safe_stop(
                 let c = 2.0 * 0.7 * (k[j][j] * bounds.inertia_max[j]).sqrt();
                 safe.damp_through(i, j, c / k[i][j]);
                 free_damping[j] = c;
+                // The slowest decay: rate c / (2 M_jj) at the largest inertia.
+                free_settle_s = free_settle_s.max(16.0 * bounds.inertia_max[j] / c);
             }
         }
     }
@@ -547,12 +550,13 @@ fn safe_stop(
         .map(|c| c.qd_max.clone())
         .filter(|v| v.len() == n)
         .unwrap_or_default();
+    let settle_s = safe.settle_s().max(free_settle_s);
     let stop_time_s = bound
         .iter()
         .enumerate()
         .map(|(i, v)| {
             if actuated[i] {
-                safe.stop_time_s(i, *v)
+                safe.stop_time_s(i, *v) - safe.settle_s() + settle_s
             } else {
                 0.0
             }
@@ -565,7 +569,9 @@ fn safe_stop(
         hold_kp: cfg.hold_kp,
         hold_kd: cfg.hold_kd,
         free_damping,
-        settle_s: safe.settle_s(),
+        // The actuated coordinates come to standstill only once the springs they damp have.
+        settle_s,
+        free_settle_s,
         velocity_bound: bound,
         stop_time_s,
         bound_samples: bounds.samples,

@@ -48,6 +48,11 @@ pub const LAWS: &[LawEntry] = &[
         build: laws::ism_mpc::build,
     },
     LawEntry {
+        name: "backstepping",
+        about: "backstepping on the elastic-joint arm's chain form ([fast.backstepping])",
+        build: laws::backstepping::build,
+    },
+    LawEntry {
         name: "open_loop",
         about: "torque sinusoids ([fast.open_loop])",
         build: laws::open_loop::build,

@@ -3,6 +3,7 @@
 //! task picked for now (from the plan, or the held point when no plan covers the instant), and
 //! writes the actuator inputs.
 
+pub mod backstepping;
 pub mod ism_mpc;
 pub mod open_loop;
 pub mod pd;

@@ -112,33 +112,20 @@ fn mpc_solve(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
 /// One fast-loop step of the default scenario: plan sampling, ISM on 3 joints, inverse dynamics
 /// with the nominal model.
 fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
-    let s = load(dir, "default.toml")?;
+    fast_step(dir, "default.toml", samples)
+}
+
+/// One fast-loop step of `file`'s scenario on the states its closed loop visits (seed 002's
+/// `backstepping_step`: the flat output to its 8th derivative in Taylor jets, the errors, v,
+/// the torques through the chain form).
+fn fast_step(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, String> {
+    let s = load(dir, file)?;
     let states = closed_loop_states(&s)?;
     let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
     let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
     let plan = slow.plan(&states[0]);
     fast.accept_plan(&plan);
     // States inside the first plan's horizon, so the law (not the fallback) is timed.
-    let window = (plan.horizon_ns() / (s.plant.timing.period_ns())) as usize;
-    let mut command = cadence::wire::JointCommand::default();
-    let mut telemetry = cadence::wire::Telemetry::default();
-    Ok(time_batched(samples, 100, |i| {
-        let st = &states[i as usize % window];
-        let events = fast.step(black_box(st), &mut command, &mut telemetry);
-        black_box((&events, &command, &telemetry));
-    }))
-}
-
-/// One fast-loop step of seed 002 (config/elastic-joint.toml): plan sampling, the
-/// backstepping law (the flat output to its 8th derivative in Taylor jets, the errors, v, the
-/// torques through the chain form), on the states its closed loop visits.
-fn backstepping_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
-    let s = load(dir, "elastic-joint.toml")?;
-    let states = closed_loop_states(&s)?;
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let plan = slow.plan(&states[0]);
-    fast.accept_plan(&plan);
     let window = (plan.horizon_ns() / (s.plant.timing.period_ns())) as usize;
     let mut command = cadence::wire::JointCommand::default();
     let mut telemetry = cadence::wire::Telemetry::default();
@@ -534,7 +521,7 @@ fn main() -> ExitCode {
             ),
             "mpc_solve_3joints" => mpc_solve(&cli.config_dir, cli.samples),
             "ism_step" => ism_step(&cli.config_dir, cli.samples),
-            "backstepping_step" => backstepping_step(&cli.config_dir, cli.samples),
+            "backstepping_step" => fast_step(&cli.config_dir, "elastic-joint.toml", cli.samples),
             "elastic_plant_period" => elastic_plant_period(&cli.config_dir, cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),

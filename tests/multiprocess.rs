@@ -652,6 +652,275 @@ fn the_seed_003_scenarios_run_in_realtime_with_complete_reports() {
 }
 
 #[test]
+fn the_seed_004_scenario_runs_in_both_clocks_and_reports_the_platform_pose() {
+    let _lock = shared();
+    let (r, g) = run_scenario("pm-lockstep", "pm-mpc-ism", "lockstep", None);
+    assert_all_gone(&g);
+    assert_eq!(r["complete"], true);
+    let s = &r["seed004"];
+    assert_eq!(s["forward_failures"], 0, "{s}");
+    assert!(s["samples"].as_u64().unwrap() >= 4000, "{s}");
+    // The platform follows its move: the poses the forward model finds from the legs.
+    let rms: Vec<f64> = (0..3)
+        .map(|k| s["pose_error_rms"][k].as_f64().unwrap())
+        .collect();
+    assert!(rms[0] < 1e-3 && rms[1] < 1e-3 && rms[2] < 2e-4, "{s}");
+    for k in 0..3 {
+        let leg = s["leg_error_rms"][k].as_f64().unwrap();
+        assert!(leg > 0.0 && leg < 2e-4, "{s}");
+        // the fast loop's own leg tracking and this section's (recorded plant states) agree
+        let tr = r["tracking"]["rms_error"][k].as_f64().unwrap();
+        assert!(
+            (leg - tr).abs() < 0.02 * tr,
+            "leg {k}: {leg} vs tracking {tr}"
+        );
+    }
+    assert!(s["forward_solve_us"]["mean"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["mpc"]["fallback_plans"], 0);
+    for k in ["q", "qd", "v"] {
+        assert!(
+            r["constraints"][k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|n| n == 0),
+            "{}",
+            r["constraints"]
+        );
+    }
+    let (r, g) = run_scenario("pm-realtime", "pm-mpc-ism", "realtime", Some("1"));
+    assert_all_gone(&g);
+    assert_eq!(r["complete"], true);
+    assert_eq!(r["seed004"]["forward_failures"], 0, "{}", r["seed004"]);
+    assert!(r["seed004"]["samples"].as_u64().unwrap() > 500);
+}
+
+#[test]
+fn the_pm_command_solves_the_mechanism_and_rejects_bad_input() {
+    let json = |args: &[&str]| -> Value {
+        let out = run(args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+    };
+    let size = ["--base", "0.6", "--platform", "0.4"];
+    let mut inv = vec!["pm", "inverse"];
+    inv.extend(size);
+    inv.extend(["--alpha", "-0.1", "--lambda-deg", "-12", "--zo", "1.5"]);
+    let v = json(&inv);
+    assert!(
+        (v["pose"]["lambda_deg"].as_f64().unwrap() + 12.0).abs() < 1e-12,
+        "{v}"
+    );
+    assert_eq!(v["pose"]["beta"], 0.0);
+    let legs: Vec<String> = (0..3)
+        .map(|i| v["legs"][i].as_f64().unwrap().to_string())
+        .collect();
+    let legs = legs.join(",");
+    // forward from those legs, the continuity choice near the pose: the pose again.
+    let mut fw = vec!["pm", "forward"];
+    fw.extend(size);
+    fw.extend(["--legs", &legs, "--near", "-0.1,-0.2,1.5"]);
+    let f = json(&fw);
+    let k = f["nearest"].as_u64().expect("a nearest solution") as usize;
+    let sol = &f["solutions"][k];
+    assert!((sol["alpha"].as_f64().unwrap() + 0.1).abs() < 1e-9, "{sol}");
+    assert!(
+        (sol["lambda"].as_f64().unwrap() + 12f64.to_radians()).abs() < 1e-9,
+        "{sol}"
+    );
+    assert!((sol["zo"].as_f64().unwrap() - 1.5).abs() < 1e-9, "{sol}");
+    assert!(sol["residual"].as_f64().unwrap() < 1e-9);
+    let t2: Vec<f64> = f["solutions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["t2"].as_f64().unwrap())
+        .collect();
+    assert!(t2.windows(2).all(|w| w[0] <= w[1]), "sorted by t2: {t2:?}");
+    assert_eq!(f["polynomial_degree"], 18);
+    // velocity with accelerations, a list that starts with a negative number
+    let mut ve = vec!["pm", "velocity"];
+    ve.extend(size);
+    ve.extend([
+        "--alpha",
+        "0.1",
+        "--lambda",
+        "-0.2",
+        "--zo",
+        "1.4",
+        "--rates",
+        "-0.1,0.2,0.05",
+        "--accels",
+        "-1,0,0.5",
+    ]);
+    let m = json(&ve);
+    assert_eq!(m["J"].as_array().unwrap().len(), 6);
+    assert!(
+        m["epsilon"].is_array()
+            && m["a"].is_array()
+            && m["J_v"].is_array()
+            && m["J_omega"].is_array()
+    );
+    // stiffness at the paper's example, default material: K symmetric, deformation = −C w
+    let v = json(&[
+        "pm",
+        "stiffness",
+        "--base",
+        "0.6928203230275509",
+        "--platform",
+        "0.34641016151377546",
+        "--alpha-deg",
+        "-18.62",
+        "--lambda-deg",
+        "12.4",
+        "--zo",
+        "1.36",
+        "--force",
+        "-5,10,10",
+        "--torque",
+        "0,0,0",
+    ]);
+    for i in 0..6 {
+        for j in 0..6 {
+            let (a, b) = (
+                v["K"][i][j].as_f64().unwrap(),
+                v["K"][j][i].as_f64().unwrap(),
+            );
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0),
+                "K[{i}][{j}]"
+            );
+        }
+        let d = v["deformation"][i].as_f64().unwrap();
+        let want: f64 = -(0..3)
+            .map(|j| v["C"][i][j].as_f64().unwrap() * [-5.0, 10.0, 10.0][j])
+            .sum::<f64>();
+        assert!(
+            (d - want).abs() < 1e-15 + 1e-9 * want.abs(),
+            "deformation[{i}]"
+        );
+        assert!((v["displacement"][i].as_f64().unwrap() + d).abs() < 1e-18);
+    }
+    // bad input: exit 2, the field named
+    for (args, needle) in [
+        (
+            vec![
+                "pm",
+                "forward",
+                "--base",
+                "0.6",
+                "--platform",
+                "0.4",
+                "--legs",
+                "1.6,-1,1.6",
+            ],
+            "leg 2",
+        ),
+        (
+            vec![
+                "pm",
+                "forward",
+                "--base",
+                "0.6",
+                "--platform",
+                "0.4",
+                "--legs",
+                "0.1,3,0.1",
+            ],
+            "no assembly",
+        ),
+        (
+            vec![
+                "pm",
+                "inverse",
+                "--base",
+                "-0.6",
+                "--platform",
+                "0.4",
+                "--alpha",
+                "0",
+                "--lambda",
+                "0",
+                "--zo",
+                "1",
+            ],
+            "base",
+        ),
+        (
+            vec![
+                "pm",
+                "inverse",
+                "--base",
+                "0.6",
+                "--platform",
+                "0.4",
+                "--alpha",
+                "0",
+                "--lambda-deg",
+                "90",
+                "--zo",
+                "1",
+            ],
+            "lambda",
+        ),
+        (
+            vec![
+                "pm",
+                "stiffness",
+                "--base",
+                "0.6",
+                "--platform",
+                "0.4",
+                "--alpha",
+                "0.1",
+                "--lambda",
+                "-0.2",
+                "--zo",
+                "1.4",
+                "--ei",
+                "-5",
+            ],
+            "ei = -5",
+        ),
+        (
+            vec![
+                "pm",
+                "velocity",
+                "--base",
+                "0.6",
+                "--platform",
+                "0.4",
+                "--alpha",
+                "0.1",
+                "--lambda",
+                "-0.2",
+                "--zo",
+                "1.4",
+                "--rates",
+                "1,2",
+            ],
+            "--rates",
+        ),
+    ] {
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    for sub in ["inverse", "forward", "velocity", "stiffness"] {
+        let out = run(&["pm", sub, "--help"]);
+        assert!(
+            out.status.success() && String::from_utf8_lossy(&out.stdout).contains("--base"),
+            "{sub} --help"
+        );
+    }
+}
+
+#[test]
 fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
     let cfg = repo().join("config/prrr-pid.toml");
     let cfg = cfg.to_str().unwrap();

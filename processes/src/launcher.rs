@@ -587,11 +587,13 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
     let reference = cadence::tasks::reference(&scenario);
     let lyapunov = cadence::tasks::laws::backstepping::lyapunov_of(&scenario);
+    let platform = platform_view(&scenario);
     let info = RunInfo {
         scenario: &scenario,
         record: &record,
         reference: &|i, t| reference.sample(i, t).0,
         lyapunov: lyapunov.as_deref(),
+        platform: platform.as_ref(),
     };
     // Every process is gone and the memory is clean: the guard has nothing to do.
     guard.dismiss();
@@ -957,4 +959,13 @@ fn print_summary(r: &serde_json::Value) {
             v.join(", ")
         );
     }
+}
+
+/// The report's view of a parallel manipulator scenario (seed 004): its forward model and
+/// reference pose from the task layer; `None` for another robot.
+pub fn platform_view(
+    s: &cadence::config::Scenario,
+) -> Option<cadence::report::seed004::PlatformView> {
+    cadence::tasks::reference::platform_functions(s)
+        .map(|(forward, reference)| cadence::report::seed004::PlatformView { forward, reference })
 }

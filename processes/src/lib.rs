@@ -45,6 +45,7 @@ pub mod fault_driver;
 pub mod guard;
 pub mod ipc_bench;
 pub mod launcher;
+pub mod pm;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

@@ -159,6 +159,63 @@ fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer
 }
 
 #[test]
+fn the_parallel_manipulator_s_plant_ism_step_and_kinematics_allocate_nothing() {
+    use cadence::model::parallel::{forward_newton, stiffness, Geometry, Material, Pose};
+    let s = scenario("pm-mpc-ism.toml");
+    let mut plant = PlantTask::from_scenario(&s).unwrap();
+    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    let mut plan = Box::<Plan>::default();
+    let st = plant.state();
+    slow.step(&st, &mut plan);
+    fast.accept_plan(&plan);
+    let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
+    let mut hot = 0;
+    for k in 0..200u64 {
+        let st = plant.state();
+        if k % 20 == 0 {
+            // the slow loop's Clarabel timer table is counted in the default scenario's test
+            slow.step(&st, &mut plan);
+            fast.accept_plan(&plan);
+        }
+        let (n, _) = allocations(|| {
+            fast.step(&st, &mut cmd, &mut tel);
+            plant.accept(&cmd);
+            plant.advance(1).unwrap();
+        });
+        hot += n;
+    }
+    assert_eq!(
+        hot, 0,
+        "plant and ISM steps of the parallel manipulator allocated {hot} times"
+    );
+    let g = Geometry::new(0.6, 0.4).unwrap();
+    let pose = Pose {
+        alpha: 0.1,
+        lambda: -0.2,
+        zo: 1.3,
+    };
+    let (n, _) = allocations(|| {
+        let legs = g.inverse(&pose).unwrap();
+        forward_newton(
+            &g,
+            legs,
+            &Pose {
+                alpha: 0.0,
+                lambda: -0.25,
+                zo: 1.2,
+            },
+        )
+        .unwrap();
+        stiffness(&g, &pose, &Material::default()).unwrap();
+    });
+    assert_eq!(
+        n, 0,
+        "inverse, Newton forward and stiffness allocated {n} times"
+    );
+}
+
+#[test]
 fn loop_accounting_allocates_nothing() {
     let mut m = LoopMetrics::new(1_000_000, 500_000);
     // Interval logs too: 1000 cycles over 100 intervals of 10 µs rotate into 8 slots and then

@@ -68,7 +68,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 16] = [
+const BENCHES: [&str; 21] = [
     "ipc_one_way",
     "ipc_one_way_copy",
     "ipc_plan_one_way",
@@ -84,6 +84,11 @@ const BENCHES: [&str; 16] = [
     "ism_step",
     "backstepping_step",
     "elastic_plant_period",
+    "pm_inverse",
+    "pm_forward_all_roots",
+    "pm_forward_newton",
+    "pm_stiffness",
+    "pm_plant_period",
     "mpc_settings",
 ];
 
@@ -147,6 +152,123 @@ fn elastic_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, St
     cmd.tau[1] = 50.0;
     let mut failure = None;
     let v = time_batched(samples, 1, |_| {
+        cmd.header.tick = plant.tick();
+        plant.accept(black_box(&cmd));
+        if let Err(e) = plant.advance(1) {
+            failure = Some(e.to_string());
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(v),
+    }
+}
+
+/// Poses along seed 004's scenario move (E = 0.6 m, e = 0.4 m), and their leg lengths.
+fn pm_poses() -> (
+    cadence::model::parallel::Geometry,
+    Vec<cadence::model::parallel::Pose>,
+    Vec<[f64; 3]>,
+) {
+    use cadence::model::parallel::{Geometry, Pose};
+    let g = Geometry::new(0.6, 0.4).unwrap_or(Geometry {
+        base: 0.6,
+        platform: 0.4,
+    });
+    let poses: Vec<Pose> = (0..64)
+        .map(|k| {
+            let s = k as f64 / 63.0;
+            Pose {
+                alpha: 0.05 + 0.2 * s,
+                lambda: -0.25 + 0.05 * s,
+                zo: 1.15 + 0.15 * s,
+            }
+        })
+        .collect();
+    let legs = poses
+        .iter()
+        .map(|p| g.inverse(p).unwrap_or([1.2; 3]))
+        .collect();
+    (g, poses, legs)
+}
+
+/// seed 004: the leg lengths of a pose (eq. 10–11).
+fn pm_inverse(samples: u64) -> Result<Value, String> {
+    let (g, poses, _) = pm_poses();
+    Ok(time_batched(samples, 100, |i| {
+        black_box(g.inverse(black_box(&poses[i as usize % poses.len()])).ok());
+    }))
+}
+
+/// seed 004: every pose of the leg lengths by the t2 polynomial (|Q| at 32 points, DFT,
+/// companion eigenvalues, Newton on the eliminant, t1, Z_o, the residual of each).
+fn pm_forward_all_roots(samples: u64) -> Result<Value, String> {
+    let (g, _, legs) = pm_poses();
+    let mut failed = 0u64;
+    let v = time_batched(samples.min(20_000), 1, |i| {
+        if cadence::model::parallel::forward_all(&g, black_box(legs[i as usize % legs.len()]))
+            .is_err()
+        {
+            failed += 1;
+        }
+    });
+    if failed > 0 {
+        return Err(format!("{failed} forward solves found no pose"));
+    }
+    Ok(v)
+}
+
+/// seed 004: Newton's method on the inverse model from the previous pose along the move.
+fn pm_forward_newton(samples: u64) -> Result<Value, String> {
+    let (g, poses, legs) = pm_poses();
+    let mut failed = 0u64;
+    let v = time_batched(samples, 10, |i| {
+        let k = i as usize % legs.len();
+        let guess = &poses[(k + legs.len() - 1) % legs.len()];
+        if cadence::model::parallel::forward_newton(&g, black_box(legs[k]), guess).is_err() {
+            failed += 1;
+        }
+    });
+    if failed > 0 {
+        return Err(format!("{failed} Newton solves did not converge"));
+    }
+    Ok(v)
+}
+
+/// seed 004: J, W, C^r, the compliance and the stiffness at a pose (the paper's material).
+fn pm_stiffness(samples: u64) -> Result<Value, String> {
+    let (g, poses, _) = pm_poses();
+    let m = cadence::model::parallel::Material::default();
+    Ok(time_batched(samples, 10, |i| {
+        black_box(
+            cadence::model::parallel::stiffness(
+                &g,
+                black_box(&poses[i as usize % poses.len()]),
+                &m,
+            )
+            .ok(),
+        );
+    }))
+}
+
+/// One plant period of seed 004's scenario (4 RK4 substeps in leg coordinates, each
+/// derivative a forward Newton solve and M, C from dual numbers), holding the nominal
+/// gravity force: the perturbed platform drifts, so 400 periods (0.4 s) at most, near home.
+fn pm_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "pm-mpc-ism.toml")?;
+    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let g = cadence::tasks::models::nominal(&s).map_err(|e| e.to_string())?;
+    let mut hold = cadence::model::linalg::ZERO_VEC;
+    let mut q = cadence::model::linalg::ZERO_VEC;
+    q[..3].copy_from_slice(&s.robot.q0);
+    g.gravity(&q, &mut hold);
+    let mut cmd = JointCommand {
+        inputs: 3,
+        ..Default::default()
+    };
+    cmd.tau[..3].copy_from_slice(&hold[..3]);
+    let mut failure = None;
+    let v = time_batched(samples.min(400), 1, |_| {
         cmd.header.tick = plant.tick();
         plant.accept(black_box(&cmd));
         if let Err(e) = plant.advance(1) {
@@ -523,6 +645,11 @@ fn main() -> ExitCode {
             "ism_step" => ism_step(&cli.config_dir, cli.samples),
             "backstepping_step" => fast_step(&cli.config_dir, "elastic-joint.toml", cli.samples),
             "elastic_plant_period" => elastic_plant_period(&cli.config_dir, cli.samples),
+            "pm_inverse" => pm_inverse(cli.samples),
+            "pm_forward_all_roots" => pm_forward_all_roots(cli.samples),
+            "pm_forward_newton" => pm_forward_newton(cli.samples),
+            "pm_stiffness" => pm_stiffness(cli.samples),
+            "pm_plant_period" => pm_plant_period(&cli.config_dir, cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };

@@ -129,6 +129,12 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Seed 004's parallel manipulator: inverse and forward position, velocity and
+    /// acceleration, stiffness, as JSON in SI units.
+    Pm {
+        #[command(subcommand)]
+        cmd: cadence_processes::pm::PmCmd,
+    },
     /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
     Model {
         /// Scenario file.
@@ -263,6 +269,16 @@ fn main() -> ExitCode {
             }
             Err(e) => {
                 cadence_processes::note!("cadence: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Pm { cmd } => match cadence_processes::pm::run(&cmd) {
+            Ok(json) => {
+                cadence_processes::out!("{json}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                cadence_processes::note!("cadence pm: {e}");
                 ExitCode::from(2)
             }
         },
@@ -431,7 +447,14 @@ fn main() -> ExitCode {
                 Box::new(move |i: usize, t: f64| r.sample(i, t).0) as Box<dyn Fn(usize, f64) -> f64>
             };
             let lyapunov_of = cadence::tasks::laws::backstepping::lyapunov_of;
-            match cadence::report::rebuild::rebuild(&run_dir, &to, &reference_of, &lyapunov_of) {
+            let platform_of = cadence_processes::launcher::platform_view;
+            match cadence::report::rebuild::rebuild(
+                &run_dir,
+                &to,
+                &reference_of,
+                &lyapunov_of,
+                &platform_of,
+            ) {
                 Ok(r) => {
                     cadence_processes::note!(
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",

@@ -161,6 +161,14 @@ impl Scalar for DoubleDouble {
             _ => (-c, s),
         }
     }
+    /// One Newton step from the f64 root doubles its digits: `y + (x − y²) / (2y)`.
+    fn sqrt(self) -> Self {
+        if self.hi <= 0.0 {
+            return Self::constant(self.hi.sqrt());
+        }
+        let y = Self::constant(self.hi.sqrt());
+        y + (self - y * y) / y.scale(2.0)
+    }
 }
 
 #[cfg(test)]
@@ -192,5 +200,13 @@ mod tests {
         let pi6 = HALF_PI / DoubleDouble::constant(3.0);
         let half = pi6.sin() - DoubleDouble::constant(0.5);
         assert!(half.value().abs() < 1e-31, "{half:?}");
+    }
+
+    #[test]
+    fn square_root_keeps_thirty_digits() {
+        let two = DoubleDouble::constant(2.0);
+        let r = two.sqrt();
+        let err = r * r - two;
+        assert!(err.value().abs() < 1e-30, "√2² − 2 = {err:?}");
     }
 }

@@ -157,6 +157,21 @@ impl<const N: usize, S: Scalar> Scalar for Jet<N, S> {
         }
         (Jet { c: s }, Jet { c })
     }
+    /// `y = √u` from `y² = u`: `y_k = (u_k − Σ_{j=1..k−1} y_j y_{k−j}) / (2 y₀)`.
+    #[inline]
+    fn sqrt(self) -> Self {
+        let mut y = [S::zero(); N];
+        y[0] = self.c[0].sqrt();
+        let twice = y[0].scale(2.0);
+        for k in 1..N {
+            let mut s = self.c[k];
+            for j in 1..k {
+                s = s - y[j] * y[k - j];
+            }
+            y[k] = s / twice;
+        }
+        Jet { c: y }
+    }
 }
 
 #[cfg(test)]
@@ -205,6 +220,18 @@ mod tests {
         let a = (one + t(0.0)) * (one + t(0.0)) * (one + t(0.0));
         let q = a / (one + t(0.0));
         assert_eq!(&q.c[..4], &[1.0, 2.0, 1.0, 0.0]);
+        // √(1 + t) at 0: binomial series 1, 1/2, −1/8, 1/16, −5/128.
+        let r = (one + t(0.0)).sqrt();
+        let want = [1.0, 0.5, -0.125, 0.0625, -5.0 / 128.0];
+        for (k, w) in want.iter().enumerate() {
+            assert!((r.c[k] - w).abs() < 1e-16, "sqrt order {k}");
+        }
+        // and it squares back along a non-trivial series.
+        let u = (t(0.3) * t(0.3)).sin() + one.scale(2.0);
+        let back = u.sqrt() * u.sqrt();
+        for k in 0..7 {
+            assert!((back.c[k] - u.c[k]).abs() < 1e-14, "sqrt² order {k}");
+        }
     }
 
     #[test]

@@ -51,6 +51,8 @@ pub trait Scalar:
     fn cos(self) -> Self {
         self.sin_cos().1
     }
+    /// The square root (of a positive value).
+    fn sqrt(self) -> Self;
     /// The zero.
     fn zero() -> Self {
         Self::constant(0.0)
@@ -73,5 +75,9 @@ impl Scalar for f64 {
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
         f64::sin_cos(self)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
     }
 }

@@ -139,6 +139,29 @@ pub struct ModelSpec {
     /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic: Option<ElasticSection>,
+    /// The parallel manipulator's parameters (`model = "parallel_legs"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parallel: Option<ParallelSection>,
+}
+
+/// `[robot.parallel]` (and `[nominal.parallel]`): seed 004's RPU+UPU+SPU parallel
+/// manipulator as a plant in its leg lengths.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParallelSection {
+    /// E: distance from the base centre to each base joint (m).
+    pub base: f64,
+    /// e: distance from the platform centre to each platform joint (m).
+    pub platform: f64,
+    /// The platform's mass (kg), its centre of mass at O'.
+    pub platform_mass: f64,
+    /// Its principal inertia about O' in its own frame, [I_x, I_y, I_z] (kg·m²).
+    pub platform_inertia: Vec<f64>,
+    /// Each leg's axial moving mass with the reflected screw and rotor inertia (kg).
+    pub leg_mass: f64,
+    /// The pose [α, λ, Z_o] (rad, rad, m) whose assembly mode the plant lives in: the forward
+    /// solve from leg lengths starts there.
+    pub home: Vec<f64>,
 }
 
 /// `[robot.elastic]` (and `[nominal.elastic]`): the parameters of seed 002's two-link
@@ -308,6 +331,9 @@ pub struct RobotSection {
     /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic: Option<ElasticSection>,
+    /// The parallel manipulator's parameters (`model = "parallel_legs"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parallel: Option<ParallelSection>,
     /// Generalized coordinates n (joints of a rigid arm).
     pub dof: usize,
     /// Actuator inputs m (default: `dof`, a fully actuated arm); fewer for an under-actuated
@@ -353,6 +379,7 @@ impl RobotSection {
             chain: self.chain.clone(),
             chain_file: self.chain_file.clone(),
             elastic: self.elastic.clone(),
+            parallel: self.parallel.clone(),
         }
     }
 

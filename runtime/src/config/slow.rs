@@ -18,6 +18,25 @@ pub enum ReferenceKind {
     /// `[slow.equilibrium]`: the rest state of an elastic plant with its links at `links`
     /// (the motors where the springs hold the links against gravity), held.
     Equilibrium,
+    /// `[slow.platform]`: a parallel manipulator's platform moved rest to rest from pose
+    /// `start` to `goal` ([α, λ, Z_o], a quintic in each), the legs' references from the
+    /// inverse model (`model = "parallel_legs"`).
+    Platform,
+}
+
+/// `[slow.platform]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformMove {
+    /// Start pose [α, λ, Z_o] (rad, rad, m).
+    pub start: Vec<f64>,
+    /// Goal pose [α, λ, Z_o].
+    pub goal: Vec<f64>,
+    /// Duration of the move, s.
+    pub move_s: f64,
+    /// Start of the move, s.
+    #[serde(default)]
+    pub start_s: f64,
 }
 
 /// `[slow.equilibrium]`
@@ -180,6 +199,9 @@ pub struct SlowSection {
     /// Equilibrium reference settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub equilibrium: Option<EquilibriumSection>,
+    /// Platform pose reference settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform: Option<PlatformMove>,
 }
 
 fn default_plan_steps() -> usize {
@@ -252,6 +274,22 @@ impl SlowSection {
                     "must be finite",
                 ));
             }
+        }
+        if let Some(m) = &self.platform {
+            check_vec("slow.platform.start", &m.start, 3, |_| true, "finite")?;
+            check_vec("slow.platform.goal", &m.goal, 3, |_| true, "finite")?;
+            if !(m.move_s.is_finite() && m.move_s > 0.0) {
+                return Err(invalid("slow.platform.move_s", m.move_s, "must be > 0"));
+            }
+            if !(m.start_s.is_finite() && m.start_s >= 0.0) {
+                return Err(invalid("slow.platform.start_s", m.start_s, "must be >= 0"));
+            }
+        }
+        if self.reference == ReferenceKind::Platform && self.platform.is_none() {
+            return Err(ConfigError::missing(
+                "slow.platform",
+                "reference = \"platform\" needs a [slow.platform] table (start, goal, move_s)",
+            ));
         }
         if self.reference == ReferenceKind::Equilibrium && self.equilibrium.is_none() {
             return Err(invalid(

@@ -13,6 +13,6 @@ mod setpoint;
 
 pub use pd::{inverse_dynamics_torque, ComputedTorquePd};
 pub use quintic::QuinticTrajectory;
-pub use reference::{Reference, Sinusoid};
+pub use reference::{PlatformReference, Reference, Sinusoid};
 pub use safe_stop::{SafeStop, LIMIT_MARGIN};
 pub use setpoint::ReferencePoint;

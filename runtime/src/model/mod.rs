@@ -17,6 +17,7 @@ pub mod evaluate;
 mod integrate;
 pub mod kinematics;
 pub mod linalg;
+pub mod parallel;
 pub mod physics;
 mod puma560;
 pub mod serial_chain;

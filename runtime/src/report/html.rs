@@ -200,6 +200,47 @@ fn seed002_figures(
     );
 }
 
+/// Seed 004's figures: the platform pose the forward model finds from the recorded legs,
+/// against the reference pose, per coordinate, and its error.
+fn seed004_figures(
+    figs: &mut Figures,
+    info: &super::RunInfo<'_>,
+    st: &[crate::recording::series::StateSample],
+) {
+    let Some(view) = info.platform else {
+        return;
+    };
+    let series = super::seed004::pose_series(view, st);
+    let names = ["α", "λ", "Z_o"];
+    let units = ["rad", "rad", "m"];
+    for k in 0..3 {
+        let pose: Vec<(f64, f64)> = series.iter().map(|(t, p, _)| (*t, p[k])).collect();
+        let reference: Vec<(f64, f64)> = series.iter().map(|(t, _, r)| (*t, r[k])).collect();
+        figs.add(
+            &format!("seed004-{}", super::seed004::POSE[k]),
+            &plot(
+                &format!("Platform {} (forward model of the legs) and its reference", names[k]),
+                units[k],
+                vec![line(names[k], pose), line("reference", reference)],
+            ),
+            "The pose from the recorded leg lengths: every root of the t2 polynomial, the solution nearest the previous pose.",
+        );
+    }
+    let errors = (0..3)
+        .map(|k| {
+            line(
+                format!("{} ({})", names[k], units[k]),
+                series.iter().map(|(t, p, r)| (*t, p[k] - r[k])).collect(),
+            )
+        })
+        .collect();
+    figs.add(
+        "seed004-pose-error",
+        &plot("Platform pose error (pose − reference)", "rad, m", errors),
+        "What the leg tracking errors make of the platform's pose.",
+    );
+}
+
 /// The page for the report `r` of the run in `dir`, with its recording `series`.
 pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path) -> String {
     let s = info.scenario;
@@ -369,6 +410,7 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
     if backstepping {
         seed002_figures(&mut figs, info, st, tl);
     }
+    seed004_figures(&mut figs, info, st);
     for i in (0..dof).filter(|_| !backstepping) {
         let v: Vec<(f64, f64)> = tl
             .iter()

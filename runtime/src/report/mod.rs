@@ -11,6 +11,7 @@ pub mod rebuild;
 pub mod recorded;
 mod run_stats;
 pub mod seed002;
+pub mod seed004;
 pub mod verdicts;
 
 pub use run_stats::RunStats;
@@ -204,6 +205,9 @@ pub struct RunInfo<'a> {
     /// The fast-loop law's Lyapunov function at a measured state (q, q̇), for a law that has
     /// one (seed 002's backstepping); the launcher builds it from the scenario.
     pub lyapunov: Option<LyapunovFn<'a>>,
+    /// A parallel manipulator's forward model and reference pose (seed 004); the launcher
+    /// builds them from the scenario.
+    pub platform: Option<&'a seed004::PlatformView>,
 }
 
 /// A law's Lyapunov function at a measured state (q, q̇).
@@ -314,7 +318,10 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let fast = stats.fast.as_ref().map(|f| &f.results);
     // The recording is read where the verdicts need it, or where it must stand in for the
     // fast loop's missing statistics.
-    let needs_series = !s.faults.is_empty() || fast.is_none() || info.lyapunov.is_some();
+    let needs_series = !s.faults.is_empty()
+        || fast.is_none()
+        || info.lyapunov.is_some()
+        || info.platform.is_some();
     let series = needs_series.then(|| RunSeries::load(dir));
     let faults = match (&series, s.faults.is_empty()) {
         (Some(series), false) => json!(evaluate(&Evidence {
@@ -377,6 +384,10 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "seed002": series
             .as_ref()
             .map(|x| seed002::section(info, &x.states, &x.telemetry))
+            .unwrap_or(Value::Null),
+        "seed004": series
+            .as_ref()
+            .map(|x| seed004::section(info, &x.states))
             .unwrap_or(Value::Null),
         "plant": value(plant.map(|p| json!(p))),
         "fast": value(fast.map(|p| json!(p))),
@@ -522,6 +533,13 @@ pub fn markdown(r: &Value) -> String {
         let s = &mpc["solve_us"];
         let _ = writeln!(o, "\n## MPC\n\n| | |\n|---|---|\n| solve, all joints (µs) | mean {} · p50 {} · p99 {} · max {} |\n| iterations | mean {} · max {} |\n| status | {} |\n| fallback plans | {} |",
             num(&s["mean"], 1), num(&s["p50"], 1), num(&s["p99"], 1), num(&s["max"], 1), num(&mpc["iterations"]["mean"], 2), mpc["iterations"]["max"], mpc["status"], mpc["fallback_plans"]);
+    }
+    let p4 = &r["seed004"];
+    if p4["pose_error_rms"].is_array() {
+        let _ = writeln!(o, "\n## Platform pose (seed 004: forward model of the recorded legs)\n\n| | α (rad) | λ (rad) | Z_o (m) |\n|---|---|---|---|\n| RMS error | {} | {} | {} |\n| max error | {} | {} | {} |\n\nLeg RMS error (m): {}. Forward solve (all roots, nearest): mean {} µs, max {} µs; {} states without an assembly.",
+            num(&p4["pose_error_rms"][0], 5), num(&p4["pose_error_rms"][1], 5), num(&p4["pose_error_rms"][2], 5),
+            num(&p4["pose_error_max"][0], 5), num(&p4["pose_error_max"][1], 5), num(&p4["pose_error_max"][2], 5),
+            per_joint(&p4["leg_error_rms"], 6), num(&p4["forward_solve_us"]["mean"], 1), num(&p4["forward_solve_us"]["max"], 1), p4["forward_failures"]);
     }
     let pc = &r["plant"]["counters"];
     if pc.is_object() {

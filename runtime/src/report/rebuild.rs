@@ -46,6 +46,8 @@ pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
 /// The fast-loop law's Lyapunov function of a scenario, at a measured state (q, q̇), for a law
 /// that has one; the caller gives it, as it gives the reference.
 pub type LyapunovOf = dyn Fn(&Scenario) -> Option<Box<dyn Fn(&[f64], &[f64]) -> f64>>;
+/// A parallel manipulator's view of a scenario (seed 004), `None` for another robot.
+pub type PlatformOf = dyn Fn(&Scenario) -> Option<super::seed004::PlatformView>;
 
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
@@ -60,6 +62,7 @@ pub fn rebuild(
     to: &Path,
     reference_of: &ReferenceOf,
     lyapunov_of: &LyapunovOf,
+    platform_of: &PlatformOf,
 ) -> Result<Reports, RebuildError> {
     let segs = segments(from);
     if segs.is_empty() {
@@ -150,6 +153,7 @@ pub fn rebuild(
     }
     let reference = reference_of(&scenario);
     let lyapunov = lyapunov_of(&scenario);
+    let platform = platform_of(&scenario);
     write_reports(
         to,
         &RunInfo {
@@ -157,6 +161,7 @@ pub fn rebuild(
             record: &record,
             reference: &*reference,
             lyapunov: lyapunov.as_deref(),
+            platform: platform.as_ref(),
         },
     )
     .map_err(|e| RebuildError::Io {

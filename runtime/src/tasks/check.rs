@@ -20,6 +20,9 @@ pub fn check(s: &Scenario) -> Result<(), ConfigError> {
     {
         super::reference::equilibrium(s, &e.links)?;
     }
+    if s.slow.reference == crate::config::ReferenceKind::Platform {
+        super::reference::platform(s)?;
+    }
     let mut plant = PlantTask::from_scenario(s)?;
     FastTask::from_scenario(s)?;
     SlowTask::from_scenario(s)?;

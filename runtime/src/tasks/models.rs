@@ -46,6 +46,12 @@ pub const MODELS: &[ModelEntry] = &[
         perturbed: Some(builders::elastic_joint_perturbed),
     },
     ModelEntry {
+        name: "parallel_legs",
+        about: "seed 004's RPU+UPU+SPU parallel manipulator in its leg lengths ([parallel])",
+        build: builders::parallel_legs,
+        perturbed: Some(builders::parallel_legs_perturbed),
+    },
+    ModelEntry {
         name: "serial_chain",
         about: "a serial chain from a D-H table, RNEA/CRBA (chain or chain_file)",
         build: builders::serial_chain,

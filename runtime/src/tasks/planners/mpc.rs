@@ -55,7 +55,7 @@ pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
             "planner = \"mpc\" needs [constraints] (q_max, qd_max, v_max)",
         )
     })?;
-    if s.slow.quintic.is_none() {
+    if s.slow.reference == crate::config::ReferenceKind::Quintic && s.slow.quintic.is_none() {
         return Err(ConfigError::missing(
             "slow.quintic",
             "planner = \"mpc\" tracks a [slow.quintic] reference",

@@ -74,12 +74,14 @@ impl ParallelLegs {
         &self.p
     }
 
-    /// θ = (α, λ, Z_o) of leg lengths `q`, by Newton from the home pose (the home pose itself
-    /// if the legs have no assembly there).
+    /// θ = (α, λ, Z_o) of leg lengths `q`, by Newton from the home pose; NaN where Newton
+    /// finds no pose there (legs without an assembly, or across the singular surface), so
+    /// that M, C and g are NaN and the plant reports divergence, the fast loop's command is
+    /// rejected: never the dynamics of another pose.
     pub fn pose_of(&self, q: &JointVec) -> [f64; 3] {
         match forward_newton(&self.p.geometry, [q[0], q[1], q[2]], &self.p.home) {
             Ok(s) => s.pose.as_array(),
-            Err(_) => self.p.home.as_array(),
+            Err(_) => [f64::NAN; 3],
         }
     }
 
@@ -297,6 +299,22 @@ mod tests {
     }
 
     #[test]
+    fn legs_without_an_assembly_give_nan_dynamics_not_another_pose_s() {
+        let p = plant();
+        let q = vec_from(&[0.1, 3.0, 0.1]);
+        assert!(p.pose_of(&q).iter().all(|x| x.is_nan()));
+        let mut m = ZERO_MAT;
+        p.mass_matrix(&q, &mut m);
+        assert!(m[0][0].is_nan());
+        let mut qdd = ZERO_VEC;
+        assert!(
+            p.forward_dynamics(&q, &ZERO_VEC, &ZERO_VEC, &mut qdd)
+                .is_err()
+                || qdd[0].is_nan()
+        );
+    }
+
+    #[test]
     fn an_unforced_swing_conserves_energy_to_the_integrator_s_order() {
         let p = plant();
         let mut q = legs(&p, [0.1, -0.1, 1.5]);
@@ -309,40 +327,5 @@ mod tests {
         }
         let e1 = p.energy(&q, &qd);
         assert!((e1 - e0).abs() < 1e-8 * e0.abs(), "{e0} → {e1}");
-    }
-}
-#[cfg(test)]
-mod debug {
-    use super::*;
-    use crate::model::linalg::{vec_from, ZERO_VEC};
-    #[test]
-    fn dbg_fd() {
-        let p = ParallelLegs::new(LegPlantParams {
-            geometry: Geometry::new(0.60, 0.40).unwrap(),
-            platform_mass: 20.0,
-            platform_inertia: [0.4, 0.4, 0.8],
-            leg_mass: 50.0,
-            gravity: 9.81,
-            home: Pose {
-                alpha: 0.05,
-                lambda: -0.25,
-                zo: 1.15,
-            },
-        });
-        let q = vec_from(&[1.2014654285271082, 1.1700184771197166, 1.1819740960109397]);
-        let mut g = ZERO_VEC;
-        p.gravity(&q, &mut g);
-        let mut qdd = ZERO_VEC;
-        p.forward_dynamics(&q, &ZERO_VEC, &g, &mut qdd).unwrap();
-        println!("g {:?} qdd(g) {:?}", &g[..3], &qdd[..3]);
-        let mut t = g;
-        t[0] -= 200.0;
-        t[1] -= 100.0;
-        t[2] -= 180.0;
-        p.forward_dynamics(&q, &ZERO_VEC, &t, &mut qdd).unwrap();
-        println!("qdd(g - f) {:?}", &qdd[..3]);
-        p.forward_dynamics(&q, &ZERO_VEC, &ZERO_VEC, &mut qdd)
-            .unwrap();
-        println!("qdd(0) {:?}", &qdd[..3]);
     }
 }

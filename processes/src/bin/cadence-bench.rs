@@ -68,7 +68,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 21] = [
+const BENCHES: [&str; 22] = [
     "ipc_one_way",
     "ipc_one_way_copy",
     "ipc_plan_one_way",
@@ -89,6 +89,7 @@ const BENCHES: [&str; 21] = [
     "pm_forward_newton",
     "pm_stiffness",
     "pm_plant_period",
+    "space_robot_forward_dynamics",
     "mpc_settings",
 ];
 
@@ -279,6 +280,45 @@ fn pm_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String>
         Some(e) => Err(e),
         None => Ok(v),
     }
+}
+
+/// seed 001: one evaluation of the flexible space robot's forward dynamics (15 coordinates:
+/// M from the kinetic energy, C q̇ by dual numbers, a Cholesky solve), at varied states.
+fn space_robot_forward_dynamics(samples: u64) -> Result<Value, String> {
+    use cadence::model::space_robot::{SpaceRobot, SpaceRobotParams, DOF};
+    use cadence::model::Manipulator;
+    let robot = SpaceRobot::new(SpaceRobotParams::default());
+    let mut rng = cadence::rng::SplitMix64::new(3, 0);
+    let states: Vec<(JointVec, JointVec)> = (0..32)
+        .map(|_| {
+            let mut q = [0.0; cadence::wire::MAX_DOF];
+            let mut qd = q;
+            for i in 0..DOF {
+                let scale = if i < 5 { 1.0 } else { 0.02 };
+                q[i] = scale * rng.symmetric();
+                qd[i] = 0.3 * scale * rng.symmetric();
+            }
+            (q, qd)
+        })
+        .collect();
+    let u = [0.0; cadence::wire::MAX_DOF];
+    let mut qdd = [0.0; cadence::wire::MAX_DOF];
+    let mut failed = 0u64;
+    let v = time_batched(samples.min(5000), 1, |i| {
+        let (q, qd) = &states[i as usize % states.len()];
+        if robot
+            .forward_dynamics(black_box(q), qd, &u, &mut qdd)
+            .is_err()
+        {
+            failed += 1;
+        }
+    });
+    if failed > 0 {
+        return Err(format!(
+            "{failed} evaluations met a mass matrix that is not positive definite"
+        ));
+    }
+    Ok(v)
 }
 
 /// Clarabel settings against speed and accuracy of the first move u₀ (what the fast loop
@@ -650,6 +690,7 @@ fn main() -> ExitCode {
             "pm_forward_newton" => pm_forward_newton(cli.samples),
             "pm_stiffness" => pm_stiffness(cli.samples),
             "pm_plant_period" => pm_plant_period(&cli.config_dir, cli.samples),
+            "space_robot_forward_dynamics" => space_robot_forward_dynamics(cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };

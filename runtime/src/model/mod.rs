@@ -21,6 +21,7 @@ pub mod parallel;
 pub mod physics;
 mod puma560;
 pub mod serial_chain;
+pub mod space_robot;
 
 pub use double_integrator::DoubleIntegrator;
 pub use elastic_joint::{ElasticJoint, ElasticJointParams};

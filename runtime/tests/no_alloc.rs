@@ -216,6 +216,26 @@ fn the_parallel_manipulator_s_plant_ism_step_and_kinematics_allocate_nothing() {
 }
 
 #[test]
+fn the_flexible_space_robot_s_dynamics_allocate_nothing() {
+    use cadence::model::space_robot::{SpaceRobot, SpaceRobotParams};
+    use cadence::model::Manipulator;
+    let robot = SpaceRobot::new(SpaceRobotParams::default());
+    let mut q = [0.0; cadence::dims::MAX_DOF];
+    let mut qd = q;
+    q[3] = 0.4;
+    q[5] = 0.01;
+    qd[2] = 0.2;
+    qd[6] = -0.02;
+    let u = [0.0; cadence::dims::MAX_DOF];
+    let mut qdd = u;
+    let (n, _) = allocations(|| robot.forward_dynamics(&q, &qd, &u, &mut qdd).unwrap());
+    assert_eq!(
+        n, 0,
+        "the space robot's forward dynamics allocated {n} times"
+    );
+}
+
+#[test]
 fn loop_accounting_allocates_nothing() {
     let mut m = LoopMetrics::new(1_000_000, 500_000);
     // Interval logs too: 1000 cycles over 100 intervals of 10 µs rotate into 8 slots and then

@@ -921,6 +921,54 @@ fn the_pm_command_solves_the_mechanism_and_rejects_bad_input() {
 }
 
 #[test]
+fn the_space_robot_planner_solves_both_cases_and_draws_them() {
+    let out = std::env::temp_dir().join(format!("cadence-space-plan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    for case in ["1", "2"] {
+        let o = run(&[
+            "space-robot-plan",
+            "--case",
+            case,
+            "--out",
+            out.to_str().unwrap(),
+            "--step",
+            "0.002",
+        ]);
+        assert!(
+            o.status.success(),
+            "case {case}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+        assert!(v["boundary_residual"].as_f64().unwrap() < 1e-8, "{v}");
+        assert!(v["path_error_max_m"].as_f64().unwrap() < 1e-6, "{v}");
+        assert!(
+            v["cost"].as_f64().unwrap() > 0.0 && v["continuation_steps"].as_u64().unwrap() >= 1
+        );
+        let svg = std::fs::read_to_string(out.join(format!("fig3-case{case}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.matches("<polyline").count() == 12,
+            "11 frames and the path"
+        );
+        let m: Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("maneuver-case{case}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(m["samples"].as_array().unwrap().len(), 501);
+    }
+    let o = run(&[
+        "space-robot-plan",
+        "--case",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--case 3"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
 fn the_model_command_does_prrr_kinematics_and_inverse_kinematics() {
     let cfg = repo().join("config/prrr-pid.toml");
     let cfg = cfg.to_str().unwrap();

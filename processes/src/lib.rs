@@ -46,6 +46,7 @@ pub mod guard;
 pub mod ipc_bench;
 pub mod launcher;
 pub mod pm;
+pub mod space_robot;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

@@ -135,6 +135,20 @@ enum Cmd {
         #[command(subcommand)]
         cmd: cadence_processes::pm::PmCmd,
     },
+    /// Seed 001's rigid maneuver for case 1 or 2: the redundancy resolved by global
+    /// optimisation (shooting with continuation); writes maneuver-caseN.json and fig3-caseN.svg
+    /// into --out and prints the summary as JSON.
+    SpaceRobotPlan {
+        /// 1 or 2 (section VII.A's initial configurations).
+        #[arg(long, default_value_t = 1)]
+        case: usize,
+        /// Output directory (created).
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+        /// RK4 step of the shooting, s.
+        #[arg(long, default_value_t = 1e-3)]
+        step: f64,
+    },
     /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
     Model {
         /// Scenario file.
@@ -272,6 +286,18 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::SpaceRobotPlan { case, out, step } => {
+            match cadence_processes::space_robot::run(case, &out, step) {
+                Ok(json) => {
+                    cadence_processes::out!("{json}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    cadence_processes::note!("cadence space-robot-plan: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Cmd::Pm { cmd } => match cadence_processes::pm::run(&cmd) {
             Ok(json) => {
                 cadence_processes::out!("{json}");

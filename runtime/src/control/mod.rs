@@ -7,6 +7,7 @@ pub mod lqr;
 pub mod mpc;
 mod pd;
 mod quintic;
+pub mod redundancy;
 mod reference;
 mod safe_stop;
 mod setpoint;

@@ -1,0 +1,134 @@
+//! `cadence space-robot-plan`: seed 001's rigid maneuver for case 1 or 2 (the redundancy
+//! resolved by global optimisation, the boundary-value problem by shooting with continuation),
+//! with its figures: `maneuver-caseN.json` (the trajectory, every 10 ms), `fig3-caseN.svg`
+//! (a time-lapse picture of the configuration, the paper's Fig. 3) and a summary on stdout.
+
+use cadence::control::redundancy::{
+    initial_configuration, plan, DockingPath, Maneuver, ManeuverSettings,
+};
+use cadence::model::space_robot::SpaceRobotParams;
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The bodies' joints of a rigid configuration: platform centre, shoulder, elbow, wrist, tip.
+fn joints(p: &SpaceRobotParams, q: &[f64; 5]) -> [(f64, f64); 5] {
+    let [l1, l2] = p.arm_length;
+    let c = (q[0], q[1]);
+    let s = (q[0], q[1] + p.l0);
+    let e = (s.0 + l1 * q[2].cos(), s.1 + l1 * q[2].sin());
+    let w = (e.0 + l2 * q[3].cos(), e.1 + l2 * q[3].sin());
+    let t = (w.0 + p.l3 * q[4].cos(), w.1 + p.l3 * q[4].sin());
+    [c, s, e, w, t]
+}
+
+/// The time-lapse picture: the configuration every 0.5 s, light to dark, the tip's path dashed.
+pub fn time_lapse_svg(p: &SpaceRobotParams, m: &Maneuver, case: usize) -> String {
+    let frames: Vec<usize> = (0..=10)
+        .map(|k| ((k as f64 * 0.5 / 5.0) * (m.t.len() - 1) as f64).round() as usize)
+        .collect();
+    let all: Vec<[(f64, f64); 5]> = frames.iter().map(|&k| joints(p, &m.q[k])).collect();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for j in all.iter().flatten() {
+        x0 = x0.min(j.0 - 1.0);
+        x1 = x1.max(j.0 + 1.0);
+        y0 = y0.min(j.1 - 1.0);
+        y1 = y1.max(j.1 + 1.0);
+    }
+    let scale = 560.0 / (x1 - x0).max(y1 - y0);
+    let px = |x: f64| 20.0 + (x - x0) * scale;
+    let py = |y: f64| 40.0 + (y1 - y) * scale;
+    let (w, h) = (px(x1) + 20.0, py(y0) + 20.0);
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.0} {h:.0}\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"20\" y=\"16\" font-family=\"sans-serif\" font-size=\"13\">Case {case}: the rigid maneuver every 0.5 s</text>\n\
+         <text x=\"20\" y=\"32\" font-family=\"sans-serif\" font-size=\"11\">light t = 0, dark t = 5 s; tip path dashed; platform a 2 m square; 1 m = {scale:.1} px</text>\n"
+    );
+    let path: Vec<String> = (0..=100)
+        .map(|k| {
+            let (r, _, _) = DockingPath.sample(5.0 * k as f64 / 100.0);
+            format!("{:.1},{:.1}", px(r[0]), py(r[1]))
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"#c33\" stroke-dasharray=\"6 4\"/>",
+        path.join(" ")
+    );
+    for (f, j) in all.iter().enumerate() {
+        let shade = 200 - (f as i32 * 18);
+        let colour = format!("rgb({shade},{shade},{})", (shade + 40).min(255));
+        let half = 1.0;
+        let _ = writeln!(
+            s,
+            "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"{colour}\"/>",
+            px(j[0].0 - half),
+            py(j[0].1 + half),
+            2.0 * half * scale,
+            2.0 * half * scale
+        );
+        let pts: Vec<String> = j
+            .iter()
+            .map(|(x, y)| format!("{:.1},{:.1}", px(*x), py(*y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\"/>",
+            pts.join(" ")
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// Plans `case`, writes its files into `out`, returns the summary JSON.
+pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
+    let q0 = initial_configuration(case)
+        .ok_or_else(|| format!("--case {case}: the paper has cases 1 and 2"))?;
+    if !(step_s.is_finite() && step_s > 0.0 && step_s <= 0.01) {
+        return Err(format!("--step {step_s}: must be in (0, 0.01] s"));
+    }
+    let p = SpaceRobotParams::default();
+    let start = std::time::Instant::now();
+    let m = plan(
+        &p,
+        q0,
+        &ManeuverSettings {
+            step_s,
+            ..ManeuverSettings::default()
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let wall = start.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let every = ((0.01 / step_s).round() as usize).max(1);
+    let trajectory: Vec<_> = (0..m.t.len())
+        .step_by(every)
+        .map(|k| json!({"t": m.t[k], "q": m.q[k], "qd": m.qd[k], "qdd": m.qdd[k]}))
+        .collect();
+    let file = |name: String, text: String| -> Result<(), String> {
+        let path = out.join(name);
+        cadence::layout::write_file(&path, text.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))
+    };
+    file(format!("maneuver-case{case}.json"), json!({"case": case, "coordinates": ["x0", "y0", "theta1", "theta2", "theta3"], "samples": trajectory}).to_string())?;
+    file(format!("fig3-case{case}.svg"), time_lapse_svg(&p, &m, case))?;
+    let summary = json!({
+        "case": case,
+        "initial_configuration": q0,
+        "initial_velocity": m.initial_velocity,
+        "final_configuration": m.q.last(),
+        "boundary_residual": m.boundary_residual,
+        "path_error_max_m": m.path_error,
+        "cost": m.cost,
+        "continuation_steps": m.continuation_steps,
+        "newton_iterations": m.newton_iterations,
+        "step_s": step_s,
+        "wall_time_s": wall,
+        "files": [format!("maneuver-case{case}.json"), format!("fig3-case{case}.svg")],
+    });
+    serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())
+}

@@ -1,10 +1,11 @@
 //! `cadence space-robot-plan`: seed 001's rigid maneuver for case 1 or 2 (the redundancy
 //! resolved by global optimisation, the boundary-value problem by shooting with continuation),
-//! with its figures: `maneuver-caseN.json` (the trajectory, every 10 ms), `fig3-caseN.svg`
+//! with its figures: `maneuver-caseN.json` (the trajectory and the rigid inverse dynamics'
+//! forces and torques Q0 of eq. 38, every 10 ms), `fig3-caseN.svg`
 //! (a time-lapse picture of the configuration, the paper's Fig. 3) and a summary on stdout.
 
 use cadence::control::redundancy::{
-    initial_configuration, plan, DockingPath, Maneuver, ManeuverSettings,
+    initial_configuration, plan, rigid_forces, DockingPath, Maneuver, ManeuverSettings,
 };
 use cadence::model::space_robot::SpaceRobotParams;
 use serde_json::json;
@@ -105,16 +106,26 @@ pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
     let wall = start.elapsed().as_secs_f64();
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let every = ((0.01 / step_s).round() as usize).max(1);
+    let forces = rigid_forces(&p, &m);
     let trajectory: Vec<_> = (0..m.t.len())
         .step_by(every)
-        .map(|k| json!({"t": m.t[k], "q": m.q[k], "qd": m.qd[k], "qdd": m.qdd[k]}))
+        .map(|k| json!({"t": m.t[k], "q": m.q[k], "qd": m.qd[k], "qdd": m.qdd[k], "Q0": forces[k]}))
+        .collect();
+    let peak: Vec<f64> = (0..5)
+        .map(|i| forces.iter().fold(0.0f64, |a, f| a.max(f[i].abs())))
         .collect();
     let file = |name: String, text: String| -> Result<(), String> {
         let path = out.join(name);
         cadence::layout::write_file(&path, text.as_bytes())
             .map_err(|e| format!("{}: {e}", path.display()))
     };
-    file(format!("maneuver-case{case}.json"), json!({"case": case, "coordinates": ["x0", "y0", "theta1", "theta2", "theta3"], "samples": trajectory}).to_string())?;
+    file(
+        format!("maneuver-case{case}.json"),
+        json!({"case": case, "coordinates": ["x0", "y0", "theta1", "theta2", "theta3"],
+               "inputs": ["F_x0 (N)", "F_y0 (N)", "tau1 (N m)", "tau2 (N m)", "tau3 (N m)"],
+               "samples": trajectory})
+        .to_string(),
+    )?;
     file(format!("fig3-case{case}.svg"), time_lapse_svg(&p, &m, case))?;
     let summary = json!({
         "case": case,
@@ -124,6 +135,7 @@ pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
         "boundary_residual": m.boundary_residual,
         "path_error_max_m": m.path_error,
         "cost": m.cost,
+        "feedforward_peak": {"F_x0": peak[0], "F_y0": peak[1], "tau1": peak[2], "tau2": peak[3], "tau3": peak[4]},
         "continuation_steps": m.continuation_steps,
         "newton_iterations": m.newton_iterations,
         "step_s": step_s,

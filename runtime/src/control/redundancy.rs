@@ -452,3 +452,160 @@ mod tests {
         }
     }
 }
+
+/// The open-loop forces and torques of the rigid maneuver (eq. 38):
+/// Q0 = M0(q) q̈ + C0(q, q̇) q̇ of the rigid robot along the planned motion, one per sample:
+/// [F_x0, F_y0, τ1, τ2, τ3].
+pub fn rigid_forces(p: &SpaceRobotParams, m: &Maneuver) -> Vec<[f64; RIGID_DOF]> {
+    use crate::model::space_robot::rigid::RigidSpaceRobot;
+    use crate::model::Manipulator;
+    let robot = RigidSpaceRobot { params: *p };
+    let lift = |x: &[f64; RIGID_DOF]| {
+        let mut v = [0.0; crate::dims::MAX_DOF];
+        v[..RIGID_DOF].copy_from_slice(x);
+        v
+    };
+    (0..m.t.len())
+        .map(|k| {
+            let mut tau = [0.0; crate::dims::MAX_DOF];
+            robot.inverse_dynamics(&lift(&m.q[k]), &lift(&m.qd[k]), &lift(&m.qdd[k]), &mut tau);
+            std::array::from_fn(|i| tau[i])
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod feedforward_tests {
+    use super::*;
+    use crate::model::space_robot::rigid::RigidSpaceRobot;
+    use crate::model::{rk4_step, ForwardDynamics, Manipulator};
+
+    struct Driven<'a> {
+        robot: RigidSpaceRobot,
+        force: &'a dyn Fn(f64) -> [f64; RIGID_DOF],
+        t: std::cell::Cell<f64>,
+    }
+
+    impl ForwardDynamics for Driven<'_> {
+        fn dof(&self) -> usize {
+            RIGID_DOF
+        }
+        fn accel(
+            &self,
+            q: &crate::model::JointVec,
+            qd: &crate::model::JointVec,
+            _u: &crate::model::JointVec,
+            qdd: &mut crate::model::JointVec,
+        ) {
+            let f = (self.force)(self.t.get());
+            let mut u = [0.0; crate::dims::MAX_DOF];
+            u[..RIGID_DOF].copy_from_slice(&f);
+            self.robot.forward_dynamics(q, qd, &u, qdd).unwrap();
+        }
+    }
+
+    /// Runs the rigid robot under `force(t)` with RK4 of step h (the force read at each stage's
+    /// time), from the plan's start; the largest tip-path error.
+    fn tip_error(
+        p: &SpaceRobotParams,
+        m: &Maneuver,
+        h: f64,
+        force: &dyn Fn(f64) -> [f64; RIGID_DOF],
+        staged: bool,
+    ) -> f64 {
+        let d = Driven {
+            robot: RigidSpaceRobot { params: *p },
+            force,
+            t: std::cell::Cell::new(0.0),
+        };
+        let mut q = [0.0; crate::dims::MAX_DOF];
+        let mut qd = q;
+        q[..RIGID_DOF].copy_from_slice(&m.q[0]);
+        qd[..RIGID_DOF].copy_from_slice(&m.qd[0]);
+        let n = (DockingPath::DURATION / h).round() as usize;
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            let t = k as f64 * h;
+            if staged {
+                // RK4 by hand so each stage reads the force at its own time
+                let f = |tt: f64, q: &crate::model::JointVec, v: &crate::model::JointVec| {
+                    d.t.set(tt);
+                    let mut a = [0.0; crate::dims::MAX_DOF];
+                    d.accel(q, v, &[0.0; crate::dims::MAX_DOF], &mut a);
+                    a
+                };
+                let add = |a: &crate::model::JointVec,
+                           b: &crate::model::JointVec,
+                           s: f64|
+                 -> crate::model::JointVec {
+                    std::array::from_fn(|i| a[i] + s * b[i])
+                };
+                let a1 = f(t, &q, &qd);
+                let (q2, v2) = (add(&q, &qd, h / 2.0), add(&qd, &a1, h / 2.0));
+                let a2 = f(t + h / 2.0, &q2, &v2);
+                let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &a2, h / 2.0));
+                let a3 = f(t + h / 2.0, &q3, &v3);
+                let (q4, v4) = (add(&q, &v3, h), add(&qd, &a3, h));
+                let a4 = f(t + h, &q4, &v4);
+                for i in 0..RIGID_DOF {
+                    q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+                    qd[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+                }
+            } else {
+                d.t.set(t);
+                rk4_step(&d, &mut q, &mut qd, &[0.0; crate::dims::MAX_DOF], h);
+            }
+            let (r, _, _) = DockingPath.sample(t + h);
+            let qq: Q = Q::from_fn(|i, _| q[i]);
+            worst = worst.max((task(p, &qq) - r).norm());
+        }
+        worst
+    }
+
+    #[test]
+    fn the_feedforward_reproduces_the_planned_motion_on_the_rigid_robot() {
+        let p = SpaceRobotParams::default();
+        // plan on a 1 ms grid; simulate at 2 ms so every RK4 stage falls on a plan sample
+        let m = plan(
+            &p,
+            initial_configuration(1).unwrap(),
+            &ManeuverSettings::default(),
+        )
+        .unwrap();
+        let q0 = rigid_forces(&p, &m);
+        let at = |t: f64| q0[((t / 1e-3).round() as usize).min(q0.len() - 1)];
+        let staged = tip_error(&p, &m, 2e-3, &at, true);
+        assert!(
+            staged < 1e-6,
+            "Q0 at every stage: tip-path error {staged} m"
+        );
+        // held over each 1 ms period (what a 1 kHz loop applies)
+        let held = |t: f64| q0[((t / 1e-3).floor() as usize).min(q0.len() - 1)];
+        let zoh = tip_error(&p, &m, 1e-3, &held, false);
+        println!(
+            "tip-path error under Q0: at every stage {staged:e} m; held over each 1 ms {zoh:e} m"
+        );
+        // open loop, a hold lags by half a period on average and the error integrates twice
+        assert!(zoh > staged && zoh < 5e-2, "held: {zoh}");
+        // the rigid robot's M and C are the flexible model's with the modes frozen (tested
+        // there); here: the torque signs drive the motion (work = kinetic energy gained)
+        let robot = RigidSpaceRobot { params: p };
+        let ke = |k: usize| {
+            let mut q = [0.0; crate::dims::MAX_DOF];
+            let mut v = q;
+            q[..RIGID_DOF].copy_from_slice(&m.q[k]);
+            v[..RIGID_DOF].copy_from_slice(&m.qd[k]);
+            robot.energy(&q, &v)
+        };
+        let mid = m.t.len() / 2;
+        let power = |k: usize| (0..RIGID_DOF).map(|i| q0[k][i] * m.qd[k][i]).sum::<f64>();
+        let work: f64 = (0..mid)
+            .map(|k| 0.5 * (power(k) + power(k + 1)) * 1e-3)
+            .sum();
+        let gained = ke(mid) - ke(0);
+        assert!(
+            (work - gained).abs() < 1e-3 * gained.abs().max(1.0),
+            "work {work} vs ΔT {gained}"
+        );
+    }
+}

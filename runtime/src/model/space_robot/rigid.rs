@@ -68,3 +68,71 @@ pub fn mass_matrix<S: Scalar>(
     }
     m
 }
+
+/// The rigid robot as a [`crate::model::Manipulator`]: M from [`mass_matrix`], C q̇ from its
+/// derivatives by dual numbers (Ṁ q̇ along q̇, the gradient of q̇ᵀMq̇ one coordinate at a
+/// time), no gravity, every coordinate actuated (F_x0, F_y0, τ1, τ2, τ3, eq. 34 with the
+/// modes frozen).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidSpaceRobot {
+    /// The parameters.
+    pub params: SpaceRobotParams,
+}
+
+impl RigidSpaceRobot {
+    fn q_of(q: &crate::model::JointVec) -> [f64; RIGID_DOF] {
+        std::array::from_fn(|i| q[i])
+    }
+}
+
+impl crate::model::Manipulator for RigidSpaceRobot {
+    fn dof(&self) -> usize {
+        RIGID_DOF
+    }
+
+    fn mass_matrix(&self, q: &crate::model::JointVec, m: &mut crate::model::JointMat) {
+        let mm = mass_matrix(&self.params, &Self::q_of(q));
+        *m = crate::model::linalg::ZERO_MAT;
+        for i in 0..RIGID_DOF {
+            m[i][..RIGID_DOF].copy_from_slice(&mm[i]);
+        }
+    }
+
+    fn coriolis_matrix(
+        &self,
+        q: &crate::model::JointVec,
+        qd: &crate::model::JointVec,
+        c: &mut crate::model::JointMat,
+    ) {
+        use crate::ad::Jet;
+        let q0 = Self::q_of(q);
+        let mut dm = [[[0.0; RIGID_DOF]; RIGID_DOF]; RIGID_DOF];
+        for (k, d) in dm.iter_mut().enumerate() {
+            let qj: [Jet<2>; RIGID_DOF] = std::array::from_fn(|i| Jet {
+                c: [q0[i], if i == k { 1.0 } else { 0.0 }],
+            });
+            let mj = mass_matrix(&self.params, &qj);
+            for i in 0..RIGID_DOF {
+                for j in 0..RIGID_DOF {
+                    d[i][j] = mj[i][j].c[1];
+                }
+            }
+        }
+        *c = crate::model::linalg::ZERO_MAT;
+        for i in 0..RIGID_DOF {
+            for j in 0..RIGID_DOF {
+                c[i][j] = (0..RIGID_DOF)
+                    .map(|k| 0.5 * (dm[k][i][j] + dm[j][i][k] - dm[i][j][k]) * qd[k])
+                    .sum();
+            }
+        }
+    }
+
+    fn gravity(&self, _q: &crate::model::JointVec, g: &mut crate::model::JointVec) {
+        *g = [0.0; crate::dims::MAX_DOF];
+    }
+
+    fn potential_energy(&self, _q: &crate::model::JointVec) -> f64 {
+        0.0
+    }
+}

@@ -3,7 +3,7 @@
 //! Jacobian, and the Hessians of the second-order terms.
 
 use super::geometry::{coupling_p, coupling_y, frame, Frame, Geometry, GeometryError, Pose};
-use super::vec3::{cross, dot, mat_mul, mul, norm, sub, M3, V3};
+use super::vec3::{cross, mul, norm, sub, M3};
 use crate::ad::Scalar;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
@@ -221,7 +221,6 @@ pub fn hessians(g: &Geometry, pose: &Pose) -> Result<Hessians, GeometryError> {
     // on the workspace; the paper's eq. 36 uses ẋ_C, which is 0/0 at λ = 0).
     let yp = col([f.rotation[0][1], f.rotation[1][1], f.rotation[2][1]]);
     let f2 = col(cw.f2);
-    let d2 = col(cw.d2);
     let nz = Vector3::z().cross(&yp).norm();
     let lf_w = -(id - f2 * f2.transpose()) * hat([0.0, 0.0, 1.0]) * hat([yp[0], yp[1], yp[2]]) / nz;
     let ey = Vector3::y();
@@ -237,7 +236,6 @@ pub fn hessians(g: &Geometry, pose: &Pose) -> Result<Hessians, GeometryError> {
     let br = -f2h * ld_w + d2h * lf_w;
     let raw = blocks(tl, tr, bl, br);
     let h2 = (raw + raw.transpose()) * 0.5;
-    let _ = d2;
     // decoupling Hessians
     let (sa, ca) = pose.alpha.sin_cos();
     let p = coupling_p(g, pose.lambda);
@@ -350,12 +348,6 @@ pub fn constraint_acceleration(
     Ok(Vector3::from_fn(|k, _| {
         ja[3 + k] + quad6(&h.constraint[k], &twist)
     }))
-}
-
-/// Unused-import guard for generic helpers.
-#[allow(dead_code)]
-fn _uses(a: V3<f64>, m: &M3<f64>) -> f64 {
-    dot(a, a) + mat_mul(m, m)[0][0]
 }
 
 #[cfg(test)]

@@ -172,10 +172,10 @@ fn pm_poses() -> (
     Vec<[f64; 3]>,
 ) {
     use cadence::model::parallel::{Geometry, Pose};
-    let g = Geometry::new(0.6, 0.4).unwrap_or(Geometry {
+    let g = Geometry {
         base: 0.6,
         platform: 0.4,
-    });
+    };
     let poses: Vec<Pose> = (0..64)
         .map(|k| {
             let s = k as f64 / 63.0;
@@ -186,10 +186,8 @@ fn pm_poses() -> (
             }
         })
         .collect();
-    let legs = poses
-        .iter()
-        .map(|p| g.inverse(p).unwrap_or([1.2; 3]))
-        .collect();
+    // every pose of the move has legs (|λ| < 90°): the inverse model refuses none
+    let legs = poses.iter().filter_map(|p| g.inverse(p).ok()).collect();
     (g, poses, legs)
 }
 

@@ -142,6 +142,46 @@ fn fast_step(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, S
     }))
 }
 
+/// `samples` plant periods under a held command, timed; the plant's first error ends it.
+fn plant_periods(
+    plant: &mut PlantTask,
+    cmd: &mut JointCommand,
+    samples: u64,
+) -> Result<Value, String> {
+    let mut failure = None;
+    let v = time_batched(samples, 1, |_| {
+        cmd.header.tick = plant.tick();
+        plant.accept(black_box(cmd));
+        if let Err(e) = plant.advance(1) {
+            failure = Some(e.to_string());
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(v),
+    }
+}
+
+/// `time_batched` over a step that can fail: the count of failures, named by `what`, is an
+/// error (a benchmark of a failing computation times nothing worth reporting).
+fn time_checked(
+    samples: u64,
+    batch: u64,
+    what: &str,
+    mut ok: impl FnMut(u64) -> bool,
+) -> Result<Value, String> {
+    let mut failed = 0u64;
+    let v = time_batched(samples, batch, |i| {
+        if !ok(i) {
+            failed += 1;
+        }
+    });
+    if failed > 0 {
+        return Err(format!("{failed} {what}"));
+    }
+    Ok(v)
+}
+
 /// One plant period of seed 002's elastic-joint arm (10 RK4 substeps, 4 coordinates).
 fn elastic_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let s = load(dir, "elastic-joint.toml")?;
@@ -151,18 +191,7 @@ fn elastic_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, St
         ..Default::default()
     };
     cmd.tau[1] = 50.0;
-    let mut failure = None;
-    let v = time_batched(samples, 1, |_| {
-        cmd.header.tick = plant.tick();
-        plant.accept(black_box(&cmd));
-        if let Err(e) = plant.advance(1) {
-            failure = Some(e.to_string());
-        }
-    });
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(v),
-    }
+    plant_periods(&mut plant, &mut cmd, samples)
 }
 
 /// Poses along seed 004's scenario move (E = 0.6 m, e = 0.4 m), and their leg lengths.
@@ -203,35 +232,25 @@ fn pm_inverse(samples: u64) -> Result<Value, String> {
 /// companion eigenvalues, Newton on the eliminant, t1, Z_o, the residual of each).
 fn pm_forward_all_roots(samples: u64) -> Result<Value, String> {
     let (g, _, legs) = pm_poses();
-    let mut failed = 0u64;
-    let v = time_batched(samples.min(20_000), 1, |i| {
-        if cadence::model::parallel::forward_all(&g, black_box(legs[i as usize % legs.len()]))
-            .is_err()
-        {
-            failed += 1;
-        }
-    });
-    if failed > 0 {
-        return Err(format!("{failed} forward solves found no pose"));
-    }
-    Ok(v)
+    time_checked(
+        samples.min(20_000),
+        1,
+        "forward solves found no pose",
+        |i| {
+            cadence::model::parallel::forward_all(&g, black_box(legs[i as usize % legs.len()]))
+                .is_ok()
+        },
+    )
 }
 
 /// seed 004: Newton's method on the inverse model from the previous pose along the move.
 fn pm_forward_newton(samples: u64) -> Result<Value, String> {
     let (g, poses, legs) = pm_poses();
-    let mut failed = 0u64;
-    let v = time_batched(samples, 10, |i| {
+    time_checked(samples, 10, "Newton solves did not converge", |i| {
         let k = i as usize % legs.len();
         let guess = &poses[(k + legs.len() - 1) % legs.len()];
-        if cadence::model::parallel::forward_newton(&g, black_box(legs[k]), guess).is_err() {
-            failed += 1;
-        }
-    });
-    if failed > 0 {
-        return Err(format!("{failed} Newton solves did not converge"));
-    }
-    Ok(v)
+        cadence::model::parallel::forward_newton(&g, black_box(legs[k]), guess).is_ok()
+    })
 }
 
 /// seed 004: J, W, C^r, the compliance and the stiffness at a pose (the paper's material).
@@ -266,18 +285,7 @@ fn pm_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String>
         ..Default::default()
     };
     cmd.tau[..3].copy_from_slice(&hold[..3]);
-    let mut failure = None;
-    let v = time_batched(samples.min(400), 1, |_| {
-        cmd.header.tick = plant.tick();
-        plant.accept(black_box(&cmd));
-        if let Err(e) = plant.advance(1) {
-            failure = Some(e.to_string());
-        }
-    });
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(v),
-    }
+    plant_periods(&mut plant, &mut cmd, samples.min(400))
 }
 
 /// seed 001: one evaluation of the flexible space robot's forward dynamics (15 coordinates:
@@ -301,22 +309,17 @@ fn space_robot_forward_dynamics(samples: u64) -> Result<Value, String> {
         .collect();
     let u = [0.0; cadence::wire::MAX_DOF];
     let mut qdd = [0.0; cadence::wire::MAX_DOF];
-    let mut failed = 0u64;
-    let v = time_batched(samples.min(5000), 1, |i| {
-        let (q, qd) = &states[i as usize % states.len()];
-        if robot
-            .forward_dynamics(black_box(q), qd, &u, &mut qdd)
-            .is_err()
-        {
-            failed += 1;
-        }
-    });
-    if failed > 0 {
-        return Err(format!(
-            "{failed} evaluations met a mass matrix that is not positive definite"
-        ));
-    }
-    Ok(v)
+    time_checked(
+        samples.min(5000),
+        1,
+        "evaluations met a mass matrix that is not positive definite",
+        |i| {
+            let (q, qd) = &states[i as usize % states.len()];
+            robot
+                .forward_dynamics(black_box(q), qd, &u, &mut qdd)
+                .is_ok()
+        },
+    )
 }
 
 /// Clarabel settings against speed and accuracy of the first move u₀ (what the fast loop

@@ -956,6 +956,33 @@ fn the_space_robot_planner_solves_both_cases_and_draws_them() {
         .unwrap();
         assert_eq!(m["samples"].as_array().unwrap().len(), 501);
     }
+    // the perturbation controller at 1 kHz (a 0.5 ms plan), flown in-process
+    let o = run(&[
+        "space-robot-plan",
+        "--out",
+        out.to_str().unwrap(),
+        "--step",
+        "0.0005",
+        "--controller",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    let c = &v["perturbation_control"];
+    assert_eq!(c["period_s"].as_f64(), Some(1e-3), "{c}");
+    assert_eq!(c["controlled"]["diverged"], false);
+    for key in [
+        "translation",
+        "rotation_0_1",
+        "rotation_2_3",
+        "tip_elastic_arm1",
+        "tip_elastic_arm2",
+    ] {
+        let r = &c["uncontrolled_over_controlled"][key];
+        assert!(
+            r["peak"].as_f64().unwrap() > 10.0 && r["rms"].as_f64().unwrap() > 10.0,
+            "{key}: {r}"
+        );
+    }
     let o = run(&[
         "space-robot-plan",
         "--case",

@@ -3,11 +3,17 @@
 //! with its figures: `maneuver-caseN.json` (the trajectory and the rigid inverse dynamics'
 //! forces and torques Q0 of eq. 38, every 10 ms), `fig3-caseN.svg`
 //! (a time-lapse picture of the configuration, the paper's Fig. 3) and a summary on stdout.
+//! With `--controller`, also the perturbation controller along it (eq. 45–56, period twice the
+//! plan's step) and the flexible robot flown in-process under Q0 alone and under the
+//! controller: the paper's Fig. 4 quantities, peak and RMS, and their ratios.
 
+use cadence::control::flight::{fly, Flight, PeakRms};
+use cadence::control::perturbation::ZeroOrder;
 use cadence::control::redundancy::{
     initial_configuration, plan, rigid_forces, DockingPath, Maneuver, ManeuverSettings,
 };
-use cadence::model::space_robot::SpaceRobotParams;
+use cadence::control::tvlqr::{schedule, Weights};
+use cadence::model::space_robot::{SpaceRobot, SpaceRobotParams};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -86,7 +92,7 @@ pub fn time_lapse_svg(p: &SpaceRobotParams, m: &Maneuver, case: usize) -> String
 }
 
 /// Plans `case`, writes its files into `out`, returns the summary JSON.
-pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
+pub fn run(case: usize, out: &Path, step_s: f64, controller: bool) -> Result<String, String> {
     let q0 = initial_configuration(case)
         .ok_or_else(|| format!("--case {case}: the paper has cases 1 and 2"))?;
     if !(step_s.is_finite() && step_s > 0.0 && step_s <= 0.01) {
@@ -127,6 +133,11 @@ pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
         .to_string(),
     )?;
     file(format!("fig3-case{case}.svg"), time_lapse_svg(&p, &m, case))?;
+    let perturbation = if controller {
+        Some(controlled_flight(&p, &m, &forces)?)
+    } else {
+        None
+    };
     let summary = json!({
         "case": case,
         "initial_configuration": q0,
@@ -141,6 +152,51 @@ pub fn run(case: usize, out: &Path, step_s: f64) -> Result<String, String> {
         "step_s": step_s,
         "wall_time_s": wall,
         "files": [format!("maneuver-case{case}.json"), format!("fig3-case{case}.svg")],
+        "perturbation_control": perturbation,
     });
     serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())
+}
+
+fn flight_json(f: &Flight) -> serde_json::Value {
+    json!({"tip_path_error": {"rms": f.tip_path.rms, "max": f.tip_path.peak},
+           "perturbations": f.perturbations, "peak_input": f.peak_input, "diverged": f.diverged})
+}
+
+/// The perturbation controller along the maneuver (the paper's weights, its open-loop part,
+/// an actuator per mode on each arm) and the two flights.
+fn controlled_flight(
+    p: &SpaceRobotParams,
+    m: &Maneuver,
+    forces: &[[f64; 5]],
+) -> Result<serde_json::Value, String> {
+    let robot = SpaceRobot::new(*p);
+    let zero = ZeroOrder {
+        maneuver: m,
+        forces,
+    };
+    let w = Weights::default();
+    let start = std::time::Instant::now();
+    let s = schedule(&robot, &zero, &w).map_err(|e| format!("the TV-LQR schedule: {e}"))?;
+    let schedule_s = start.elapsed().as_secs_f64();
+    let open = fly(&robot, &zero, None, s.period_s);
+    let closed = fly(&robot, &zero, Some(&s), s.period_s);
+    let ratio = |a: PeakRms, b: PeakRms| json!({"peak": a.peak / b.peak, "rms": a.rms / b.rms});
+    let (o, c) = (&open.perturbations, &closed.perturbations);
+    Ok(json!({
+        "period_s": s.period_s,
+        "stations_per_arm": robot.params().stations,
+        "weights": {"Q_displacement": w.displacement, "Q_rate": w.rate, "R": w.input, "H_f": 0.0,
+                    "open_loop": w.open_loop},
+        "schedule_wall_time_s": schedule_s,
+        "uncontrolled": flight_json(&open),
+        "controlled": flight_json(&closed),
+        "uncontrolled_over_controlled": {
+            "tip_path_error": ratio(open.tip_path, closed.tip_path),
+            "translation": ratio(o.translation, c.translation),
+            "rotation_0_1": ratio(o.rotation_0_1, c.rotation_0_1),
+            "rotation_2_3": ratio(o.rotation_2_3, c.rotation_2_3),
+            "tip_elastic_arm1": ratio(o.tip_elastic_arm1, c.tip_elastic_arm1),
+            "tip_elastic_arm2": ratio(o.tip_elastic_arm2, c.tip_elastic_arm2),
+        },
+    }))
 }

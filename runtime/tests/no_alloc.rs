@@ -226,13 +226,48 @@ fn the_flexible_space_robot_s_dynamics_allocate_nothing() {
     q[5] = 0.01;
     qd[2] = 0.2;
     qd[6] = -0.02;
-    let u = [0.0; cadence::dims::MAX_DOF];
+    let mut u = [0.0; cadence::dims::MAX_DOF];
+    for (i, v) in u.iter_mut().enumerate().take(robot.inputs()) {
+        *v = 10.0 - i as f64; // the arms' forces too: B_f(q) is built per call
+    }
     let mut qdd = u;
     let (n, _) = allocations(|| robot.forward_dynamics(&q, &qd, &u, &mut qdd).unwrap());
     assert_eq!(
         n, 0,
         "the space robot's forward dynamics allocated {n} times"
     );
+    let (n, _) = allocations(|| {
+        cadence::control::flight::period(&robot, &mut q, &mut qd, &u, 1e-3);
+    });
+    assert_eq!(n, 0, "the space robot's plant period allocated {n} times");
+}
+
+#[test]
+fn the_tv_lqr_step_allocates_nothing() {
+    use cadence::control::tvlqr::{Gain, Schedule, ScheduleSample};
+    let sample = ScheduleSample {
+        t_s: 0.0,
+        q: [0.1, -0.2, 0.3, 0.4, 0.5],
+        qd: [0.0; 5],
+        force: [1.0, 2.0, 3.0, 4.0, 5.0],
+        open_loop: [0.5; 15],
+        gain: Gain::from_fn(|i, j| ((i * 31 + j) as f64).sin()),
+    };
+    let schedule = Schedule {
+        period_s: 1e-3,
+        inputs: 15,
+        samples: vec![sample; 4],
+    };
+    let q = [0.05; cadence::dims::MAX_DOF];
+    let qd = [0.01; cadence::dims::MAX_DOF];
+    let mut u = [0.0; cadence::dims::MAX_DOF];
+    let (n, _) = allocations(|| {
+        if let Some(s) = schedule.sample_at(2e-3) {
+            schedule.input(s, &q, &qd, &mut u);
+        }
+    });
+    assert_eq!(n, 0, "the TV-LQR step allocated {n} times");
+    assert!(u[0] != 0.0 && u.iter().all(|v| v.is_finite()));
 }
 
 #[test]

@@ -68,7 +68,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 22] = [
+const BENCHES: [&str; 24] = [
     "ipc_one_way",
     "ipc_one_way_copy",
     "ipc_plan_one_way",
@@ -90,6 +90,8 @@ const BENCHES: [&str; 22] = [
     "pm_stiffness",
     "pm_plant_period",
     "space_robot_forward_dynamics",
+    "space_robot_plant_period",
+    "tvlqr_step",
     "mpc_settings",
 ];
 
@@ -320,6 +322,82 @@ fn space_robot_forward_dynamics(samples: u64) -> Result<Value, String> {
                 .is_ok()
         },
     )
+}
+
+/// seed 001: one 1 ms period of the flexible space robot (RK4: four forward dynamics, each
+/// with B_f(q) for the arms' forces), inputs on every actuator, from a deflected state.
+fn space_robot_plant_period(samples: u64) -> Result<Value, String> {
+    use cadence::control::flight::period;
+    use cadence::model::space_robot::{SpaceRobot, SpaceRobotParams};
+    use cadence::model::Manipulator;
+    let robot = SpaceRobot::new(SpaceRobotParams::default());
+    let start = {
+        let mut q = [0.0; cadence::wire::MAX_DOF];
+        q[2] = 0.1;
+        q[4] = 0.785;
+        q[5] = 0.05;
+        q[10] = -0.03;
+        q
+    };
+    let mut u = [0.0; cadence::wire::MAX_DOF];
+    for (i, v) in u.iter_mut().enumerate().take(robot.inputs()) {
+        *v = 20.0 * ((i as f64) * 0.9).sin();
+    }
+    let (mut q, mut qd) = (start, [0.0; cadence::wire::MAX_DOF]);
+    time_checked(
+        samples.min(5000),
+        1,
+        "periods left the state not finite",
+        |i| {
+            if i % 500 == 0 {
+                (q, qd) = (start, [0.0; cadence::wire::MAX_DOF]);
+            }
+            period(&robot, &mut q, &mut qd, black_box(&u), 1e-3);
+            q.iter().all(|v| v.is_finite())
+        },
+    )
+}
+
+/// seed 001: one step of the perturbation controller (u = Q0 + u_o − G x with the 15 × 30
+/// gain), at varied states; the schedule's samples are synthetic (the step's cost does not
+/// depend on their values).
+fn tvlqr_step(samples: u64) -> Result<Value, String> {
+    use cadence::control::tvlqr::{Gain, Schedule, ScheduleSample};
+    let mut rng = cadence::rng::SplitMix64::new(5, 0);
+    let samples_vec: Vec<ScheduleSample> = (0..64)
+        .map(|k| ScheduleSample {
+            t_s: k as f64 * 1e-3,
+            q: std::array::from_fn(|_| rng.symmetric()),
+            qd: std::array::from_fn(|_| rng.symmetric()),
+            force: std::array::from_fn(|_| 100.0 * rng.symmetric()),
+            open_loop: std::array::from_fn(|_| 10.0 * rng.symmetric()),
+            gain: Gain::from_fn(|_, _| 100.0 * rng.symmetric()),
+        })
+        .collect();
+    let schedule = Schedule {
+        period_s: 1e-3,
+        inputs: 15,
+        samples: samples_vec,
+    };
+    let states: Vec<(JointVec, JointVec)> = (0..32)
+        .map(|_| {
+            (
+                std::array::from_fn(|_| rng.symmetric()),
+                std::array::from_fn(|_| rng.symmetric()),
+            )
+        })
+        .collect();
+    let mut u = [0.0; cadence::wire::MAX_DOF];
+    time_checked(samples, 1, "steps found no schedule sample", |i| {
+        let (q, qd) = &states[i as usize % states.len()];
+        match schedule.sample_at((i % 64) as f64 * 1e-3) {
+            Some(s) => {
+                schedule.input(s, black_box(q), qd, &mut u);
+                true
+            }
+            None => false,
+        }
+    })
 }
 
 /// Clarabel settings against speed and accuracy of the first move u₀ (what the fast loop
@@ -692,6 +770,8 @@ fn main() -> ExitCode {
             "pm_stiffness" => pm_stiffness(cli.samples),
             "pm_plant_period" => pm_plant_period(&cli.config_dir, cli.samples),
             "space_robot_forward_dynamics" => space_robot_forward_dynamics(cli.samples),
+            "space_robot_plant_period" => space_robot_plant_period(cli.samples),
+            "tvlqr_step" => tvlqr_step(cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };

@@ -148,6 +148,10 @@ enum Cmd {
         /// RK4 step of the shooting, s.
         #[arg(long, default_value_t = 1e-3)]
         step: f64,
+        /// Also build the perturbation controller (TV-LQR, period twice --step: use 0.0005 for
+        /// 1 kHz) and fly the flexible robot under Q0 alone and under the controller.
+        #[arg(long)]
+        controller: bool,
     },
     /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
     Model {
@@ -286,18 +290,21 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Cmd::SpaceRobotPlan { case, out, step } => {
-            match cadence_processes::space_robot::run(case, &out, step) {
-                Ok(json) => {
-                    cadence_processes::out!("{json}");
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    cadence_processes::note!("cadence space-robot-plan: {e}");
-                    ExitCode::from(2)
-                }
+        Cmd::SpaceRobotPlan {
+            case,
+            out,
+            step,
+            controller,
+        } => match cadence_processes::space_robot::run(case, &out, step, controller) {
+            Ok(json) => {
+                cadence_processes::out!("{json}");
+                ExitCode::SUCCESS
             }
-        }
+            Err(e) => {
+                cadence_processes::note!("cadence space-robot-plan: {e}");
+                ExitCode::from(2)
+            }
+        },
         Cmd::Pm { cmd } => match cadence_processes::pm::run(&cmd) {
             Ok(json) => {
                 cadence_processes::out!("{json}");

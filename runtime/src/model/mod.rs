@@ -74,8 +74,10 @@ pub trait Manipulator {
         None
     }
 
-    /// Generalized forces of the inputs, `f = B u`.
-    fn generalized_force(&self, u: &JointVec, f: &mut JointVec) {
+    /// Generalized forces of the inputs at configuration q, `f = B u` (a model whose input
+    /// map turns with the bodies, such as a force fixed to a flexible arm, overrides this and
+    /// gives its map at q = 0 as [`Manipulator::input_matrix`]).
+    fn generalized_force(&self, _q: &JointVec, u: &JointVec, f: &mut JointVec) {
         match self.input_matrix() {
             None => *f = *u,
             Some(b) => {
@@ -163,7 +165,7 @@ pub trait Manipulator {
         qdd: &mut JointVec,
     ) -> Result<(), LinalgError> {
         let mut f = ZERO_VEC;
-        self.generalized_force(u, &mut f);
+        self.generalized_force(q, u, &mut f);
         self.forward_dynamics_generalized(q, qd, &f, qdd)
     }
 

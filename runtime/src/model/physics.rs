@@ -163,7 +163,7 @@ impl ForwardDynamics for PlantPhysics {
     fn accel(&self, q: &JointVec, qd: &JointVec, u: &JointVec, qdd: &mut JointVec) {
         let n = self.model.dof();
         let mut f_net = ZERO_VEC;
-        self.model.generalized_force(u, &mut f_net);
+        self.model.generalized_force(q, u, &mut f_net);
         if let Some(f) = &self.friction {
             for i in 0..n {
                 f_net[i] -= f.torque(i, qd[i]);

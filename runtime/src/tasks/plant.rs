@@ -335,12 +335,11 @@ impl PlantTask {
         for _ in 0..periods {
             let tau = self.input_for_period();
             self.tau_applied = tau;
-            let mut force = ZERO_VEC;
-            self.physics.model.generalized_force(&tau, &mut force);
             self.physics.disturbance.resample(self.dof);
             let t0 = self.tick as f64 * self.period_ns as f64 * 1e-9;
             let n = self.dof;
             let friction = self.physics.friction;
+            let model = &self.physics.model;
             for s in 0..self.substeps {
                 self.physics.t = t0 + s as f64 * dt;
                 // Input power (B u)·q̇ and friction power τ_f·q̇, integrated with the state.
@@ -350,7 +349,10 @@ impl PlantTask {
                     &mut self.qd,
                     &tau,
                     dt,
-                    |_, v| {
+                    |qs, v| {
+                        // at the stage's configuration: an input map may turn with the bodies
+                        let mut force = ZERO_VEC;
+                        model.generalized_force(qs, &tau, &mut force);
                         let mut p_in = 0.0;
                         let mut p_f = 0.0;
                         for i in 0..n {

@@ -21,8 +21,12 @@ use modes::{ArmIntegrals, MODES};
 
 /// Coordinates.
 pub const DOF: usize = 5 + 2 * MODES;
-/// Inputs.
-pub const INPUTS: usize = 5;
+/// The platform forces and the joint torques (eq. 34's first five inputs).
+pub const RIGID_INPUTS: usize = 5;
+/// Force actuators per arm at most (one per assumed mode).
+pub const MAX_STATIONS: usize = MODES;
+/// Inputs at most: the rigid inputs and the arms' force actuators.
+pub const INPUTS: usize = RIGID_INPUTS + 2 * MAX_STATIONS;
 
 /// The robot's parameters (section VII.B's values by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,11 +49,16 @@ pub struct SpaceRobotParams {
     pub l3: f64,
     /// Bending stiffnesses EI1, EI2 (N·m²).
     pub ei: [f64; 2],
+    /// Force actuators per arm (eq. 34's f_ji, "acting throughout bodies j"): transverse
+    /// forces at x = L·i/n, i = 1..n, turning with the arm; 0 leaves the five rigid inputs.
+    pub stations: usize,
 }
 
 impl Default for SpaceRobotParams {
     /// m0 = 40, m1 = m2 = 10, m3 = 2 kg; L0 = 2.5, L1 = L2 = 10, L3 = 2 m; EI = 1e4 N·m². The
-    /// paper gives no S3, I3: a uniform bar, S3 = m3 L3/2, I3 = m3 L3²/3.
+    /// paper gives no S3, I3: a uniform bar, S3 = m3 L3/2, I3 = m3 L3²/3. Nor the number and
+    /// places of the arms' actuators: five per arm (one per mode, so that they span the modal
+    /// forces), evenly spaced to the tip.
     fn default() -> Self {
         SpaceRobotParams {
             m0: 40.0,
@@ -61,6 +70,7 @@ impl Default for SpaceRobotParams {
             arm_length: [10.0, 10.0],
             l3: 2.0,
             ei: [1e4, 1e4],
+            stations: MAX_STATIONS,
         }
     }
 }
@@ -84,6 +94,8 @@ pub struct SpaceRobot {
     arms: [ArmIntegrals; 2],
     stiffness: JointMat,
     input: JointMat,
+    /// Per arm and station: where it is (m) and Φ there.
+    stations: [[(f64, [f64; MODES]); MAX_STATIONS]; 2],
 }
 
 /// How a body moves: its base point's velocity, its angular velocity, its modal rates.
@@ -123,7 +135,7 @@ impl SpaceRobot {
             ArmIntegrals::uniform(p.arm_mass[1], p.arm_length[1], p.ei[1]),
         ];
         let mut stiffness = ZERO_MAT;
-        let mut input = ZERO_MAT;
+        let input = ZERO_MAT;
         for (a, arm) in arms.iter().enumerate() {
             let o = 5 + a * MODES;
             for i in 0..MODES {
@@ -132,20 +144,62 @@ impl SpaceRobot {
                 }
             }
         }
-        // eq. 34: F_x0 δx0 + F_y0 δy0 + τ1 δθ1 + τ2 (δθ2 + δβ1) + τ3 (δθ3 + δβ1 + δβ2)
-        for k in 0..5 {
-            input[k][k] = 1.0;
-        }
-        for i in 0..MODES {
-            input[5 + i][3] = arms[0].tip_slope[i];
-            input[5 + i][4] = arms[0].tip_slope[i];
-            input[5 + MODES + i][4] = arms[1].tip_slope[i];
-        }
-        SpaceRobot {
-            p,
+        let shapes = modes::shapes();
+        let n = p.stations.min(MAX_STATIONS);
+        let stations = std::array::from_fn(|a| {
+            let len = p.arm_length[a];
+            std::array::from_fn(|i| {
+                let x = len * (i + 1) as f64 / n.max(1) as f64;
+                (
+                    x,
+                    std::array::from_fn(|k| modes::eval(&shapes[k], x, len)[0]),
+                )
+            })
+        });
+        let mut robot = SpaceRobot {
+            p: SpaceRobotParams { stations: n, ..p },
             arms,
             stiffness,
             input,
+            stations,
+        };
+        let mut b = ZERO_MAT;
+        robot.input_map(&[0.0; DOF], &mut b);
+        robot.input = b;
+        robot
+    }
+
+    /// B_f(q) (eq. 48): the generalized force of each input at q, column by column. The first
+    /// five by eq. 34: F_x0 δx0 + F_y0 δy0 + τ1 δθ1 + τ2 (δθ2 + δβ1) + τ3 (δθ3 + δβ1 + δβ2);
+    /// then a transverse force f at x on arm j, which works through its point's velocity
+    /// along the arm's normal n: n·Ȧ_j + x ψ̇_j + Φ_j(x)ᵀ ż_j (n ⟂ the arm, so the deflection's
+    /// own turn drops out).
+    pub fn input_map(&self, q: &[f64; DOF], b: &mut JointMat) {
+        *b = ZERO_MAT;
+        for k in 0..RIGID_INPUTS {
+            b[k][k] = 1.0;
+        }
+        for i in 0..MODES {
+            b[5 + i][3] = self.arms[0].tip_slope[i];
+            b[5 + i][4] = self.arms[0].tip_slope[i];
+            b[5 + MODES + i][4] = self.arms[1].tip_slope[i];
+        }
+        let n = self.p.stations;
+        if n == 0 {
+            return;
+        }
+        let (poses, _) = self.poses(q);
+        for j in 0..DOF {
+            let e: [f64; DOF] = std::array::from_fn(|i| if i == j { 1.0 } else { 0.0 });
+            let r = self.rates_at(&poses, &e);
+            for arm in 0..2 {
+                let (s, c) = (poses[arm].sin, poses[arm].cos);
+                let normal = -s * r[arm].base[0] + c * r[arm].base[1];
+                for (i, (x, phi)) in self.stations[arm].iter().take(n).enumerate() {
+                    let col = RIGID_INPUTS + arm * n + i;
+                    b[j][col] = normal + x * r[arm].omega + dot(phi, &r[arm].modal);
+                }
+            }
         }
     }
 
@@ -167,6 +221,26 @@ impl SpaceRobot {
         (
             [bases[2][0] + c.scale(l3), bases[2][1] + s.scale(l3)],
             poses[2].angle,
+        )
+    }
+
+    /// A point of arm `arm` (0 or 1) at distance `x` from its root: its position and the
+    /// arm's transverse unit vector there (the direction of u, rotated with ψ).
+    pub fn arm_point<S: Scalar>(&self, q: &[S; DOF], arm: usize, x: f64) -> ([S; 2], [S; 2]) {
+        let (poses, bases) = self.poses(q);
+        let p = &poses[arm];
+        let shapes = modes::shapes();
+        let len = self.p.arm_length[arm];
+        let mut u = S::zero();
+        for k in 0..MODES {
+            u = u + p.modal[k].scale(modes::eval(&shapes[k], x, len)[0]);
+        }
+        (
+            [
+                bases[arm][0] + p.cos.scale(x) - p.sin * u,
+                bases[arm][1] + p.sin.scale(x) + p.cos * u,
+            ],
+            [-p.sin, p.cos],
         )
     }
 
@@ -388,15 +462,27 @@ impl Manipulator for SpaceRobot {
     }
 
     fn inputs(&self) -> usize {
-        INPUTS
+        RIGID_INPUTS + 2 * self.p.stations
     }
 
     fn stiffness(&self) -> Option<&JointMat> {
         Some(&self.stiffness)
     }
 
+    /// B_f at q = 0 (the arms' force columns turn with the arms: see
+    /// [`SpaceRobot::input_map`]).
     fn input_matrix(&self) -> Option<&JointMat> {
         Some(&self.input)
+    }
+
+    fn generalized_force(&self, q: &JointVec, u: &JointVec, f: &mut JointVec) {
+        let mut b = ZERO_MAT;
+        self.input_map(&Self::q_of(q), &mut b);
+        let m = self.inputs();
+        *f = [0.0; crate::dims::MAX_DOF];
+        for (i, fi) in f.iter_mut().enumerate().take(DOF) {
+            *fi = (0..m).map(|j| b[i][j] * u[j]).sum();
+        }
     }
 
     fn mass_matrix(&self, q: &JointVec, m: &mut JointMat) {

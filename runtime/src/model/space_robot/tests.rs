@@ -230,10 +230,45 @@ fn the_inputs_work_through_the_tip_slopes_as_eq_34_says() {
     let mut u = ZERO_VEC;
     u[3] = 1.0; // τ2
     let mut f = ZERO_VEC;
-    r.generalized_force(&u, &mut f);
+    r.generalized_force(&ZERO_VEC, &u, &mut f);
     assert_eq!(f[3], 1.0);
     for i in 0..MODES {
         assert_eq!(f[5 + i], r.arm(0).tip_slope[i]);
         assert_eq!(f[5 + MODES + i], 0.0);
+    }
+}
+
+#[test]
+fn an_arm_force_works_through_its_points_velocity_along_the_arms_normal() {
+    // B_f(q)'s force columns against the virtual work of the point's position by central
+    // differences, at a deflected, turned configuration
+    let r = robot();
+    let mut q = [0.0; DOF];
+    for (i, v) in q.iter_mut().enumerate() {
+        *v = 0.3 * ((i as f64) * 1.7).sin();
+    }
+    let mut b = ZERO_MAT;
+    r.input_map(&q, &mut b);
+    let n = r.params().stations;
+    assert_eq!(r.inputs(), 5 + 2 * n);
+    for arm in 0..2 {
+        for i in 0..n {
+            let x = r.params().arm_length[arm] * (i + 1) as f64 / n as f64;
+            let (_, normal) = r.arm_point(&q, arm, x);
+            for j in 0..DOF {
+                let h = 1e-6;
+                let (mut qp, mut qm) = (q, q);
+                qp[j] += h;
+                qm[j] -= h;
+                let (rp, _) = r.arm_point(&qp, arm, x);
+                let (rm, _) = r.arm_point(&qm, arm, x);
+                let want = ((rp[0] - rm[0]) * normal[0] + (rp[1] - rm[1]) * normal[1]) / (2.0 * h);
+                let got = b[j][5 + arm * n + i];
+                assert!(
+                    (got - want).abs() < 1e-7 * want.abs().max(1.0),
+                    "arm {arm} station {i} q{j}: {got} vs {want}"
+                );
+            }
+        }
     }
 }

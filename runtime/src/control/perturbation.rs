@@ -8,8 +8,7 @@
 //! M0 q̈1 + ∂r/∂q̇ q̇1 + ∂r/∂q q1 = B_f(q0) u + d, d = B_f Q0 − r(q0, q̇0). Differentiating the
 //! flexible model's M⁻¹(B_f Q0 − …) instead would bring −M⁻¹ (∂M/∂q) M⁻¹ d, the product of
 //! the disturbance and the perturbation, both first order: the method drops it, and kept it
-//! gives a spurious growth rate of 27 s⁻¹ at t = 0 (the disturbance meets the arms' stiff,
-//! lightly massed modes), which the flexible plant does not have (docs/seed-001.md).
+//! gives a spurious growth rate of 27 s⁻¹ at t = 0 (docs/seed-001.md).
 //! Offline: the first-order model of a maneuver is built once.
 
 use super::redundancy::Maneuver;

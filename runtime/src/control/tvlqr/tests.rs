@@ -219,3 +219,47 @@ fn the_feedback_damps_an_initial_deflection_that_the_feedforward_leaves_ringing(
     );
     assert!(closed < 0.5 * open, "{closed} vs {open}");
 }
+
+#[test]
+fn the_naive_jacobian_has_a_growth_rate_that_the_first_order_model_does_not() {
+    // A(0) as the Jacobian of the flexible model's q̈ = M⁻¹(B_f Q0 − C q̇ − K q) against the
+    // first-order model's (q̈0 held): the former carries −M⁻¹ ∂M/∂q M⁻¹ d
+    use crate::model::Manipulator;
+    let (m, f) = case1();
+    let zero = ZeroOrder {
+        maneuver: m,
+        forces: f,
+    };
+    let r = robot(0);
+    let z = zero.at(0);
+    let flow = |q: &[f64; crate::dims::MAX_DOF], qd: &[f64; crate::dims::MAX_DOF]| {
+        let mut qdd = [0.0; crate::dims::MAX_DOF];
+        r.forward_dynamics(q, qd, &z.u, &mut qdd).unwrap();
+        State::from_fn(|i, _| if i < DOF { qd[i] } else { qdd[i - DOF] })
+    };
+    let mut naive = StateMatrix::zeros();
+    for j in 0..STATES {
+        let h = 1e-6;
+        let (mut qp, mut qm, mut vp, mut vm) = (z.q, z.q, z.qd, z.qd);
+        if j < DOF {
+            qp[j] += h;
+            qm[j] -= h;
+        } else {
+            vp[j - DOF] += h;
+            vm[j - DOF] -= h;
+        }
+        naive.set_column(j, &((flow(&qp, &vp) - flow(&qm, &vm)) / (2.0 * h)));
+    }
+    let growth = |a: &StateMatrix| {
+        a.complex_eigenvalues()
+            .iter()
+            .map(|l| l.re)
+            .fold(f64::MIN, f64::max)
+    };
+    let first_order = linearize(&r, &zero, 0).unwrap().a;
+    let (g_naive, g_first) = (growth(&naive), growth(&first_order));
+    println!(
+        "largest Re λ(A(0)): naive Jacobian {g_naive:.2} s⁻¹, first-order model {g_first:.3} s⁻¹"
+    );
+    assert!(g_naive > 20.0 && g_first < 1.0, "{g_naive} vs {g_first}");
+}

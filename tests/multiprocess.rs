@@ -1419,3 +1419,84 @@ fn the_html_report_renders_every_plot_in_a_headless_browser() {
     // A blank page of this size compresses to a few kB; plots and tables make it far larger.
     assert!(shot.len() > 60_000, "screenshot of {} bytes", shot.len());
 }
+
+#[test]
+fn the_seed_001_experiment_flies_both_cases_as_processes_and_the_controller_wins_by_far() {
+    let _lock = shared();
+    for case in ["1", "2"] {
+        let dir = out_dir(&format!("space-robot-{case}"));
+        let _guards = (
+            RunGuard::new(&dir.join("controlled")),
+            RunGuard::new(&dir.join("uncontrolled")),
+        );
+        let out = run(&[
+            "space-robot",
+            "--case",
+            case,
+            "--config-dir",
+            repo().join("config").to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "case {case}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("space-robot.json")).unwrap())
+                .unwrap();
+        assert!(std::fs::read_to_string(dir.join("space-robot.md"))
+            .unwrap()
+            .contains("| arm 1 tip elastic displacement (m) |"));
+        for key in ["controlled", "uncontrolled"] {
+            assert_eq!(v[key]["complete"], true, "{key}: {}", v[key]);
+            // the plan the processes shared is in the run directory
+            assert!(dir.join(key).join("tvlqr-schedule.bin").is_file());
+        }
+        // uncontrolled, the arms bend by metres; controlled, by a fraction of a millimetre
+        let u = v["uncontrolled"]["perturbations"]["tip_elastic_arm1"]["peak"]
+            .as_f64()
+            .unwrap();
+        assert!(u > 1.0, "{u}");
+        for (k, r) in v["uncontrolled_over_controlled"].as_object().unwrap() {
+            let (p, s) = (r["peak"].as_f64().unwrap(), r["rms"].as_f64().unwrap());
+            assert!(p > 10.0 && s > 10.0, "case {case} {k}: {r}");
+        }
+        let html = std::fs::read_to_string(dir.join("controlled").join("report.html")).unwrap();
+        assert!(html.contains("seed001-tip-elastic") && html.contains("seed001-translation"));
+    }
+}
+
+#[test]
+fn the_seed_001_scenario_runs_in_realtime_and_refuses_a_start_off_its_maneuver() {
+    let _lock = shared();
+    let (r, g) = run_scenario("space-robot-rt", "space-robot-case1", "realtime", Some("1"));
+    assert_all_gone(&g);
+    assert_eq!(r["complete"], true, "{}", r["problems"]);
+    let s = &r["seed001"];
+    assert!(s["samples"].as_u64().unwrap() > 500, "{s}");
+    assert!(s["perturbations"]["tip_elastic_arm1"]["peak"]
+        .as_f64()
+        .unwrap()
+        .is_finite());
+    // a start that is not the planned maneuver's: refused before any process starts
+    let dir = out_dir("space-robot-bad-q0");
+    let _guard = RunGuard::new(&dir);
+    let cfg = repo().join("config").join("space-robot-case1.toml");
+    let out = run(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "lockstep",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "robot.q0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("robot.q0") && e.contains("-6.41"), "{e}");
+    assert!(!dir.join("pids.json").exists(), "nothing started");
+}

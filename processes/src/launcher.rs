@@ -330,7 +330,7 @@ pub fn clean_stale_runs() -> Vec<String> {
 
 /// Run a scenario end to end. Returns the outcome and the report path.
 pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
-    let (scenario, clock) = resolve(req)?;
+    let (mut scenario, clock) = resolve(req)?;
     install_signal_handlers();
     channels::quiet_iceoryx_logging();
     let dir = req.out.clone();
@@ -344,6 +344,16 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             why: e.to_string(),
         },
     })?;
+    // An offline planning step (seed 001's maneuver and TV-LQR schedule) into the run
+    // directory, so every process reads the same plan (`check` has planned it in this
+    // process already: this writes it).
+    if cadence::tasks::space_robot::plan_into(&mut scenario, &dir).map_err(LaunchError::Config)? {
+        say!(
+            "cadence: planned {}",
+            dir.join(cadence::tasks::space_robot::SCHEDULE_FILE)
+                .display()
+        );
+    }
     write_run_file(&dir, layout::CONFIG_FILE, scenario.to_toml()).map_err(|reason| {
         LaunchError::Io {
             path: dir.join(layout::CONFIG_FILE).display().to_string(),
@@ -588,12 +598,14 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let reference = cadence::tasks::reference(&scenario);
     let lyapunov = cadence::tasks::laws::backstepping::lyapunov_of(&scenario);
     let platform = platform_view(&scenario);
+    let space_robot = space_robot_view(&scenario);
     let info = RunInfo {
         scenario: &scenario,
         record: &record,
         reference: &|i, t| reference.sample(i, t).0,
         lyapunov: lyapunov.as_deref(),
         platform: platform.as_ref(),
+        space_robot: space_robot.as_ref(),
     };
     // Every process is gone and the memory is clean: the guard has nothing to do.
     guard.dismiss();
@@ -968,4 +980,13 @@ pub fn platform_view(
 ) -> Option<cadence::report::seed004::PlatformView> {
     cadence::tasks::reference::platform_functions(s)
         .map(|(forward, reference)| cadence::report::seed004::PlatformView { forward, reference })
+}
+
+/// The report's view of a space-robot scenario (seed 001): its deviations from the planned
+/// maneuver, from the task layer; `None` for another robot.
+pub fn space_robot_view(
+    s: &cadence::config::Scenario,
+) -> Option<cadence::report::seed001::SpaceRobotView> {
+    cadence::tasks::space_robot::deviations_fn(s)
+        .map(|deviations| cadence::report::seed001::SpaceRobotView { deviations })
 }

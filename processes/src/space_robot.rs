@@ -6,6 +6,8 @@
 //! With `--controller`, also the perturbation controller along it (eq. 45–56, period twice the
 //! plan's step) and the flexible robot flown in-process under Q0 alone and under the
 //! controller: the paper's Fig. 4 quantities, peak and RMS, and their ratios.
+//! `cadence space-robot` ([`run_both`]): the same maneuver flown as separate processes by the
+//! launcher, uncontrolled and controlled.
 
 use cadence::control::flight::{fly, Flight, PeakRms};
 use cadence::control::perturbation::ZeroOrder;
@@ -199,4 +201,156 @@ fn controlled_flight(
             "tip_elastic_arm2": ratio(o.tip_elastic_arm2, c.tip_elastic_arm2),
         },
     }))
+}
+
+/// `cadence space-robot`: seed 001's experiment — the docking maneuver of `case` flown as
+/// separate processes under the feedforward Q0 alone ("uncontrolled") and under Q0 + u_o +
+/// TV-LQR ("controlled"), the paper's Fig. 4 quantities side by side. Writes
+/// `space-robot.json`, `space-robot.md` and the two run directories into `out`.
+pub fn run_both(
+    case: usize,
+    clock: cadence::config::ClockMode,
+    config_dir: &Path,
+    bin_dir: &Path,
+    out: &Path,
+    force: bool,
+) -> Result<serde_json::Value, String> {
+    use crate::launcher::{self, RunOutcome, RunRequest};
+    if !(1..=2).contains(&case) {
+        return Err(format!("--case {case}: the paper has cases 1 and 2"));
+    }
+    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
+    let off = vec![
+        "fast.tvlqr.feedback=false".to_string(),
+        "fast.tvlqr.open_loop=false".to_string(),
+    ];
+    let mut runs = serde_json::Map::new();
+    for (key, overrides) in [("controlled", Vec::new()), ("uncontrolled", off)] {
+        let req = RunRequest {
+            config: config_dir.join(format!("space-robot-case{case}.toml")),
+            clock: Some(clock),
+            duration_s: None,
+            out: out.join(key),
+            bin_dir: bin_dir.to_path_buf(),
+            overrides,
+            faults: Vec::new(),
+            force: false,
+        };
+        let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
+        match outcome {
+            RunOutcome::Completed => {}
+            RunOutcome::Failed(p) => return Err(format!("{key} run failed: {}", p.join("; "))),
+            RunOutcome::Interrupted => return Err(format!("{key} run interrupted")),
+        }
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let r: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let s = &r["seed001"];
+        if !s["perturbations"].is_object() {
+            return Err(format!("{key}: report.json has no seed001 section: {s}"));
+        }
+        runs.insert(
+            key.into(),
+            json!({"tip_path_error": s["tip_path_error"], "perturbations": s["perturbations"],
+                   "watchdog_engagements": r["plant"]["counters"]["watchdog_engagements"],
+                   "saturations": r["plant"]["counters"]["saturations"],
+                   "complete": r["complete"], "wall_s": r["wall_s"]}),
+        );
+    }
+    let (c, u) = (&runs["controlled"], &runs["uncontrolled"]);
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let mut ratios = serde_json::Map::new();
+    for k in QUANTITIES.iter().map(|(k, _)| *k) {
+        let (a, b) = (&u["perturbations"][k], &c["perturbations"][k]);
+        ratios.insert(
+            k.into(),
+            json!({"peak": f(&a["peak"]) / f(&b["peak"]), "rms": f(&a["rms"]) / f(&b["rms"])}),
+        );
+    }
+    ratios.insert(
+        "tip_path_error".into(),
+        json!({"peak": f(&u["tip_path_error"]["max"]) / f(&c["tip_path_error"]["max"]),
+               "rms": f(&u["tip_path_error"]["rms"]) / f(&c["tip_path_error"]["rms"])}),
+    );
+    let v = json!({"case": case, "clock": clock.name(), "controlled": c, "uncontrolled": u,
+                   "uncontrolled_over_controlled": ratios});
+    let md = markdown(&v);
+    for (name, data) in [
+        (
+            "space-robot.json",
+            serde_json::to_string_pretty(&v).unwrap_or_default(),
+        ),
+        ("space-robot.md", md.clone()),
+    ] {
+        let path = out.join(name);
+        cadence::layout::write_file(&path, data.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    crate::out!("{md}");
+    Ok(v)
+}
+
+/// The Fig. 4 quantities: report key and what it is.
+const QUANTITIES: [(&str, &str); 5] = [
+    ("translation", "platform translation (m)"),
+    ("rotation_0_1", "θ1 (rad)"),
+    ("rotation_2_3", "θ2, θ3 (rad)"),
+    ("tip_elastic_arm1", "arm 1 tip elastic displacement (m)"),
+    ("tip_elastic_arm2", "arm 2 tip elastic displacement (m)"),
+];
+
+fn markdown(v: &serde_json::Value) -> String {
+    let mut o = String::new();
+    let g = |x: &serde_json::Value| {
+        x.as_f64()
+            .map(|x| format!("{x:.3e}"))
+            .unwrap_or_else(|| "–".into())
+    };
+    let r = |x: &serde_json::Value| {
+        x.as_f64()
+            .map(|x| format!("{x:.0}"))
+            .unwrap_or_else(|| "–".into())
+    };
+    let _ = writeln!(
+        o,
+        "# Seed 001: the docking maneuver, case {}, uncontrolled and controlled\n",
+        v["case"]
+    );
+    let _ = writeln!(o, "Clock: {}. Uncontrolled: the feedforward Q0 alone; controlled: Q0 + u_o + TV-LQR (docs/seed-001.md). Peak (RMS) over the 5 s.\n", v["clock"].as_str().unwrap_or("?"));
+    let _ = writeln!(
+        o,
+        "| | uncontrolled | controlled | ratio of peaks (of RMS) |\n|---|---|---|---|"
+    );
+    let (u, c, q) = (
+        &v["uncontrolled"],
+        &v["controlled"],
+        &v["uncontrolled_over_controlled"],
+    );
+    for (k, name) in QUANTITIES {
+        let (a, b) = (&u["perturbations"][k], &c["perturbations"][k]);
+        let _ = writeln!(
+            o,
+            "| {name} | {} ({}) | {} ({}) | {} ({}) |",
+            g(&a["peak"]),
+            g(&a["rms"]),
+            g(&b["peak"]),
+            g(&b["rms"]),
+            r(&q[k]["peak"]),
+            r(&q[k]["rms"])
+        );
+    }
+    let (a, b) = (&u["tip_path_error"], &c["tip_path_error"]);
+    let _ = writeln!(
+        o,
+        "| payload tip off the docking path (m) | {} ({}) | {} ({}) | {} ({}) |",
+        g(&a["max"]),
+        g(&a["rms"]),
+        g(&b["max"]),
+        g(&b["rms"]),
+        r(&q["tip_path_error"]["peak"]),
+        r(&q["tip_path_error"]["rms"])
+    );
+    let _ = writeln!(o, "\nWatchdog engagements (a late fast loop: the plant's safe stop): {} uncontrolled, {} controlled.", u["watchdog_engagements"], c["watchdog_engagements"]);
+    o
 }

@@ -249,6 +249,7 @@ fn the_tv_lqr_step_allocates_nothing() {
         t_s: 0.0,
         q: [0.1, -0.2, 0.3, 0.4, 0.5],
         qd: [0.0; 5],
+        qdd: [0.0; 5],
         force: [1.0, 2.0, 3.0, 4.0, 5.0],
         open_loop: [0.5; 15],
         gain: Gain::from_fn(|i, j| ((i * 31 + j) as f64).sin()),

@@ -369,6 +369,7 @@ fn tvlqr_step(samples: u64) -> Result<Value, String> {
             t_s: k as f64 * 1e-3,
             q: std::array::from_fn(|_| rng.symmetric()),
             qd: std::array::from_fn(|_| rng.symmetric()),
+            qdd: std::array::from_fn(|_| rng.symmetric()),
             force: std::array::from_fn(|_| 100.0 * rng.symmetric()),
             open_loop: std::array::from_fn(|_| 10.0 * rng.symmetric()),
             gain: Gain::from_fn(|_, _| 100.0 * rng.symmetric()),

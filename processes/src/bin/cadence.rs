@@ -153,6 +153,26 @@ enum Cmd {
         #[arg(long)]
         controller: bool,
     },
+    /// Seed 001's experiment: the docking maneuver flown as separate processes under the
+    /// feedforward alone and under the TV-LQR, the paper's Fig. 4 quantities side by side;
+    /// writes space-robot.json, space-robot.md and both run directories into --out.
+    SpaceRobot {
+        /// 1 or 2.
+        #[arg(long, default_value_t = 1)]
+        case: usize,
+        /// lockstep (default) or realtime.
+        #[arg(long, value_parser = cadence_processes::parse_clock)]
+        clock: Option<cadence::config::ClockMode>,
+        /// Output directory (default: runs/space-robot-<time>). A used one is refused.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Clear a used --out directory first instead of refusing it.
+        #[arg(long)]
+        force: bool,
+        /// Directory with space-robot-case1.toml and space-robot-case2.toml.
+        #[arg(long, default_value = "config")]
+        config_dir: PathBuf,
+    },
     /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
     Model {
         /// Scenario file.
@@ -337,6 +357,42 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::SpaceRobot {
+            case,
+            clock,
+            out,
+            force,
+            config_dir,
+        } => {
+            let out = out.unwrap_or_else(|| {
+                let secs = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_secs())
+                    .unwrap_or(0);
+                PathBuf::from("runs").join(format!("space-robot-{secs}-{}", std::process::id()))
+            });
+            let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
+            match cadence_processes::space_robot::run_both(
+                case,
+                clock,
+                &config_dir,
+                &bin_dir(),
+                &out,
+                force,
+            ) {
+                Ok(_) => {
+                    cadence_processes::note!(
+                        "cadence: wrote {}/space-robot.md and space-robot.json",
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    cadence_processes::note!("cadence: space-robot failed: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
         Cmd::Compare {
             clock,
             out,
@@ -481,12 +537,14 @@ fn main() -> ExitCode {
             };
             let lyapunov_of = cadence::tasks::laws::backstepping::lyapunov_of;
             let platform_of = cadence_processes::launcher::platform_view;
+            let space_robot_of = cadence_processes::launcher::space_robot_view;
             match cadence::report::rebuild::rebuild(
                 &run_dir,
                 &to,
                 &reference_of,
                 &lyapunov_of,
                 &platform_of,
+                &space_robot_of,
             ) {
                 Ok(r) => {
                     cadence_processes::note!(

@@ -120,6 +120,67 @@ impl BacksteppingSection {
     }
 }
 
+/// `[fast.tvlqr]`: seed 001's perturbation controller along the planned maneuver
+/// (`model = "space_robot"`): u = Q0 + u_o − G(t) x. Both parts can be turned off: with neither,
+/// the law is the feedforward Q0 alone (the paper's "uncontrolled").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TvlqrSection {
+    /// The initial configuration of section VII.A: 1 or 2.
+    pub case: usize,
+    /// Apply the TV-LQR feedback −G(t) x (eq. 55).
+    #[serde(default = "yes")]
+    pub feedback: bool,
+    /// Apply u_o = −B_f† d (eq. 51).
+    #[serde(default = "yes")]
+    pub open_loop: bool,
+    /// Q on the displacement states (eq. 54).
+    #[serde(default = "default_q_displacement")]
+    pub q_displacement: f64,
+    /// Q on the rate states.
+    #[serde(default)]
+    pub q_rate: f64,
+    /// R = r I.
+    #[serde(default = "default_r")]
+    pub r: f64,
+    /// The schedule file; the launcher plans it into the run directory and sets this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<String>,
+}
+
+fn default_q_displacement() -> f64 {
+    1e3
+}
+
+fn default_r() -> f64 {
+    1.0
+}
+
+impl TvlqrSection {
+    /// Check the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(1..=2).contains(&self.case) {
+            return Err(invalid(
+                "fast.tvlqr.case",
+                self.case,
+                "the paper has cases 1 and 2",
+            ));
+        }
+        for (field, v) in [
+            ("fast.tvlqr.q_displacement", self.q_displacement),
+            ("fast.tvlqr.q_rate", self.q_rate),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(field, v, "must be finite and ≥ 0"));
+            }
+        }
+        if !(self.r.is_finite() && self.r > 0.0) {
+            return Err(invalid("fast.tvlqr.r", self.r, "must be finite and > 0"));
+        }
+        Ok(())
+    }
+}
+
 /// `[fast]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -140,6 +201,9 @@ pub struct FastSection {
     /// The backstepping law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backstepping: Option<BacksteppingSection>,
+    /// Seed 001's perturbation controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tvlqr: Option<TvlqrSection>,
 }
 
 impl FastSection {
@@ -160,6 +224,9 @@ impl FastSection {
         }
         if let Some(b) = &self.backstepping {
             b.validate()?;
+        }
+        if let Some(t) = &self.tvlqr {
+            t.validate()?;
         }
         Ok(())
     }

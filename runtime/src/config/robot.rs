@@ -142,6 +142,9 @@ pub struct ModelSpec {
     /// The parallel manipulator's parameters (`model = "parallel_legs"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parallel: Option<ParallelSection>,
+    /// The flexible space robot's parameters (`model = "space_robot"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space_robot: Option<SpaceRobotSection>,
 }
 
 /// `[robot.parallel]` (and `[nominal.parallel]`): seed 004's RPU+UPU+SPU parallel
@@ -162,6 +165,49 @@ pub struct ParallelSection {
     /// The pose [α, λ, Z_o] (rad, rad, m) whose assembly mode the plant lives in: the forward
     /// solve from leg lengths starts there.
     pub home: Vec<f64>,
+}
+
+/// `[robot.space_robot]` (and `[nominal.space_robot]`): seed 001's flexible space robot, the
+/// paper's parameters (section VII.B) with these choices.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpaceRobotSection {
+    /// Force actuators per arm (eq. 34's f_ji), 0..=5, evenly spaced to the tip; the inputs
+    /// are 5 + 2·stations.
+    #[serde(default = "default_stations")]
+    pub stations: usize,
+    /// Bending stiffness of both arms, N·m² (the paper's 1e4).
+    #[serde(default = "default_ei")]
+    pub ei: f64,
+}
+
+fn default_stations() -> usize {
+    5
+}
+
+fn default_ei() -> f64 {
+    1e4
+}
+
+impl SpaceRobotSection {
+    /// Check the section (`section` names where it is).
+    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
+        if self.stations > 5 {
+            return Err(ConfigError::invalid(
+                format!("{section}.space_robot.stations"),
+                self.stations,
+                "must be 0..=5 (one actuator per assumed mode at most)",
+            ));
+        }
+        if !(self.ei.is_finite() && self.ei > 0.0) {
+            return Err(ConfigError::invalid(
+                format!("{section}.space_robot.ei"),
+                self.ei,
+                "must be finite and > 0 (N·m²)",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// `[robot.elastic]` (and `[nominal.elastic]`): the parameters of seed 002's two-link
@@ -233,6 +279,9 @@ impl ModelSpec {
                     format!("moving joints must equal robot.dof = {dof} (at most {MAX_DOF})"),
                 ));
             }
+        }
+        if let Some(s) = &self.space_robot {
+            s.validate(section)?;
         }
         Ok(())
     }
@@ -334,6 +383,9 @@ pub struct RobotSection {
     /// The parallel manipulator's parameters (`model = "parallel_legs"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parallel: Option<ParallelSection>,
+    /// The flexible space robot's parameters (`model = "space_robot"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space_robot: Option<SpaceRobotSection>,
     /// Generalized coordinates n (joints of a rigid arm).
     pub dof: usize,
     /// Actuator inputs m (default: `dof`, a fully actuated arm); fewer for an under-actuated
@@ -380,6 +432,7 @@ impl RobotSection {
             chain_file: self.chain_file.clone(),
             elastic: self.elastic.clone(),
             parallel: self.parallel.clone(),
+            space_robot: self.space_robot,
         }
     }
 

@@ -22,6 +22,8 @@ pub enum ReferenceKind {
     /// `start` to `goal` ([α, λ, Z_o], a quintic in each), the legs' references from the
     /// inverse model (`model = "parallel_legs"`).
     Platform,
+    /// Seed 001's planned rigid maneuver (`[fast.tvlqr] case`), the modal coordinates at 0.
+    Maneuver,
 }
 
 /// `[slow.platform]`

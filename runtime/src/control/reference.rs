@@ -102,6 +102,9 @@ pub enum Reference {
     Sinusoid(Sinusoid),
     /// A parallel manipulator's platform pose, in leg lengths.
     Platform(PlatformReference),
+    /// Seed 001's planned rigid maneuver (the schedule's samples; the modal coordinates at 0),
+    /// then a hold at its last pose.
+    Maneuver(&'static super::tvlqr::Schedule),
 }
 
 impl Reference {
@@ -111,6 +114,14 @@ impl Reference {
             Reference::Quintic(q) => q.sample(i, t),
             Reference::Sinusoid(s) => s.sample(i, t),
             Reference::Platform(p) => p.sample(i, t),
+            Reference::Maneuver(s) => {
+                let rigid = crate::model::space_robot::rigid::RIGID_DOF;
+                match (s.sample_at(t), s.samples.last()) {
+                    (Some(x), _) if i < rigid => (x.q[i], x.qd[i], x.qdd[i]),
+                    (None, Some(last)) if i < rigid && t > 0.0 => (last.q[i], 0.0, 0.0),
+                    _ => (0.0, 0.0, 0.0),
+                }
+            }
         }
     }
 }

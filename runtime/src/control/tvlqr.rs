@@ -66,6 +66,8 @@ pub struct ScheduleSample {
     pub q: [f64; RIGID_DOF],
     /// q̇0.
     pub qd: [f64; RIGID_DOF],
+    /// q̈0.
+    pub qdd: [f64; RIGID_DOF],
     /// The feedforward Q0 (eq. 38) on the rigid inputs.
     pub force: [f64; RIGID_DOF],
     /// u_o (eq. 51) on every input.
@@ -75,7 +77,7 @@ pub struct ScheduleSample {
 }
 
 /// The controller's schedule along the maneuver, one sample per control period.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
     /// The control period, s (twice the maneuver's step: RK4's middle stage is a sample).
     pub period_s: f64,
@@ -181,6 +183,7 @@ pub fn schedule(
             t_s: zero.maneuver.t[k] - zero.maneuver.t[0],
             q: std::array::from_fn(|i| z.q[i]),
             qd: std::array::from_fn(|i| z.qd[i]),
+            qdd: std::array::from_fn(|i| z.qdd[i]),
             force: std::array::from_fn(|i| z.u[i]),
             open_loop: std::array::from_fn(|i| uo[i]),
             gain: lin[k].b.transpose() * kk * r_inv,

@@ -241,6 +241,65 @@ fn seed004_figures(
     );
 }
 
+/// Seed 001's figures (the paper's Fig. 4 a–d for this run, and the tip's distance from the
+/// docking path): the flexible robot's deviations from its planned maneuver.
+fn seed001_figures(
+    figs: &mut Figures,
+    info: &super::RunInfo<'_>,
+    st: &[crate::recording::series::StateSample],
+) {
+    let Some(view) = info.space_robot else {
+        return;
+    };
+    let series = super::seed001::series(view, st);
+    let col = |i: usize| -> Vec<(f64, f64)> { series.iter().map(|(t, d)| (*t, d[i])).collect() };
+    // (figure id, title, unit, its lines: name and column)
+    type Panel<'a> = (&'a str, &'a str, &'a str, Vec<(&'a str, usize)>);
+    let panels: [Panel; 5] = [
+        (
+            "seed001-translation",
+            "Fig. 4a: perturbation of the platform's translation",
+            "m",
+            vec![("|Δ(x0, y0)|", 0)],
+        ),
+        (
+            "seed001-rotation-0-1",
+            "Fig. 4b: perturbation of θ1 (θ0 ≡ 0)",
+            "rad",
+            vec![("Δθ1", 1)],
+        ),
+        (
+            "seed001-rotation-2-3",
+            "Fig. 4c: perturbations of θ2 and θ3",
+            "rad",
+            vec![("Δθ2", 2), ("Δθ3", 3)],
+        ),
+        (
+            "seed001-tip-elastic",
+            "Fig. 4d: tip elastic displacements of arms 1 and 2",
+            "m",
+            vec![("arm 1", 4), ("arm 2", 5)],
+        ),
+        (
+            "seed001-tip-path",
+            "Payload tip's distance from the docking path",
+            "m",
+            vec![("|tip − r(t)|", 6)],
+        ),
+    ];
+    for (id, title, unit, lines) in panels {
+        figs.add(
+            id,
+            &plot(
+                title,
+                unit,
+                lines.into_iter().map(|(n, i)| line(n, col(i))).collect(),
+            ),
+            "From the recorded plant states against the planned maneuver (modal coordinates: 0).",
+        );
+    }
+}
+
 /// The page for the report `r` of the run in `dir`, with its recording `series`.
 pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path) -> String {
     let s = info.scenario;
@@ -411,6 +470,7 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
         seed002_figures(&mut figs, info, st, tl);
     }
     seed004_figures(&mut figs, info, st);
+    seed001_figures(&mut figs, info, st);
     for i in (0..dof).filter(|_| !backstepping) {
         let v: Vec<(f64, f64)> = tl
             .iter()

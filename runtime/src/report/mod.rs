@@ -10,6 +10,7 @@ pub mod plots;
 pub mod rebuild;
 pub mod recorded;
 mod run_stats;
+pub mod seed001;
 pub mod seed002;
 pub mod seed004;
 pub mod verdicts;
@@ -208,6 +209,9 @@ pub struct RunInfo<'a> {
     /// A parallel manipulator's forward model and reference pose (seed 004); the launcher
     /// builds them from the scenario.
     pub platform: Option<&'a seed004::PlatformView>,
+    /// The flexible space robot's deviations from its maneuver (seed 001); the launcher
+    /// builds them from the scenario.
+    pub space_robot: Option<&'a seed001::SpaceRobotView>,
 }
 
 /// A law's Lyapunov function at a measured state (q, q̇).
@@ -321,7 +325,8 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let needs_series = !s.faults.is_empty()
         || fast.is_none()
         || info.lyapunov.is_some()
-        || info.platform.is_some();
+        || info.platform.is_some()
+        || info.space_robot.is_some();
     let series = needs_series.then(|| RunSeries::load(dir));
     let faults = match (&series, s.faults.is_empty()) {
         (Some(series), false) => json!(evaluate(&Evidence {
@@ -388,6 +393,10 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "seed004": series
             .as_ref()
             .map(|x| seed004::section(info, &x.states))
+            .unwrap_or(Value::Null),
+        "seed001": series
+            .as_ref()
+            .map(|x| seed001::section(info, &x.states))
             .unwrap_or(Value::Null),
         "plant": value(plant.map(|p| json!(p))),
         "fast": value(fast.map(|p| json!(p))),
@@ -540,6 +549,14 @@ pub fn markdown(r: &Value) -> String {
             num(&p4["pose_error_rms"][0], 5), num(&p4["pose_error_rms"][1], 5), num(&p4["pose_error_rms"][2], 5),
             num(&p4["pose_error_max"][0], 5), num(&p4["pose_error_max"][1], 5), num(&p4["pose_error_max"][2], 5),
             per_joint(&p4["leg_error_rms"], 6), num(&p4["forward_solve_us"]["mean"], 1), num(&p4["forward_solve_us"]["max"], 1), p4["forward_failures"]);
+    }
+    let p1 = &r["seed001"];
+    if p1["perturbations"].is_object() {
+        let p = &p1["perturbations"];
+        let row = |k: &str| format!("{} ({})", num(&p[k]["peak"], 6), num(&p[k]["rms"], 6));
+        let _ = writeln!(o, "\n## Deviation from the maneuver (seed 001)\n\n| | peak (RMS) |\n|---|---|\n| platform translation (m) | {} |\n| θ1 (rad) | {} |\n| θ2, θ3 (rad) | {} |\n| arm 1 tip elastic displacement (m) | {} |\n| arm 2 tip elastic displacement (m) | {} |\n| payload tip off the docking path (m) | {} ({}) |",
+            row("translation"), row("rotation_0_1"), row("rotation_2_3"), row("tip_elastic_arm1"), row("tip_elastic_arm2"),
+            num(&p1["tip_path_error"]["max"], 6), num(&p1["tip_path_error"]["rms"], 6));
     }
     let pc = &r["plant"]["counters"];
     if pc.is_object() {

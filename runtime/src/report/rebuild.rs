@@ -48,6 +48,8 @@ pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
 pub type LyapunovOf = dyn Fn(&Scenario) -> Option<Box<dyn Fn(&[f64], &[f64]) -> f64>>;
 /// A parallel manipulator's view of a scenario (seed 004), `None` for another robot.
 pub type PlatformOf = dyn Fn(&Scenario) -> Option<super::seed004::PlatformView>;
+/// The space robot's view of a scenario (seed 001), `None` for another robot.
+pub type SpaceRobotOf = dyn Fn(&Scenario) -> Option<super::seed001::SpaceRobotView>;
 
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
@@ -63,6 +65,7 @@ pub fn rebuild(
     reference_of: &ReferenceOf,
     lyapunov_of: &LyapunovOf,
     platform_of: &PlatformOf,
+    space_robot_of: &SpaceRobotOf,
 ) -> Result<Reports, RebuildError> {
     let segs = segments(from);
     if segs.is_empty() {
@@ -154,6 +157,7 @@ pub fn rebuild(
     let reference = reference_of(&scenario);
     let lyapunov = lyapunov_of(&scenario);
     let platform = platform_of(&scenario);
+    let space_robot = space_robot_of(&scenario);
     write_reports(
         to,
         &RunInfo {
@@ -162,6 +166,7 @@ pub fn rebuild(
             reference: &*reference,
             lyapunov: lyapunov.as_deref(),
             platform: platform.as_ref(),
+            space_robot: space_robot.as_ref(),
         },
     )
     .map_err(|e| RebuildError::Io {

@@ -23,6 +23,25 @@ pub fn check(s: &Scenario) -> Result<(), ConfigError> {
     if s.slow.reference == crate::config::ReferenceKind::Platform {
         super::reference::platform(s)?;
     }
+    if s.slow.reference == crate::config::ReferenceKind::Maneuver {
+        let m = super::space_robot::schedule_of(s)?;
+        let first = &m.samples[0];
+        for (field, have, want) in [
+            ("robot.q0", s.robot.q0.clone(), first.q),
+            ("robot.qd0", s.qd0(), first.qd),
+        ] {
+            let off = have.len() < 5
+                || (0..5).any(|i| (have[i] - want[i]).abs() > 1e-6)
+                || have[5..].iter().any(|z| *z != 0.0);
+            if off {
+                return Err(ConfigError::invalid(
+                    field,
+                    format!("{have:?}"),
+                    format!("must be the planned maneuver's start, {want:?}, with the modes at rest (10 zeros)"),
+                ));
+            }
+        }
+    }
     let mut plant = PlantTask::from_scenario(s)?;
     FastTask::from_scenario(s)?;
     SlowTask::from_scenario(s)?;

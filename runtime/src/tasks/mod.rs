@@ -27,7 +27,9 @@ pub mod planners;
 pub mod plant;
 pub mod reference;
 pub mod registry;
+pub mod schedule_file;
 pub mod slow;
+pub mod space_robot;
 mod tracking;
 
 pub use check::check;

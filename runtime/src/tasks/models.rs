@@ -52,6 +52,12 @@ pub const MODELS: &[ModelEntry] = &[
         perturbed: Some(builders::parallel_legs_perturbed),
     },
     ModelEntry {
+        name: "space_robot",
+        about: "seed 001's flexible space robot, 15 coordinates ([space_robot] stations, ei)",
+        build: super::space_robot::build,
+        perturbed: None,
+    },
+    ModelEntry {
         name: "serial_chain",
         about: "a serial chain from a D-H table, RNEA/CRBA (chain or chain_file)",
         build: builders::serial_chain,

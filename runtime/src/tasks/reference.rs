@@ -85,6 +85,17 @@ pub fn platform(s: &Scenario) -> Result<PlatformReference, ConfigError> {
 
 /// The reference of a (validated) scenario.
 pub fn reference(s: &Scenario) -> Reference {
+    if s.slow.reference == ReferenceKind::Maneuver {
+        // `check` has planned it before any process starts; a hold at q0 stands in should it
+        // fail here.
+        return match super::space_robot::schedule_of(s) {
+            Ok(m) => Reference::Maneuver(m),
+            Err(_) => {
+                let zeros = vec![0.0; s.robot.q0.len()];
+                Reference::Sinusoid(Sinusoid::new(&zeros, &zeros, &zeros, &s.robot.q0))
+            }
+        };
+    }
     if s.slow.reference == ReferenceKind::Platform {
         // `check` has built it before any process starts; a hold at q0 stands in should it
         // fail here.

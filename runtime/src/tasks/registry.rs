@@ -53,6 +53,11 @@ pub const LAWS: &[LawEntry] = &[
         build: laws::backstepping::build,
     },
     LawEntry {
+        name: "tvlqr",
+        about: "seed 001's perturbation controller, Q0 + u_o − G(t) x along the maneuver ([fast.tvlqr])",
+        build: laws::tvlqr::build,
+    },
+    LawEntry {
         name: "open_loop",
         about: "torque sinusoids ([fast.open_loop])",
         build: laws::open_loop::build,

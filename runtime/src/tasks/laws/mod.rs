@@ -7,6 +7,7 @@ pub mod backstepping;
 pub mod ism_mpc;
 pub mod open_loop;
 pub mod pd;
+pub mod tvlqr;
 
 use super::Task;
 use crate::control::ReferencePoint;

@@ -1,0 +1,79 @@
+//! `tvlqr`: seed 001's perturbation controller on the flexible space robot
+//! (`robot.model = "space_robot"`): u = Q0(t) + u_o(t) − G(t) x from the schedule planned
+//! along the maneuver of `[fast.tvlqr] case`, x the measured deviation of all 15 coordinates
+//! from it. `feedback = false` and `open_loop = false` leave Q0 alone (the paper's
+//! "uncontrolled"). Past the schedule's end the inputs are 0 (the robot coasts). Its output:
+//! the inputs, x's displacement part in `aux_a` (15) and u_o + u_c in `aux_b`.
+
+use super::{LawInput, LawOutput};
+use crate::config::{ConfigError, Scenario};
+use crate::control::tvlqr::Schedule;
+use crate::model::space_robot::rigid::RIGID_DOF;
+use crate::model::space_robot::DOF;
+use crate::tasks::{space_robot, Task, Tick};
+
+/// The perturbation controller.
+pub struct TvlqrLaw {
+    schedule: &'static Schedule,
+    feedback: bool,
+    open_loop: bool,
+}
+
+/// Build from `[fast.tvlqr]`: the schedule file the launcher planned, or a plan made here.
+pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
+    let t = s.fast.tvlqr.as_ref().ok_or_else(|| {
+        ConfigError::missing(
+            "fast.tvlqr",
+            "law = \"tvlqr\" needs a [fast.tvlqr] table (case)",
+        )
+    })?;
+    if s.robot.model != "space_robot" {
+        return Err(ConfigError::invalid(
+            "robot.model",
+            &s.robot.model,
+            "law = \"tvlqr\" is seed 001's controller: model = \"space_robot\"",
+        ));
+    }
+    Ok(Box::new(TvlqrLaw {
+        schedule: space_robot::schedule_of(s)?,
+        feedback: t.feedback,
+        open_loop: t.open_loop,
+    }))
+}
+
+impl Task for TvlqrLaw {
+    type Input = LawInput;
+    type Output = LawOutput;
+
+    fn step(&mut self, tick: Tick, x: &LawInput, out: &mut LawOutput) {
+        let Some(s) = self.schedule.sample_at(tick.t_s()) else {
+            return;
+        };
+        if self.feedback {
+            self.schedule.input(s, &x.q, &x.qd, &mut out.tau);
+            if !self.open_loop {
+                for (u, o) in out.tau.iter_mut().zip(s.open_loop.iter()) {
+                    *u -= o;
+                }
+            }
+        } else {
+            out.tau[..RIGID_DOF].copy_from_slice(&s.force);
+            if self.open_loop {
+                for (u, o) in out
+                    .tau
+                    .iter_mut()
+                    .zip(s.open_loop.iter())
+                    .take(self.schedule.inputs)
+                {
+                    *u += o;
+                }
+            }
+        }
+        for i in 0..DOF {
+            out.aux_a[i] = x.q[i] - if i < RIGID_DOF { s.q[i] } else { 0.0 };
+        }
+        for i in 0..self.schedule.inputs {
+            out.aux_b[i] = out.tau[i] - if i < RIGID_DOF { s.force[i] } else { 0.0 };
+        }
+    }
+}

@@ -1463,6 +1463,13 @@ fn the_seed_001_experiment_flies_both_cases_as_processes_and_the_controller_wins
             let (p, s) = (r["peak"].as_f64().unwrap(), r["rms"].as_f64().unwrap());
             assert!(p > 10.0 && s > 10.0, "case {case} {k}: {r}");
         }
+        for tag in ["a", "b", "c", "d"] {
+            let svg =
+                std::fs::read_to_string(dir.join(format!("fig4{tag}-case{case}.svg"))).unwrap();
+            assert!(
+                svg.contains("<svg") && svg.contains("controlled") && svg.contains("uncontrolled")
+            );
+        }
         let html = std::fs::read_to_string(dir.join("controlled").join("report.html")).unwrap();
         assert!(html.contains("seed001-tip-elastic") && html.contains("seed001-translation"));
     }

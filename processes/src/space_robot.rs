@@ -273,8 +273,9 @@ pub fn run_both(
         json!({"peak": f(&u["tip_path_error"]["max"]) / f(&c["tip_path_error"]["max"]),
                "rms": f(&u["tip_path_error"]["rms"]) / f(&c["tip_path_error"]["rms"])}),
     );
+    let figures = fig4(case, out)?;
     let v = json!({"case": case, "clock": clock.name(), "controlled": c, "uncontrolled": u,
-                   "uncontrolled_over_controlled": ratios});
+                   "uncontrolled_over_controlled": ratios, "figures": figures});
     let md = markdown(&v);
     for (name, data) in [
         (
@@ -353,4 +354,76 @@ fn markdown(v: &serde_json::Value) -> String {
     );
     let _ = writeln!(o, "\nWatchdog engagements (a late fast loop: the plant's safe stop): {} uncontrolled, {} controlled.", u["watchdog_engagements"], c["watchdog_engagements"]);
     o
+}
+
+/// The paper's Fig. 4 a–d from the two runs' recordings, controlled over uncontrolled:
+/// `fig4a-caseN.svg` … `fig4d-caseN.svg` in `out`; returns their names.
+fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
+    use cadence::report::plots::{render, Line, Plot};
+    let mut series = Vec::new();
+    for key in ["uncontrolled", "controlled"] {
+        let dir = out.join(key);
+        let cfg = dir.join(cadence::layout::CONFIG_FILE);
+        let s =
+            cadence::config::Scenario::load(&cfg).map_err(|e| format!("{}: {e}", cfg.display()))?;
+        let view = crate::launcher::space_robot_view(&s)
+            .ok_or_else(|| format!("{}: not a space-robot scenario", cfg.display()))?;
+        let states = cadence::recording::series::RunSeries::load(&dir).states;
+        series.push((key, cadence::report::seed001::series(&view, &states)));
+    }
+    // (file tag, title, unit, its curves: deviation column and name)
+    type Panel<'a> = (&'a str, &'a str, &'a str, &'a [(usize, &'a str)]);
+    let panels: [Panel; 4] = [
+        (
+            "a",
+            "Fig. 4a: perturbation in the platform's translation",
+            "m",
+            &[(0, "|Δ(x0, y0)|")],
+        ),
+        (
+            "b",
+            "Fig. 4b: perturbation in θ1 (θ0 ≡ 0)",
+            "rad",
+            &[(1, "Δθ1")],
+        ),
+        (
+            "c",
+            "Fig. 4c: perturbations in θ2 and θ3",
+            "rad",
+            &[(2, "Δθ2"), (3, "Δθ3")],
+        ),
+        (
+            "d",
+            "Fig. 4d: tip elastic displacements of arms 1 and 2",
+            "m",
+            &[(4, "arm 1"), (5, "arm 2")],
+        ),
+    ];
+    let mut names = Vec::new();
+    for (tag, title, unit, cols) in panels {
+        let mut lines = Vec::new();
+        for (key, s) in &series {
+            for (i, what) in cols.iter() {
+                lines.push(Line {
+                    label: format!("{what}, {key}"),
+                    points: s.iter().map(|(t, d)| (*t, d[*i])).collect(),
+                });
+            }
+        }
+        let plot = Plot {
+            title: format!("{title} (case {case})"),
+            x_label: "t (s)".into(),
+            y_label: unit.into(),
+            lines,
+            log_x: false,
+            log_y: false,
+        };
+        let svg = render(&plot, 720, 360)?;
+        let name = format!("fig4{tag}-case{case}.svg");
+        let path = out.join(&name);
+        cadence::layout::write_file(&path, svg.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        names.push(name);
+    }
+    Ok(names)
 }

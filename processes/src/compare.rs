@@ -179,17 +179,7 @@ pub fn run(
             faults: Vec::new(),
             force: false,
         };
-        let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
-        match outcome {
-            RunOutcome::Completed => {}
-            RunOutcome::Failed(p) => return Err(format!("{key} run failed: {}", p.join("; "))),
-            RunOutcome::Interrupted => return Err(format!("{key} run interrupted")),
-        }
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let v: Value =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        reports.push(v);
+        reports.push(run_to_report(&req, key)?);
     }
     let (a, b) = (strategy(&reports[0]), strategy(&reports[1]));
     let ratio: Vec<f64> = (0..3)
@@ -197,19 +187,38 @@ pub fn run(
         .collect();
     let c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
     let md = markdown(&c, clock);
+    write_outputs(out, "compare", &c, &md)?;
+    crate::out!("{md}");
+    Ok(c)
+}
+
+/// Runs `req` end to end and reads its report.json; a failed or interrupted run is an error
+/// naming `key`.
+pub fn run_to_report(req: &RunRequest, key: &str) -> Result<Value, String> {
+    let (outcome, path) = launcher::run(req).map_err(|e| format!("{key}: {e}"))?;
+    match outcome {
+        RunOutcome::Completed => {}
+        RunOutcome::Failed(p) => return Err(format!("{key} run failed: {}", p.join("; "))),
+        RunOutcome::Interrupted => return Err(format!("{key} run interrupted")),
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes `<stem>.json` (pretty) and `<stem>.md` into `out`.
+pub fn write_outputs(out: &Path, stem: &str, json: &Value, md: &str) -> Result<(), String> {
     for (name, data) in [
         (
-            "compare.json",
-            serde_json::to_string_pretty(&c).unwrap_or_default(),
+            format!("{stem}.json"),
+            serde_json::to_string_pretty(json).unwrap_or_default(),
         ),
-        ("compare.md", md.clone()),
+        (format!("{stem}.md"), md.to_string()),
     ] {
         let path = out.join(name);
         cadence::layout::write_file(&path, data.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
-    crate::out!("{md}");
-    Ok(c)
+    Ok(())
 }
 
 /// Default output directory.

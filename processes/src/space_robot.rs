@@ -215,7 +215,7 @@ pub fn run_both(
     out: &Path,
     force: bool,
 ) -> Result<serde_json::Value, String> {
-    use crate::launcher::{self, RunOutcome, RunRequest};
+    use crate::launcher::RunRequest;
     if !(1..=2).contains(&case) {
         return Err(format!("--case {case}: the paper has cases 1 and 2"));
     }
@@ -236,16 +236,7 @@ pub fn run_both(
             faults: Vec::new(),
             force: false,
         };
-        let (outcome, path) = launcher::run(&req).map_err(|e| format!("{key}: {e}"))?;
-        match outcome {
-            RunOutcome::Completed => {}
-            RunOutcome::Failed(p) => return Err(format!("{key} run failed: {}", p.join("; "))),
-            RunOutcome::Interrupted => return Err(format!("{key} run interrupted")),
-        }
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let r: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let r = crate::compare::run_to_report(&req, key)?;
         let s = &r["seed001"];
         if !s["perturbations"].is_object() {
             return Err(format!("{key}: report.json has no seed001 section: {s}"));
@@ -277,17 +268,7 @@ pub fn run_both(
     let v = json!({"case": case, "clock": clock.name(), "controlled": c, "uncontrolled": u,
                    "uncontrolled_over_controlled": ratios, "figures": figures});
     let md = markdown(&v);
-    for (name, data) in [
-        (
-            "space-robot.json",
-            serde_json::to_string_pretty(&v).unwrap_or_default(),
-        ),
-        ("space-robot.md", md.clone()),
-    ] {
-        let path = out.join(name);
-        cadence::layout::write_file(&path, data.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    }
+    crate::compare::write_outputs(out, "space-robot", &v, &md)?;
     crate::out!("{md}");
     Ok(v)
 }

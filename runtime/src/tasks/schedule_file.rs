@@ -135,7 +135,7 @@ pub fn read(path: &Path) -> Result<Schedule, ScheduleFileError> {
         )));
     }
     let body = &bytes[data..];
-    if samples == 0 || body.len() != samples * RECORD * 8 {
+    if samples == 0 || samples.checked_mul(RECORD * 8) != Some(body.len()) {
         return Err(bad(format!(
             "{} bytes of samples for {samples} samples of {RECORD} f64",
             body.len()

@@ -29,27 +29,64 @@ fn robot(stations: usize) -> SpaceRobot {
     })
 }
 
-/// The first-order model flown from x = 0 under d̄ alone (u = 0): the peak tip elastic
-/// displacements of both arms.
-fn linear_open_loop(robot: &SpaceRobot, zero: &ZeroOrder<'_>) -> [f64; 2] {
-    let lin: Vec<_> = (0..zero.len())
-        .map(|k| linearize(robot, zero, k).unwrap())
-        .collect();
+/// The first-order model flown by RK4 over the schedule's periods (the stages on the plan's
+/// samples) from `x0`, with d̄ if `disturbed` and u_c = −G x if `gain` is given; `observe`
+/// sees each period's index and end state.
+fn linear_flight(
+    lin: &[crate::control::perturbation::FirstOrder],
+    x0: State,
+    disturbed: bool,
+    gain: Option<&Schedule>,
+    mut observe: impl FnMut(usize, &State),
+) {
     let h = 1e-3;
-    let mut x = State::zeros();
-    let mut peak = [0.0f64; 2];
-    let (a1, a2) = (robot.arm(0), robot.arm(1));
-    for j in (0..zero.len() - 2).step_by(2) {
-        let f = |k: usize, x: &State| lin[k].a * x + lin[k].dbar;
+    let mut x = x0;
+    for (i, j) in (0..lin.len() - 2).step_by(2).enumerate() {
+        let uc = gain
+            .map(|s| -(s.samples[i].gain * x))
+            .unwrap_or_else(SVector::zeros);
+        let f = |k: usize, x: &State| {
+            let d = if disturbed {
+                lin[k].dbar
+            } else {
+                State::zeros()
+            };
+            lin[k].a * x + lin[k].b * uc + d
+        };
         let k1 = f(j, &x);
         let k2 = f(j + 1, &(x + k1 * (h / 2.0)));
         let k3 = f(j + 1, &(x + k2 * (h / 2.0)));
         let k4 = f(j + 2, &(x + k3 * h));
         x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-        let u12: f64 = (0..5).map(|i| a1.tip[i] * x[5 + i]).sum();
-        let u23: f64 = (0..5).map(|i| a2.tip[i] * x[10 + i]).sum();
-        peak = [peak[0].max(u12.abs()), peak[1].max(u23.abs())];
+        observe(i, &x);
     }
+}
+
+fn first_order(
+    robot: &SpaceRobot,
+    zero: &ZeroOrder<'_>,
+) -> Vec<crate::control::perturbation::FirstOrder> {
+    (0..zero.len())
+        .map(|k| linearize(robot, zero, k).unwrap())
+        .collect()
+}
+
+/// The first-order model flown from x = 0 under d̄ alone (u = 0): the peak tip elastic
+/// displacements of both arms.
+fn linear_open_loop(robot: &SpaceRobot, zero: &ZeroOrder<'_>) -> [f64; 2] {
+    let (a1, a2) = (robot.arm(0), robot.arm(1));
+    let mut peak = [0.0f64; 2];
+    linear_flight(
+        &first_order(robot, zero),
+        State::zeros(),
+        true,
+        None,
+        |_, x| {
+            let u12: f64 = (0..5).map(|i| a1.tip[i] * x[5 + i]).sum();
+            let u23: f64 = (0..5).map(|i| a2.tip[i] * x[10 + i]).sum();
+            peak = [peak[0].max(u12.abs()), peak[1].max(u23.abs())];
+        },
+    );
     peak
 }
 
@@ -187,30 +224,16 @@ fn the_feedback_damps_an_initial_deflection_that_the_feedforward_leaves_ringing(
         ..Weights::default()
     };
     let s = schedule(&r, &zero, &w).unwrap();
-    let lin: Vec<_> = (0..zero.len())
-        .map(|k| linearize(&r, &zero, k).unwrap())
-        .collect();
+    let lin = first_order(&r, &zero);
     let late = |feedback: bool| {
-        let mut x = State::zeros();
-        x[5] = 0.1;
-        let h = 1e-3;
+        let mut x0 = State::zeros();
+        x0[5] = 0.1;
         let mut amp = 0.0f64;
-        for (i, j) in (0..zero.len() - 2).step_by(2).enumerate() {
-            let uc = if feedback {
-                -(s.samples[i].gain * x)
-            } else {
-                SVector::zeros()
-            };
-            let g = |k: usize, x: &State| lin[k].a * x + lin[k].b * uc;
-            let k1 = g(j, &x);
-            let k2 = g(j + 1, &(x + k1 * (h / 2.0)));
-            let k3 = g(j + 1, &(x + k2 * (h / 2.0)));
-            let k4 = g(j + 2, &(x + k3 * h));
-            x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        linear_flight(&lin, x0, false, feedback.then_some(&s), |i, x| {
             if i >= 4000 {
                 amp = amp.max(x.fixed_rows::<10>(5).amax());
             }
-        }
+        });
         amp
     };
     let (open, closed) = (late(false), late(true));

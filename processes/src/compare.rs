@@ -5,7 +5,7 @@ use crate::launcher::{self, RunOutcome, RunRequest};
 use cadence::config::ClockMode;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The seed's TABLE II and timing table (MATLAB).
 pub fn paper() -> Value {
@@ -219,13 +219,4 @@ pub fn write_outputs(out: &Path, stem: &str, json: &Value, md: &str) -> Result<(
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     Ok(())
-}
-
-/// Default output directory.
-pub fn default_out() -> PathBuf {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    PathBuf::from("runs").join(format!("compare-{secs}-{}", std::process::id()))
 }

@@ -364,13 +364,7 @@ fn main() -> ExitCode {
             force,
             config_dir,
         } => {
-            let out = out.unwrap_or_else(|| {
-                let secs = std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_secs())
-                    .unwrap_or(0);
-                PathBuf::from("runs").join(format!("space-robot-{secs}-{}", std::process::id()))
-            });
+            let out = out.unwrap_or_else(|| default_out("space-robot"));
             let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
             match cadence_processes::space_robot::run_both(
                 case,
@@ -400,7 +394,7 @@ fn main() -> ExitCode {
             config_dir,
             overrides,
         } => {
-            let out = out.unwrap_or_else(cadence_processes::compare::default_out);
+            let out = out.unwrap_or_else(|| default_out("compare"));
             let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
             match cadence_processes::compare::run(
                 &config_dir,

@@ -22,6 +22,12 @@ fn case1() -> &'static (Maneuver, Vec<[f64; RIGID_DOF]>) {
     })
 }
 
+/// Case 1's zero-order motion.
+fn zero_order() -> ZeroOrder<'static> {
+    let (maneuver, forces) = case1();
+    ZeroOrder { maneuver, forces }
+}
+
 fn robot(stations: usize) -> SpaceRobot {
     SpaceRobot::new(SpaceRobotParams {
         stations,
@@ -92,11 +98,7 @@ fn linear_open_loop(robot: &SpaceRobot, zero: &ZeroOrder<'_>) -> [f64; 2] {
 
 #[test]
 fn the_first_order_model_predicts_the_flexible_robots_response_to_the_feedforward() {
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     let r = robot(0);
     let linear = linear_open_loop(&r, &zero);
     let flexible = fly(&r, &zero, None, 1e-3).perturbations;
@@ -121,11 +123,7 @@ fn the_first_order_model_predicts_the_flexible_robots_response_to_the_feedforwar
 
 #[test]
 fn with_an_actuator_per_mode_the_open_loop_cancels_the_persistent_disturbance() {
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     for stations in [0, 5] {
         let r = robot(stations);
         let fo = linearize(&r, &zero, 2000).unwrap();
@@ -147,14 +145,10 @@ fn with_an_actuator_per_mode_the_open_loop_cancels_the_persistent_disturbance() 
 
 #[test]
 fn the_riccati_solution_ends_at_h_f_and_only_the_robots_inputs_get_gains() {
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     let r = robot(5);
     let s = schedule(&r, &zero, &Weights::default()).unwrap();
-    assert_eq!(s.samples.len(), (m.t.len() - 1) / 2 + 1);
+    assert_eq!(s.samples.len(), (zero.len() - 1) / 2 + 1);
     assert!((s.period_s - 1e-3).abs() < 1e-15);
     assert_eq!(
         s.samples.last().unwrap().gain.norm(),
@@ -179,11 +173,7 @@ fn the_riccati_solution_ends_at_h_f_and_only_the_robots_inputs_get_gains() {
 
 #[test]
 fn the_controller_keeps_the_flexible_robot_on_the_maneuver() {
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     let r = robot(5);
     let s = schedule(&r, &zero, &Weights::default()).unwrap();
     let open = fly(&r, &zero, None, 1e-3);
@@ -213,11 +203,7 @@ fn the_controller_keeps_the_flexible_robot_on_the_maneuver() {
 fn the_feedback_damps_an_initial_deflection_that_the_feedforward_leaves_ringing() {
     // the regulator alone: the first-order model, no disturbance, arm 1's first mode
     // deflected by 0.1; the amplitude over the last second, with and without u_c
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     let r = robot(0);
     let w = Weights {
         open_loop: false,
@@ -248,11 +234,7 @@ fn the_naive_jacobian_has_a_growth_rate_that_the_first_order_model_does_not() {
     // A(0) as the Jacobian of the flexible model's q̈ = M⁻¹(B_f Q0 − C q̇ − K q) against the
     // first-order model's (q̈0 held): the former carries −M⁻¹ ∂M/∂q M⁻¹ d
     use crate::model::Manipulator;
-    let (m, f) = case1();
-    let zero = ZeroOrder {
-        maneuver: m,
-        forces: f,
-    };
+    let zero = zero_order();
     let r = robot(0);
     let z = zero.at(0);
     let flow = |q: &[f64; crate::dims::MAX_DOF], qd: &[f64; crate::dims::MAX_DOF]| {

@@ -306,11 +306,12 @@ fn a_full_disk_fails_the_run_with_exit_1_naming_the_file_and_writes_nothing_half
     let _lock = shared();
     let dir = out_dir("full-disk");
     let guard = RunGuard::new(&dir);
-    let cfg = config();
-    // A file-size limit stands in for a full disk: the shared memory (13 MB at most here) fits,
-    // the recording of 15 simulated seconds (about 25 MB) does not.
+    let cfg = repo().join("config/default.toml");
+    // A file-size limit stands in for a full disk: the shared memory (under 20 MB a file here)
+    // fits, the recording of 80 simulated seconds of the default scenario (about 38 MB, zstd)
+    // does not.
     let mut cmd = Command::new(LAUNCHER);
-    cmd.args(args_for(&dir, &cfg, "lockstep", "15"));
+    cmd.args(args_for(&dir, &cfg, "lockstep", "80"));
     // SAFETY: setrlimit and signal are async-signal-safe; nothing else runs before exec.
     unsafe {
         cmd.pre_exec(|| {

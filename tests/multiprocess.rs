@@ -1084,7 +1084,9 @@ fn the_recording_holds_every_logged_message_and_exports_to_csv() {
     let mut lines = csv.lines();
     let head = lines.next().unwrap();
     assert!(
-        head.starts_with("log_time_ns,") && head.contains("q[2]") && head.contains("header.tick"),
+        head.starts_with("log_time_ns [ns],")
+            && head.contains("q[2] [rad|m]")
+            && head.contains("header.tick"),
         "{head}"
     );
     assert_eq!(lines.count() as u64, count("state"));
@@ -1372,8 +1374,22 @@ fn the_html_report_renders_every_plot_in_a_headless_browser() {
         assert!(!html.contains(needle), "report.html references {needle}");
     }
     let figures = html.matches("<figure class=\"plot\"").count();
-    // q/q_ref and v/u_MPC/u_ISM per joint, error, σ, plan compute, four latency plots.
-    assert_eq!(figures, 3 + 1 + 3 + 1 + 1 + 4, "{figures} plots");
+    // q/q_ref and v/u_MPC/u_ISM per joint, error, σ per joint, plan compute, four latency plots.
+    assert_eq!(figures, 3 + 1 + 3 + 3 + 1 + 4, "{figures} plots");
+    // Readable: the reference dashed beneath q, legends in HTML off the data, latency on a log
+    // axis with the deadline drawn, text at 14 px and more.
+    assert_eq!(html.matches("<div class=\"legend\">").count(), figures);
+    assert!(
+        html.matches("stroke-dasharray").count() >= 3 + 4,
+        "dashed references and deadlines"
+    );
+    assert!(html.contains("deadline 1000 µs") && html.contains("µs (log)"));
+    let smallest = html
+        .split("font-size=\"")
+        .skip(1)
+        .filter_map(|r| r.split('"').next()?.parse::<f64>().ok())
+        .fold(f64::INFINITY, f64::min);
+    assert!(smallest >= 13.0, "text at {smallest} px");
     let Some(b) = browser() else {
         assert!(
             std::env::var_os("CADENCE_REQUIRE_BROWSER").is_none(),
@@ -1395,10 +1411,12 @@ fn the_html_report_renders_every_plot_in_a_headless_browser() {
         "{}",
         &dom[..dom.len().min(500)]
     );
+    // Every series of every plot drawn with visible extent (the page's own check, in the
+    // browser's layout).
     assert_eq!(
         attr("data-plots-ok"),
         Some(figures),
-        "plots without a drawn line; browser log:\n{log}"
+        "plots with a series not drawn or squashed; browser log:\n{log}"
     );
     for bad in ["plot without data", "Uncaught", "plots rendered:"] {
         assert!(!log.contains(bad), "browser console: {bad}\n{log}");

@@ -32,6 +32,7 @@ pub fn strategy(report: &Value) -> Value {
     json!({
         "rms_error": report["tracking"]["rms_error"],
         "control_effort": report["tracking"]["control_effort"],
+        "control_effort_eq": report["tracking"]["control_effort_eq"],
         "violations": report["constraints"],
         "mpc_solve_us": timing(&report["mpc"]["solve_us"]),
         "ism_step_us": timing(&report["ism"]["step_us"]),
@@ -84,9 +85,9 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
     }
     let _ = writeln!(
         out,
-        "| strategy | e_RMS (rad) | E_c = RMS(v) (rad/s²) | violations q / q̇ / v (samples) |"
+        "| strategy | e_RMS (rad) | E_c = RMS(v) (rad/s²) | E_c,eq = RMS(u_MPC + ũ_eq) (rad/s²) | violations q / q̇ / v (samples) |"
     );
-    let _ = writeln!(out, "|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|");
     for (name, key) in [
         ("MPC/ISM (Cadence)", "mpc_ism"),
         ("MPC alone (Cadence)", "mpc_only"),
@@ -94,9 +95,10 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
         let s = &c[key];
         let _ = writeln!(
             out,
-            "| {name} | {} | {} | {} · {} · {} |",
+            "| {name} | {} | {} | {} | {} · {} · {} |",
             joints(&s["rms_error"], 4),
             joints(&s["control_effort"], 2),
+            joints(&s["control_effort_eq"], 2),
             counts(&s["violations"]["q"]),
             counts(&s["violations"]["qd"]),
             counts(&s["violations"]["v"])
@@ -109,7 +111,7 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
         let s = &p[key];
         let _ = writeln!(
             out,
-            "| {name} | {} | {} | {} |",
+            "| {name} | {} | {} (one index, E_c) | | {} |",
             joints(&s["rms_error"], 4),
             joints(&s["control_effort"], 2),
             if key == "mpc_ism" {
@@ -153,7 +155,7 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
         &c["mpc_ism"]["ism_step_us"],
     );
     row(&mut out, "ISM step (paper, MATLAB)", &p["ism_step_us"]);
-    let _ = writeln!(out, "\nE_c is our reading of the seed's control-effort index: the RMS of the commanded acceleration v = u_MPC + u_ISM over the run. With ISM it is dominated by the switching term (|u_ISM| = U_max every cycle).");
+    let _ = writeln!(out, "\nE_c = RMS(v), v = u_MPC + u_ISM: with ISM it is dominated by the switching term (|u_ISM| = U_max every cycle), so it sits near U_max. E_c,eq = RMS(u_MPC + ũ_eq) is the seed's own reading (its MPC slide writes v_i = u_i + ũ_ISM,eq, the switching term replaced by its filtered equivalent control): that is the one of the paper's magnitude. Without ISM the two are the same.");
     out
 }
 

@@ -69,7 +69,7 @@ fn run_pids(dir: &Path) -> Vec<(String, i32)> {
     else {
         return Vec::new();
     };
-    ["plant", "fast", "slow", "logger"]
+    ["plant", "fast", "slow", "logger", "live"]
         .iter()
         .filter_map(|r| Some((r.to_string(), i32::try_from(p[*r].as_i64()?).ok()?)))
         .collect()

@@ -383,7 +383,10 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 
     let mut procs: Vec<Proc> = Vec::new();
     let mut problems: Vec<String> = Vec::new();
-    for role in Role::PROCESSES {
+    let optional = Role::OPTIONAL
+        .into_iter()
+        .filter(|r| *r == Role::Live && scenario.live.enabled());
+    for role in Role::PROCESSES.into_iter().chain(optional) {
         match spawn(role, req, &dir, run_id, clock, None) {
             Ok(child) => procs.push(Proc {
                 role,
@@ -416,6 +419,14 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+
+    if scenario.live.enabled() {
+        say!(
+            "cadence: live view: open ws://{}:{} in Foxglove (layout: config/foxglove-layout.json)",
+            scenario.live.bind,
+            scenario.live.port
+        );
+    }
 
     let mut interrupted = false;
 
@@ -645,6 +656,12 @@ fn write_record(dir: &Path, record: &RunRecord) -> Result<(), String> {
     )
 }
 
+/// The roles that run until the launcher says stop (the logger, the live view), not to the
+/// end of the simulated run.
+fn runs_until_stop(role: Role) -> bool {
+    matches!(role, Role::Logger | Role::Live)
+}
+
 fn write_pids(
     dir: &Path,
     run_id: u64,
@@ -862,13 +879,13 @@ fn supervise(
             .is_none_or(|p| p.poll().is_some());
         let control_done = procs
             .iter_mut()
-            .filter(|p| p.role != Role::Logger)
+            .filter(|p| !runs_until_stop(p.role))
             .all(|p| p.poll().is_some());
         // Once the plant has ended, actions still planned (a restart after the end) are moot.
         if (control_done || plant_done) && !stop_sent {
             if plant_done && !control_done {
                 // A controller restarted near the end may still be waiting for states.
-                for p in procs.iter_mut().filter(|p| p.role != Role::Logger) {
+                for p in procs.iter_mut().filter(|p| !runs_until_stop(p.role)) {
                     if p.poll().is_none() {
                         p.signal(libc::SIGCONT);
                     }
@@ -907,7 +924,8 @@ fn supervise(
             return Ok(());
         }
         if stop_sent && monotonic_ns() - stop_sent_at > 10_000_000_000 {
-            problems.push("logger did not stop within 10 s of the stop command".into());
+            problems
+                .push("logger or live view did not stop within 10 s of the stop command".into());
             return Ok(());
         }
         if monotonic_ns() - t0 > limit_ns {

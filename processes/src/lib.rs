@@ -50,7 +50,6 @@ pub mod space_robot;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;
-use cadence::wire::Role;
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -98,8 +97,9 @@ pub fn init_logging() {
         .try_init();
 }
 
-/// `main` of a process binary.
-pub fn process_main(role: Role) -> std::process::ExitCode {
+/// `main` of a process binary: the process of shell `S`
+/// (`process_main::<cadence::process::fast::FastShell>()`).
+pub fn process_main<S: cadence::process::driver::Shell>() -> std::process::ExitCode {
     init_logging();
     let cli = ProcessCli::parse();
     let args = ProcessArgs {
@@ -109,7 +109,7 @@ pub fn process_main(role: Role) -> std::process::ExitCode {
         clock: cli.clock,
         join_epoch_ns: cli.join_epoch_ns,
     };
-    match cadence::process::run(role, &args) {
+    match cadence::process::run_as::<S>(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!("{e}");

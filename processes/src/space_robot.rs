@@ -385,10 +385,10 @@ fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
         let mut lines = Vec::new();
         for (key, s) in &series {
             for (i, what) in cols.iter() {
-                lines.push(Line {
-                    label: format!("{what}, {key}"),
-                    points: s.iter().map(|(t, d)| (*t, d[*i])).collect(),
-                });
+                lines.push(Line::new(
+                    format!("{what}, {key}"),
+                    s.iter().map(|(t, d)| (*t, d[*i])).collect(),
+                ));
             }
         }
         let plot = Plot {
@@ -396,8 +396,8 @@ fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
             x_label: "t (s)".into(),
             y_label: unit.into(),
             lines,
-            log_x: false,
-            log_y: false,
+            svg_legend: true,
+            ..Plot::default()
         };
         let svg = render(&plot, 720, 360)?;
         let name = format!("fig4{tag}-case{case}.svg");

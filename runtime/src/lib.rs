@@ -23,6 +23,7 @@ pub mod control;
 pub mod dims;
 pub mod faults;
 pub mod layout;
+pub mod live;
 pub mod loops;
 pub mod metrics;
 pub mod model;

@@ -238,28 +238,34 @@ mod tests {
 /// log format (`.hlog`, readable by HistogramLogProcessor and HdrHistogram's plotters).
 /// All slots are allocated at construction: recording and rotating allocate nothing. Past the
 /// last slot, further intervals accumulate into it (its duration says so).
+///
+/// Interval histograms have 3 significant digits (as the `.hgrm` files) and hold values up to
+/// [`INTERVAL_MAX_NS`]; a larger one is recorded as that bound (the whole-run histograms keep
+/// it exactly). Counts are `u32`: an interval of a 1 kHz loop holds a few hundred samples.
 #[derive(Debug, Clone)]
 pub struct IntervalSeries {
-    current: Histogram<u64>,
-    slots: Vec<Histogram<u64>>,
+    current: Histogram<u32>,
+    slots: Vec<Histogram<u32>>,
     spans: Vec<(u64, u64)>,
     used: usize,
     interval_ns: u64,
     origin_ns: Option<u64>,
+    wall_origin_ns: Option<u64>,
     interval_start_ns: u64,
 }
 
-/// Largest value an interval histogram holds: 10 s in ns (2 significant digits keep the slots
-/// small: about 27 KB each).
-const INTERVAL_MAX_NS: u64 = 10_000_000_000;
+/// Largest value an interval histogram holds: 1 s in ns. With 3 significant digits from 1 ns,
+/// one slot is 86 KB.
+pub const INTERVAL_MAX_NS: u64 = 1_000_000_000;
 
-fn interval_histogram() -> Histogram<u64> {
-    Histogram::new_with_bounds(1, INTERVAL_MAX_NS, 2)
+fn interval_histogram() -> Histogram<u32> {
+    Histogram::new_with_bounds(1, INTERVAL_MAX_NS, 3)
         .unwrap_or_else(|_| unreachable!("constant histogram bounds are valid"))
 }
 
 impl IntervalSeries {
-    /// A series of at most `max_intervals` intervals of `interval_ns` each.
+    /// A series of at most `max_intervals` intervals of `interval_ns` each, timed from its
+    /// first sample.
     pub fn new(interval_ns: u64, max_intervals: usize) -> Self {
         let n = max_intervals.max(1);
         IntervalSeries {
@@ -269,8 +275,19 @@ impl IntervalSeries {
             used: 0,
             interval_ns: interval_ns.max(1),
             origin_ns: None,
+            wall_origin_ns: None,
             interval_start_ns: 0,
         }
+    }
+
+    /// Time the intervals from `origin_ns` (the clock of [`IntervalSeries::record`]'s `t_ns`:
+    /// the run epoch), which was `wall_origin_ns` on the wall clock (ns since the Unix epoch):
+    /// the log's `StartTime` and `BaseTime`, so a reader places the intervals on the
+    /// recording's timeline.
+    pub fn with_origin(mut self, origin_ns: u64, wall_origin_ns: u64) -> Self {
+        self.origin_ns = Some(origin_ns);
+        self.wall_origin_ns = Some(wall_origin_ns);
+        self
     }
 
     fn rotate(&mut self, end_ns: u64) {
@@ -317,12 +334,16 @@ impl IntervalSeries {
         let mut out = Vec::new();
         let mut serializer = hdrhistogram::serialization::V2DeflateSerializer::new();
         let tag = hdrhistogram::serialization::interval_log::Tag::new(tag);
-        if let Ok(mut w) =
-            hdrhistogram::serialization::interval_log::IntervalLogWriterBuilder::new()
-                .add_comment("Cadence loop latency, ns")
-                .with_max_value_divisor(1000.0)
-                .begin_log_with(&mut out, &mut serializer)
-        {
+        let mut builder =
+            hdrhistogram::serialization::interval_log::IntervalLogWriterBuilder::new();
+        builder
+            .add_comment("Cadence loop latency, ns; interval maxima in µs")
+            .with_max_value_divisor(1000.0);
+        if let Some(wall) = self.wall_origin_ns {
+            let at = std::time::UNIX_EPOCH + std::time::Duration::from_nanos(wall);
+            builder.with_start_time(at).with_base_time(at);
+        }
+        if let Ok(mut w) = builder.begin_log_with(&mut out, &mut serializer) {
             for i in 0..self.used {
                 let (a, b) = self.spans[i];
                 let _ = w.write_histogram(
@@ -340,7 +361,7 @@ impl IntervalSeries {
 /// One interval read back from an interval log.
 #[derive(Debug, Clone)]
 pub struct LoggedInterval {
-    /// Start, s after the log's origin (the loop's first sample).
+    /// Start, s after the log's origin (its `BaseTime`: the run epoch).
     pub start_s: f64,
     /// Length, s.
     pub duration_s: f64,

@@ -20,6 +20,7 @@ const PARTS: &[(&str, &str)] = &[
     ("metrics", "platform"),
     ("rt", "platform"),
     ("recording", "platform"),
+    ("live", "platform"),
     ("config", "config"),
     ("ad", "math"),
     ("model", "math"),
@@ -61,6 +62,7 @@ const CRATES: &[(&str, &[&str])] = &[
     ("iceoryx2", &["channels", "wire"]),
     ("clarabel", &["control"]),
     ("mcap", &["recording"]),
+    ("foxglove", &["live"]),
     ("hdrhistogram", &["metrics"]),
 ];
 

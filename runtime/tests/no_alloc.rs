@@ -276,7 +276,7 @@ fn loop_accounting_allocates_nothing() {
     let mut m = LoopMetrics::new(1_000_000, 500_000);
     // Interval logs too: 1000 cycles over 100 intervals of 10 µs rotate into 8 slots and then
     // accumulate into the last.
-    m.enable_intervals(10_000, 8);
+    m.enable_intervals(10_000, 8, 0, 0);
     let schedule = ReleaseSchedule {
         epoch_ns: monotonic_ns(),
         phase_ns: 0,

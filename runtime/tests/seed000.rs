@@ -156,8 +156,11 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
         1
     );
     let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
+    // The rejected plan ends the start-up: the fallback is a fault from here.
+    fast.plan_rejected();
     let events = fast.step(&st, &mut cmd, &mut tel);
     assert_eq!(events.fallback, Some(true), "no valid plan: terminal law");
+    assert_eq!(cmd.flags & command_flags::STARTUP, 0);
     assert!(cmd.flags & command_flags::FALLBACK_LAW != 0);
     assert!(cmd.tau[..3].iter().all(|t| t.is_finite()));
     // A valid plan afterwards is used.
@@ -168,4 +171,40 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
     let events = fast.step(&st, &mut cmd, &mut tel);
     assert_eq!(events.fallback, Some(false));
     assert_eq!(cmd.flags & command_flags::FALLBACK_LAW, 0);
+}
+
+#[test]
+fn the_start_before_the_first_plan_is_flagged_and_is_not_a_fault_until_the_plan_is_overdue() {
+    let s = scenario("default.toml");
+    let mut plant = PlantTask::from_scenario(&s).unwrap();
+    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
+    let mut st = plant.state();
+    // The first plan is due one slow period after the slow loop's first release (0.5 ms).
+    let due_ns = s.slow.timing.phase_ns() + s.slow.timing.period_ns();
+    let period = s.plant.timing.period_ns();
+    let mut k = 0;
+    while k * period < due_ns {
+        st.header.tick = k;
+        st.header.sample_time_ns = k * period;
+        let events = fast.step(&st, &mut cmd, &mut tel);
+        assert_eq!(
+            events.fallback, None,
+            "tick {k}: the start-up is not a fault"
+        );
+        assert!(cmd.flags & command_flags::STARTUP != 0);
+        assert!(cmd.flags & command_flags::FALLBACK_LAW != 0);
+        k += 1;
+    }
+    // Overdue: now the missing plan is a fault.
+    st.header.tick = k;
+    st.header.sample_time_ns = k * period;
+    let events = fast.step(&st, &mut cmd, &mut tel);
+    assert_eq!(events.fallback, Some(true));
+    assert_eq!(cmd.flags & command_flags::STARTUP, 0);
+    let r = fast.results();
+    assert_eq!(
+        (r.startup_cycles, r.fallback_cycles, r.fallback_entries),
+        (k, 1, 1)
+    );
 }

@@ -85,7 +85,7 @@ impl RunGuard {
 
     pub fn process_pids(&self) -> Vec<(String, i32)> {
         let Some(p) = self.pids() else { return vec![] };
-        ["plant", "fast", "slow", "logger"]
+        ["plant", "fast", "slow", "logger", "live"]
             .iter()
             .filter_map(|r| Some((r.to_string(), p[*r].as_i64()? as i32)))
             .collect()
@@ -171,7 +171,12 @@ pub fn run_scenario(
 
 pub fn assert_all_gone(guard: &RunGuard) {
     let pids = guard.process_pids();
-    assert_eq!(pids.len(), 4, "pids.json lists the four processes");
+    let live = guard.pids().is_some_and(|p| p["live"].is_number());
+    assert_eq!(
+        pids.len(),
+        4 + live as usize,
+        "pids.json lists the four processes (and the live view when asked)"
+    );
     for (role, pid) in pids {
         assert!(!alive(pid), "{role} (pid {pid}) is still alive");
     }
@@ -240,4 +245,36 @@ pub fn wait_launcher(guard: &mut RunGuard, limit: Duration) -> (std::process::Ex
     let r = wait_child(child, limit);
     guard.launcher = None;
     r
+}
+
+/// Run one of the reader scripts in `tests/readers/` (readers nobody here wrote: PyPI's `mcap`
+/// and `hdrhistogram`) on `files`; its JSON output. `None`, said loudly, when Python or the
+/// package is missing, unless `CADENCE_REQUIRE_READERS=1` (as `.ci/run` sets), which makes it
+/// a failure.
+pub fn outside_reader(script: &str, files: &[&Path]) -> Option<Value> {
+    let path = repo().join("tests/readers").join(script);
+    let out = Command::new("python3").arg(&path).args(files).output();
+    let required = std::env::var_os("CADENCE_REQUIRE_READERS").is_some();
+    match out {
+        Ok(o) if o.status.success() => {
+            Some(serde_json::from_slice(&o.stdout).expect("the reader prints JSON"))
+        }
+        Ok(o) if o.status.code() == Some(3) && !required => {
+            eprintln!(
+                "SKIPPED the outside reader {script}: {} (pip install mcap hdrhistogram; .ci/run installs them)",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            None
+        }
+        Err(e) if !required => {
+            eprintln!("SKIPPED the outside reader {script}: no python3 ({e})");
+            None
+        }
+        Ok(o) => panic!(
+            "{script} failed ({:?}): {}",
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => panic!("CADENCE_REQUIRE_READERS is set but python3 cannot run: {e}"),
+    }
 }

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "cadence",
+    version,
     about = "Cadence: multi-rate control runs as separate processes"
 )]
 struct Cli {
@@ -41,6 +42,13 @@ enum Cmd {
         /// (the keys of a [[faults]] entry), repeatable.
         #[arg(long = "fault", value_name = "SPEC")]
         faults: Vec<String>,
+        /// Serve the run live to Foxglove over WebSocket on this port (the live-view
+        /// process; `--set live.port=PORT`).
+        #[arg(long, value_name = "PORT")]
+        live: Option<u16>,
+        /// Address the live view binds to (default 127.0.0.1: this machine only).
+        #[arg(long, value_name = "ADDR")]
+        live_bind: Option<String>,
     },
     /// Run the fault catalogue on a scenario, several seeds each; writes campaign.json and
     /// campaign.md. Exits non-zero if any expected outcome failed.
@@ -110,6 +118,16 @@ enum Cmd {
     ExportCsv {
         /// The run directory.
         run_dir: PathBuf,
+        /// Write the CSV files here instead of RUN_DIR/csv (created if missing; a restarted
+        /// logger's segment n goes to OUT/log.n/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// What a recording holds: its time base (and the run it belongs to), and per channel
+    /// the message count and the first and last log time, as JSON.
+    RecordingInfo {
+        /// A recording (log.mcap or a restarted logger's log.N.mcap).
+        file: PathBuf,
     },
     /// Seed 000's experiment: MPC/ISM and MPC alone on the same plant, with the paper's tables.
     Compare {
@@ -294,6 +312,42 @@ fn bin_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
+/// `cadence recording-info`: the time-base metadata, flattened, and per channel the count and
+/// the first and last log time (ns on that base).
+fn recording_info(file: &std::path::Path) -> Result<String, String> {
+    let meta = cadence::recording::read_metadata(file).map_err(|e| e.to_string())?;
+    let mut out = serde_json::Map::new();
+    if let Some(base) = meta.get(cadence::recording::McapLog::TIME_BASE_METADATA) {
+        for (k, v) in base {
+            out.insert(k.clone(), serde_json::json!(v));
+        }
+    }
+    let msgs = cadence::recording::read_messages(file).map_err(|e| e.to_string())?;
+    let mut channels: std::collections::BTreeMap<String, (u64, u64, u64)> = Default::default();
+    for m in &msgs {
+        let c = channels.entry(m.topic.clone()).or_insert((0, u64::MAX, 0));
+        c.0 += 1;
+        c.1 = c.1.min(m.log_time);
+        c.2 = c.2.max(m.log_time);
+    }
+    let channels: serde_json::Map<String, serde_json::Value> = channels
+        .into_iter()
+        .map(|(k, (n, a, b))| {
+            (
+                k,
+                serde_json::json!({"messages": n, "first_log_time_ns": a, "last_log_time_ns": b}),
+            )
+        })
+        .collect();
+    out.insert("channels".into(), serde_json::Value::Object(channels));
+    serde_json::to_string_pretty(&out).map_err(|e| e.to_string())
+}
+
+/// `s` as a TOML string literal (JSON's string escapes are TOML's).
+fn toml_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| format!("{s:?}"))
+}
+
 fn main() -> ExitCode {
     cadence_processes::init_logging();
     let cli = Cli::parse();
@@ -417,8 +471,18 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Cmd::ExportCsv { run_dir } => {
-            // Segment 0 into csv/, a restarted logger's segment n into csv/log.n/.
+        Cmd::RecordingInfo { file } => match recording_info(&file) {
+            Ok(json) => {
+                cadence_processes::out!("{json}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                cadence_processes::note!("cadence: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::ExportCsv { run_dir, out } => {
+            // Segment 0 into csv/ (or OUT/), a restarted logger's segment n into csv/log.n/.
             let segments = cadence::layout::segments(&run_dir);
             if segments.is_empty() {
                 cadence_processes::note!(
@@ -428,13 +492,32 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
             for (n, log) in segments.iter().enumerate() {
-                let out = cadence::layout::csv_dir(&run_dir, n);
-                // Inside the run directory, never through a planted link.
-                let rel = out.strip_prefix(&run_dir).unwrap_or(&out).to_path_buf();
-                if let Err(e) = cadence::layout::make_dirs(&run_dir, &rel) {
-                    cadence_processes::note!("cadence: {e}");
-                    return ExitCode::FAILURE;
-                }
+                let made = match &out {
+                    Some(base) => {
+                        let dir = match n {
+                            0 => base.clone(),
+                            n => base.join(format!("log.{n}")),
+                        };
+                        std::fs::create_dir_all(&dir)
+                            .map(|()| dir.clone())
+                            .map_err(|e| format!("--out {}: {e}", dir.display()))
+                    }
+                    None => {
+                        let dir = cadence::layout::csv_dir(&run_dir, n);
+                        // Inside the run directory, never through a planted link.
+                        let rel = dir.strip_prefix(&run_dir).unwrap_or(&dir).to_path_buf();
+                        cadence::layout::make_dirs(&run_dir, &rel)
+                            .map(|_| dir)
+                            .map_err(|e| e.to_string())
+                    }
+                };
+                let out = match made {
+                    Ok(dir) => dir,
+                    Err(e) => {
+                        cadence_processes::note!("cadence: {e}");
+                        return ExitCode::FAILURE;
+                    }
+                };
                 match cadence::recording::export_csv(log, &out) {
                     Ok(rows) => {
                         for (topic, k) in rows {
@@ -581,10 +664,19 @@ fn main() -> ExitCode {
             duration,
             out,
             force,
-            overrides,
+            mut overrides,
             faults,
+            live,
+            live_bind,
         } => {
             let bin_dir = bin_dir();
+            // The live view is config like the rest: checked, resolved into config.toml.
+            if let Some(port) = live {
+                overrides.push(format!("live.port={port}"));
+            }
+            if let Some(addr) = live_bind {
+                overrides.push(format!("live.bind={}", toml_string(&addr)));
+            }
             // Named as the run will be (an override of the name included).
             let name = cadence::config::Scenario::load_with(&config, &overrides)
                 .map(|s| s.scenario.name)

@@ -1,4 +1,4 @@
 //! The fast process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main(cadence::wire::Role::Fast)
+    cadence_processes::process_main::<cadence::process::fast::FastShell>()
 }

@@ -1,4 +1,4 @@
 //! The logger process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main(cadence::wire::Role::Logger)
+    cadence_processes::process_main::<cadence::process::logger::LoggerShell>()
 }

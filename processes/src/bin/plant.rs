@@ -1,4 +1,4 @@
 //! The plant process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main(cadence::wire::Role::Plant)
+    cadence_processes::process_main::<cadence::process::plant::PlantShell>()
 }

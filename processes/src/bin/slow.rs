@@ -1,4 +1,4 @@
 //! The slow process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main(cadence::wire::Role::Slow)
+    cadence_processes::process_main::<cadence::process::slow::SlowShell>()
 }

@@ -142,7 +142,11 @@ impl<T: Topic> Writer<T> {
         h.seq = seq;
         h.tick = tick;
         h.sample_time_ns = sample;
-        h.publish_ns = monotonic_ns().saturating_sub(self.epoch_ns);
+        // Before the start barrier the epoch is unknown: 0 says "before the run".
+        h.publish_ns = match self.epoch_ns {
+            0 => 0,
+            e => monotonic_ns().saturating_sub(e),
+        };
         let sent = *h;
         loan.sample.send().map_err(|reason| ChannelError::Send {
             channel: T::NAME,

@@ -49,6 +49,84 @@ impl Default for LoggerSection {
     }
 }
 
+/// `[live]`: the live view, a process that serves the run to Foxglove over its WebSocket
+/// protocol while it goes. Off unless `port` is set (`scripts/run --live PORT`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiveSection {
+    /// Timing and placement (the file has its keys at the section's top level): how often the
+    /// 3D scene is sent and the queues are forwarded (default every 20 ms, on core 1).
+    #[serde(default = "default_live_timing")]
+    pub timing: LoopTiming,
+    /// TCP port of the WebSocket server; 0: no live view.
+    #[serde(default)]
+    pub port: u16,
+    /// Address the server binds to: the loopback interface unless a user says otherwise.
+    #[serde(default = "default_live_bind")]
+    pub bind: String,
+    /// Most messages per second forwarded per channel (the 1 kHz ones are decimated by
+    /// simulated time; a viewer needs no more, and every encoded message costs the machine
+    /// CPU the loops share); 0: every message.
+    #[serde(default = "default_live_rate")]
+    pub rate_hz: f64,
+}
+
+fn default_live_rate() -> f64 {
+    100.0
+}
+
+fn default_live_bind() -> String {
+    "127.0.0.1".into()
+}
+
+fn default_live_timing() -> LoopTiming {
+    LoopTiming {
+        period_us: 20_000,
+        phase_us: 0,
+        deadline_us: None,
+        core: Some(1),
+        priority: None,
+    }
+}
+
+impl Default for LiveSection {
+    fn default() -> Self {
+        LiveSection {
+            timing: default_live_timing(),
+            port: 0,
+            bind: default_live_bind(),
+            rate_hz: default_live_rate(),
+        }
+    }
+}
+
+impl LiveSection {
+    /// Whether the run starts a live view.
+    pub fn enabled(&self) -> bool {
+        self.port != 0
+    }
+
+    /// Check the timing and the bind address.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.timing.validate("live")?;
+        if !(self.rate_hz.is_finite() && self.rate_hz >= 0.0) {
+            return Err(invalid(
+                "live.rate_hz",
+                self.rate_hz,
+                "messages per second per channel, ≥ 0 (0: every message)",
+            ));
+        }
+        if self.bind.parse::<std::net::IpAddr>().is_err() {
+            return Err(invalid(
+                "live.bind",
+                &self.bind,
+                "an IP address (127.0.0.1 for this machine only, 0.0.0.0 for every interface)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `[realtime]`
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

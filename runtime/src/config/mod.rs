@@ -94,6 +94,9 @@ pub struct Scenario {
     /// The logger loop.
     #[serde(default)]
     pub logger: LoggerSection,
+    /// The live view (off by default).
+    #[serde(default)]
+    pub live: LiveSection,
     /// Operating constraints the controllers keep and the report counts violations of.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub constraints: Option<ConstraintsSection>,
@@ -241,6 +244,7 @@ impl Scenario {
         self.fast.validate(n, m)?;
         self.slow.validate(n)?;
         self.logger.timing.validate("logger")?;
+        self.live.validate()?;
         if let Some(c) = &self.constraints {
             c.validate(n)?;
         }

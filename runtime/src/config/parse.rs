@@ -83,7 +83,9 @@ fn quoted(msg: &str) -> Option<&str> {
 }
 
 /// The sections whose loop timing the file holds at their top level (see [`nest_timing`]).
-pub const LOOP_SECTIONS: [&str; 4] = ["plant", "fast", "slow", "logger"];
+pub const LOOP_SECTIONS: [&str; 5] = ["plant", "fast", "slow", "logger", "live"];
+/// The loop sections whose timing has a default when the file gives none of its keys.
+const TIMING_DEFAULTS: [&str; 1] = ["live"];
 /// The keys of a loop's timing.
 const TIMING_KEYS: [&str; 5] = ["period_us", "phase_us", "deadline_us", "core", "priority"];
 
@@ -148,7 +150,10 @@ pub fn nest_timing(table: &mut toml::Table) -> Result<(), ConfigError> {
                 timing.insert(key.to_string(), v);
             }
         }
-        section.insert("timing".into(), toml::Value::Table(timing));
+        // A section whose timing has defaults (the live view's) may give none of its keys.
+        if !timing.is_empty() || !TIMING_DEFAULTS.contains(&name) {
+            section.insert("timing".into(), toml::Value::Table(timing));
+        }
     }
     Ok(())
 }

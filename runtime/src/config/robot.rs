@@ -113,7 +113,14 @@ impl ChainSection {
         if text.len() as u64 > MAX_CHAIN_FILE {
             return Err(bad(format!("grew beyond {MAX_CHAIN_FILE} bytes")));
         }
-        let table = super::parse::table_quiet(&text)
+        Self::from_text(&text, field, &shown)
+    }
+
+    /// A chain table from its TOML text (`shown` names it in errors: a file, or a table built
+    /// into the binary).
+    pub fn from_text(text: &str, field: &str, shown: &str) -> Result<ChainSection, ConfigError> {
+        let bad = |why: String| invalid(field, shown, why);
+        let table = super::parse::table_quiet(text)
             .map_err(|e| bad(format!("not a valid chain table: {e}")))?;
         super::parse::from_table(table).map_err(|e| bad(format!("not a valid chain table: {e}")))
     }

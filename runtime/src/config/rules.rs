@@ -48,7 +48,12 @@ pub fn check_machine(s: &Scenario, cpus: usize) -> Result<(), ConfigError> {
         ("fast", &s.fast.timing),
         ("slow", &s.slow.timing),
         ("logger", &s.logger.timing),
-    ] {
+        // The live view's core matters only where it runs.
+        ("live", &s.live.timing),
+    ]
+    .into_iter()
+    .filter(|(section, _)| *section != "live" || s.live.enabled())
+    {
         if let Some(c) = timing.core.filter(|c| *c >= cpus) {
             return Err(invalid(
                 format!("{section}.core"),

@@ -51,12 +51,19 @@ pub struct LoopMetrics {
 
 impl LoopMetrics {
     /// Also keep wake-up latency and response time per interval of `interval_ns`, for at most
-    /// `max_intervals` intervals (allocated now, so recording stays allocation-free).
-    pub fn enable_intervals(&mut self, interval_ns: u64, max_intervals: usize) {
-        self.intervals = Some(Box::new([
-            IntervalSeries::new(interval_ns, max_intervals),
-            IntervalSeries::new(interval_ns, max_intervals),
-        ]));
+    /// `max_intervals` intervals (allocated now, so recording stays allocation-free), timed
+    /// from the run epoch `epoch_ns` (CLOCK_MONOTONIC), which was `wall_epoch_ns` on the wall
+    /// clock.
+    pub fn enable_intervals(
+        &mut self,
+        interval_ns: u64,
+        max_intervals: usize,
+        epoch_ns: u64,
+        wall_epoch_ns: u64,
+    ) {
+        let series =
+            || IntervalSeries::new(interval_ns, max_intervals).with_origin(epoch_ns, wall_epoch_ns);
+        self.intervals = Some(Box::new([series(), series()]));
     }
 
     /// Empty metrics for a loop with this period and deadline.

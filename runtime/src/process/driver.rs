@@ -126,6 +126,7 @@ pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
         stats.grants = Some(g.clone());
     }
     stats.loop_summary = Some(metrics.summary());
+    stats.max_rss_kb = peak_rss_kb();
     stats.rejects = rejects;
     let _ = s.beat(crate::wire::process_state::STOPPING);
     let files = outputs::files(&stats, &h);
@@ -136,6 +137,13 @@ pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
         Err(e) => Err(e),
         Ok(()) => written,
     }
+}
+
+/// This process's peak resident set, kB (`VmHWM` in /proc/self/status), where Linux says.
+fn peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn cycles<S: Shell>(
@@ -162,7 +170,10 @@ fn cycles<S: Shell>(
         };
         let mut lp = PeriodicLoop::new(Monotonic { spin_ns }, schedule, timing.deadline_ns());
         let (interval_ns, intervals) = s.interval_plan();
-        lp.metrics.enable_intervals(interval_ns, intervals);
+        let wall_epoch_ns = crate::time::wall_clock_ns()
+            .saturating_sub(crate::time::monotonic_ns().saturating_sub(epoch));
+        lp.metrics
+            .enable_intervals(interval_ns, intervals, epoch, wall_epoch_ns);
         let r = realtime(s, shell, &mut lp, epoch, per_cycle, last, stats_every);
         *metrics = lp.metrics;
         return r;
@@ -174,6 +185,7 @@ fn cycles<S: Shell>(
     let mut j = 0;
     while j <= last {
         ls.pace(timing.period_ns());
+        s.sim_tick = j * per_cycle;
         let mut cx = Cycle {
             s,
             metrics,
@@ -184,6 +196,7 @@ fn cycles<S: Shell>(
         match shell.lockstep_cycle(&mut cx, &mut ls)? {
             Step::Retry { cycle } => j = cycle,
             Step::Ran { cycle, compute } => {
+                s.sim_tick = cycle * per_cycle;
                 if let Some((start, end)) = compute {
                     // Simulated time has no wake-up: the cycle starts when its inputs are in.
                     metrics.record(&CycleTimes {
@@ -222,6 +235,9 @@ fn realtime<S: Shell>(
             return Err(ProcessError::Stopped { role: S::ROLE });
         }
         let start = lp.now_ns();
+        if !S::UNTIL_STOP {
+            s.sim_tick = release.k * per_cycle;
+        }
         let mut cx = Cycle {
             s,
             metrics: &mut lp.metrics,

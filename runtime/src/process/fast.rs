@@ -125,6 +125,9 @@ impl Shell for FastShell {
         if let Some(plan) = self.plan_in.drain_latest(cx.sim_ns())? {
             offer_plan(&mut self.task, &mut self.plan_age, &plan, now_rel);
         }
+        if self.plan_in.rejects().total() > 0 {
+            self.task.plan_rejected();
+        }
         match self.state_in.drain_latest(cx.sim_ns())? {
             Some(state) if Some(state.header.seq) != self.last_state_seq => {
                 self.last_state_seq = Some(state.header.seq);
@@ -162,6 +165,9 @@ impl Shell for FastShell {
             ls.side_input(cx.s, plan_in, k, Role::Slow, |_, plan| {
                 offer_plan(task, plan_age, plan, monotonic_ns().saturating_sub(epoch));
             })?;
+        }
+        if self.plan_in.rejects().total() > 0 {
+            self.task.plan_rejected();
         }
         if let Some(plan) = self.plan_in.release_due(sim_ns) {
             offer_plan(

@@ -7,9 +7,9 @@ use super::lockstep::Lockstep;
 use super::outputs::Histograms;
 use super::{ProcessError, Session};
 use crate::channels::{Reader, ReaderDepth, Topic};
-use crate::config::{LoopTiming, Scenario};
+use crate::config::{ClockMode, LoopTiming, Scenario};
 use crate::layout;
-use crate::recording::{LogRecord, McapLog};
+use crate::recording::{LogRecord, McapLog, TimeBase};
 use crate::stats::{ChannelCount, LoggerResults};
 use crate::time::{monotonic_ns, wall_clock_ns};
 use crate::wire::*;
@@ -37,16 +37,18 @@ pub struct LoggerShell {
     out: PathBuf,
     restarted: bool,
     log: Option<McapLog>,
+    about: Vec<(&'static str, String)>,
+    clock: ClockMode,
 }
 
 fn pump<T: Topic + LogRecord>(
     r: &mut Reader<T>,
     log: &mut Option<McapLog>,
-    newest: &mut Option<u64>,
+    newest: &mut Option<(u64, u64)>,
 ) -> Result<u64, ProcessError> {
     let mut n = 0;
     while let Some(m) = r.next_valid()? {
-        *newest = Some(m.header().publish_ns);
+        *newest = Some((m.header().publish_ns, m.header().tick));
         if let Some(l) = log.as_mut() {
             l.write(&*m).map_err(|e| ProcessError::Io {
                 role: Role::Logger,
@@ -60,8 +62,8 @@ fn pump<T: Topic + LogRecord>(
 }
 
 impl LoggerShell {
-    /// Drain every queue into the recording; returns the newest state's publish time.
-    fn drain(&mut self) -> Result<Option<u64>, ProcessError> {
+    /// Drain every queue into the recording; returns the newest state's (publish time, tick).
+    fn drain(&mut self) -> Result<Option<(u64, u64)>, ProcessError> {
         let (mut state, mut other) = (None, None);
         let log = &mut self.log;
         pump(&mut self.state, log, &mut state)?;
@@ -104,6 +106,16 @@ impl Shell for LoggerShell {
             out: s.args.out.clone(),
             restarted: s.args.join_epoch_ns.is_some(),
             log: None,
+            about: vec![
+                ("clock", s.args.clock.name().to_string()),
+                ("run_id", format!("{:016x}", s.args.run_id)),
+                ("scenario", s.scenario.scenario.name.clone()),
+                (
+                    "plant_period_ns",
+                    s.scenario.plant.timing.period_ns().to_string(),
+                ),
+            ],
+            clock: s.args.clock,
         })
     }
 
@@ -112,8 +124,13 @@ impl Shell for LoggerShell {
     }
 
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
-        // Log times on the wall clock, so viewers show when the run happened.
-        let wall_epoch = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
+        // The run epoch on the wall clock: realtime log times start there, so viewers show
+        // when the run happened; lockstep log times are simulated time.
+        let wall_epoch_ns = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
+        let time_base = match self.clock {
+            ClockMode::Lockstep => TimeBase::Simulated { wall_epoch_ns },
+            ClockMode::Realtime => TimeBase::WallClock { wall_epoch_ns },
+        };
         // A restarted logger writes a new segment; what the dead one wrote stays as it is.
         let path = match self.restarted {
             false => layout::segment(&self.out, 0),
@@ -127,7 +144,7 @@ impl Shell for LoggerShell {
             path: path.display().to_string(),
             reason: e.to_string(),
         };
-        let mut log = McapLog::create(&path, wall_epoch).map_err(io)?;
+        let mut log = McapLog::create(&path, time_base, &self.about).map_err(io)?;
         // The resolved scenario goes in first, on disk at once: a recording cut short by any
         // end still says what ran, and its report can be rebuilt.
         let config =
@@ -144,8 +161,11 @@ impl Shell for LoggerShell {
     }
 
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        if let Some(p) = self.drain()? {
-            cx.metrics.record_input_age(cx.now_rel().saturating_sub(p));
+        if let Some((published, tick)) = self.drain()? {
+            cx.metrics
+                .record_input_age(cx.now_rel().saturating_sub(published));
+            // The logger's own messages carry the run's simulated time: the newest state's.
+            cx.s.sim_tick = cx.s.sim_tick.max(tick);
         }
         Ok(())
     }
@@ -178,6 +198,7 @@ impl Shell for LoggerShell {
             .unwrap_or_default();
         let channels = self.counts();
         let results = LoggerResults {
+            reordered: self.log.as_ref().map(|l| l.reordered).unwrap_or(0),
             recorded,
             lost_total: channels.values().map(|c| c.lost).sum(),
             channels,

@@ -13,6 +13,7 @@
 
 pub mod driver;
 pub mod fast;
+pub mod live;
 pub mod lockstep;
 pub mod logger;
 pub mod outputs;
@@ -58,6 +59,12 @@ pub enum ProcessError {
     /// The plant's state diverged.
     #[error("plant: {0}")]
     Diverged(#[from] crate::tasks::Diverged),
+    /// The live view's server failed (its port taken, its address not this machine's).
+    #[error("live: {reason}")]
+    Live {
+        /// What failed.
+        reason: String,
+    },
     /// A stop was requested (signal or launcher) before the run ended.
     #[error("{role}: stopped on request before the end of the run")]
     Stopped {
@@ -66,16 +73,12 @@ pub enum ProcessError {
     },
 }
 
-/// Run the process of `role` to completion. The binaries in `processes/` call this.
-pub fn run(role: Role, args: &ProcessArgs) -> Result<(), ProcessError> {
+/// Run the process of shell `S` to completion. Each binary in `processes/` names its own
+/// shell, so it links only its own code: the control processes carry no live-view server
+/// (with mlockall, every page a binary maps is resident).
+pub fn run_as<S: driver::Shell>(args: &ProcessArgs) -> Result<(), ProcessError> {
     install_signal_handlers();
     crate::channels::quiet_iceoryx_logging();
-    let mut session = Session::open(role, args)?;
-    match role {
-        Role::Plant => driver::run::<plant::PlantShell>(&mut session),
-        Role::Fast => driver::run::<fast::FastShell>(&mut session),
-        Role::Slow => driver::run::<slow::SlowShell>(&mut session),
-        Role::Logger => driver::run::<logger::LoggerShell>(&mut session),
-        Role::Launcher => Ok(()),
-    }
+    let mut session = Session::open(S::ROLE, args)?;
+    driver::run::<S>(&mut session)
 }

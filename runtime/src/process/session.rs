@@ -61,6 +61,15 @@ pub fn stop_signal_name() -> Option<&'static str> {
     }
 }
 
+/// Interval length (ns) and slot count of the interval logs of a run of `duration_s`.
+pub fn interval_plan(duration_s: f64) -> (u64, usize) {
+    let interval_s = (duration_s / 60.0).max(0.1);
+    (
+        ((interval_s * 1e9) as u64),
+        ((duration_s / interval_s).ceil() as usize + 3).min(64),
+    )
+}
+
 /// How long a process waits at the start barrier.
 const START_TIMEOUT_NS: u64 = 60_000_000_000;
 /// Log the first rejects of a channel, then one in this many.
@@ -79,6 +88,10 @@ pub struct Session {
     pub endpoint: Endpoint,
     /// Run epoch, absolute CLOCK_MONOTONIC ns (known after [`Session::wait_for_start`]).
     pub epoch_ns: u64,
+    /// Plant tick of the cycle in progress: the simulated time that the session's own messages
+    /// (heartbeats, loop statistics, fault events) carry, so the recording places them on the
+    /// run's timeline. 0 until the first cycle.
+    pub sim_tick: u64,
     heartbeat: Writer<Heartbeat>,
     faults: Writer<FaultEvent>,
     loop_stats: Writer<LoopStats>,
@@ -104,6 +117,7 @@ impl Session {
             scenario,
             endpoint,
             epoch_ns: 0,
+            sim_tick: 0,
             heartbeat,
             faults,
             loop_stats,
@@ -115,14 +129,10 @@ impl Session {
     }
 
     /// Interval length and count for the loops' interval logs: 100 ms intervals (longer for
-    /// runs beyond 12 s, so at most 120 intervals are kept), and a little slack.
+    /// runs beyond 6 s, so at most 60 intervals are kept), and a little slack: at most 64
+    /// slots of 86 KB per series, two series per loop.
     pub fn interval_plan(&self) -> (u64, usize) {
-        let d = self.scenario.scenario.duration_s;
-        let interval_s = (d / 120.0).max(0.1);
-        (
-            ((interval_s * 1e9) as u64),
-            ((d / interval_s).ceil() as usize + 3).min(124),
-        )
+        interval_plan(self.scenario.scenario.duration_s)
     }
 
     /// The run's coordinates and inputs.
@@ -190,6 +200,13 @@ impl Session {
     pub fn wait_for_start(&mut self) -> Result<u64, ProcessError> {
         if let Some(epoch) = self.args.join_epoch_ns {
             self.set_epoch(epoch);
+            // On the wall clock the run's simulated time is the time since the epoch; in
+            // lockstep it is known at the first tick, and the recording keeps each channel's
+            // times in order meanwhile.
+            if self.args.clock == ClockMode::Realtime {
+                self.sim_tick =
+                    monotonic_ns().saturating_sub(epoch) / self.scenario.plant.timing.period_ns();
+            }
             self.beat(process_state::RUNNING)?;
             tracing::info!(role = %self.role, "restarted: joining the run");
             return Ok(epoch);
@@ -232,12 +249,22 @@ impl Session {
         }
     }
 
+    /// A header stamped with the cycle's simulated time ([`Session::sim_tick`]).
+    fn stamped(&self) -> Header {
+        Header {
+            tick: self.sim_tick,
+            sample_time_ns: self.sim_tick * self.scenario.plant.timing.period_ns(),
+            ..Default::default()
+        }
+    }
+
     /// Publish a heartbeat with `state`.
     pub fn beat(&mut self, state: u32) -> Result<(), ProcessError> {
+        let header = self.stamped();
         self.heartbeat.publish(Heartbeat {
+            header,
             pid: std::process::id(),
             state,
-            ..Default::default()
         })?;
         Ok(())
     }
@@ -264,7 +291,9 @@ impl Session {
         let p3 = |h: &crate::metrics::LatencyHistogram| {
             [h.quantile_ns(0.5), h.quantile_ns(0.99), h.max_ns()]
         };
+        let header = self.stamped();
         self.loop_stats.publish(LoopStats {
+            header,
             cycles: m.cycles,
             deadline_misses: m.deadline_misses,
             overruns: m.overruns,
@@ -272,7 +301,6 @@ impl Session {
             wakeup_ns: p3(&m.wakeup),
             compute_ns: p3(&m.compute),
             response_ns: p3(&m.response),
-            ..Default::default()
         })?;
         self.beat(process_state::RUNNING)
     }
@@ -309,7 +337,9 @@ impl Session {
         peer: Option<Role>,
         value: f64,
     ) -> Result<(), ProcessError> {
+        let header = self.stamped();
         self.faults.publish(FaultEvent {
+            header,
             kind,
             code,
             peer: peer.map(|r| r.code()).unwrap_or(0),

@@ -34,60 +34,164 @@ fn mcap_err(what: &'static str) -> impl Fn(mcap::McapError) -> RecordingError {
     }
 }
 
-/// The logger's MCAP writer: one channel (topic) per Cadence channel, JSON messages with a
-/// JSON schema, log time = wall clock of publication.
+/// Where a recording's log times come from: one time base per recording, named in its
+/// `cadence.time_base` metadata record.
+///
+/// Every message's log time is its simulated time (`header.sample_time_ns`, also in the
+/// message as `stamp` and `t_s`) plus the base's offset, so a recording spans the run's
+/// duration in both clocks and viewers that order by log time show the control at its own
+/// pace. The publish time is the wall clock at publication in both (the run's epoch for a
+/// message sent before the start barrier).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimeBase {
+    /// Lockstep: log time = simulated time, ns from 0 (a viewer shows 1970-01-01 plus the
+    /// run's seconds); the wall clock runs faster and unevenly and is kept as publish time.
+    Simulated {
+        /// Wall-clock ns (Unix epoch) of the run epoch.
+        wall_epoch_ns: u64,
+    },
+    /// Realtime: log time = the run epoch on the wall clock (ns since the Unix epoch) plus the
+    /// simulated time, which is the time since the epoch.
+    WallClock {
+        /// Wall-clock ns (Unix epoch) of the run epoch.
+        wall_epoch_ns: u64,
+    },
+}
+
+impl TimeBase {
+    /// Wall-clock ns (Unix epoch) of the run epoch.
+    pub fn wall_epoch_ns(self) -> u64 {
+        match self {
+            TimeBase::Simulated { wall_epoch_ns } | TimeBase::WallClock { wall_epoch_ns } => {
+                wall_epoch_ns
+            }
+        }
+    }
+
+    /// Offset of log times from simulated time, ns.
+    pub fn log_offset_ns(self) -> u64 {
+        match self {
+            TimeBase::Simulated { .. } => 0,
+            TimeBase::WallClock { wall_epoch_ns } => wall_epoch_ns,
+        }
+    }
+
+    /// The name written in the recording's metadata.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimeBase::Simulated { .. } => "simulated",
+            TimeBase::WallClock { .. } => "wall_clock",
+        }
+    }
+}
+
+/// The MCAP topic of a Cadence channel: its name with a leading `/`, as ROS 2, Foxglove and
+/// PlotJuggler users expect. File names and other keys use the bare channel name.
+pub fn topic_of(channel: &str) -> String {
+    format!("/{channel}")
+}
+
+/// The logger's MCAP writer: one channel (topic `/<name>`) per Cadence channel, JSON messages
+/// with a JSON schema, zstd-compressed chunks, log times on the recording's [`TimeBase`] and
+/// in order within each channel.
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<File>>,
-    channels: BTreeMap<&'static str, u16>,
+    channels: BTreeMap<&'static str, (u16, u64)>,
     sequence: u32,
     last_flush_ns: u64,
-    /// Wall-clock ns of the run epoch (log times are epoch + publish_ns).
-    pub wall_epoch_ns: u64,
-    /// Messages written per topic.
+    /// The recording's time base.
+    pub time_base: TimeBase,
+    /// Messages written per channel.
     pub written: BTreeMap<&'static str, u64>,
+    /// Messages whose log time was raised to their channel's previous one (a channel with
+    /// several publishers receives them in arrival order, not always in time order).
+    pub reordered: u64,
 }
 
 impl McapLog {
-    /// Close the current chunk this often (ns of log time): what a crash can lose at most.
+    /// Close the current chunk this often (ns of wall time): what a crash can lose at most.
     pub const FLUSH_EVERY_NS: u64 = 200_000_000;
+    /// Name of the metadata record that states the time base.
+    pub const TIME_BASE_METADATA: &'static str = "cadence.time_base";
 
-    /// Create `path`.
-    pub fn create(path: &Path, wall_epoch_ns: u64) -> Result<Self, RecordingError> {
+    /// Create `path`; `about` goes into the time-base metadata record beside the base itself
+    /// (clock, run id, plant period).
+    pub fn create(
+        path: &Path,
+        time_base: TimeBase,
+        about: &[(&str, String)],
+    ) -> Result<Self, RecordingError> {
         let file = crate::layout::create_new(path).map_err(|e| RecordingError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
+        // zstd at level 1 (the fastest), in the logger's own thread: the compressor must not
+        // start worker threads on the slow loop's core.
         let opts = mcap::WriteOptions::new()
-            .compression(None)
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
             .chunk_size(Some(256 * 1024))
             .profile("cadence");
-        let writer = opts
+        let mut writer = opts
             .create(BufWriter::new(file))
             .map_err(mcap_err("create"))?;
+        let mut metadata = BTreeMap::from([
+            ("time_base".to_string(), time_base.name().to_string()),
+            (
+                "wall_epoch_ns".to_string(),
+                time_base.wall_epoch_ns().to_string(),
+            ),
+            (
+                "log_time".to_string(),
+                match time_base {
+                    TimeBase::Simulated { .. } => "simulated time, ns from 0",
+                    TimeBase::WallClock { .. } => "wall_epoch_ns + simulated time, ns",
+                }
+                .to_string(),
+            ),
+            (
+                "publish_time".to_string(),
+                "wall clock at publication, ns since the Unix epoch".to_string(),
+            ),
+        ]);
+        for (k, v) in about {
+            metadata.insert((*k).to_string(), v.clone());
+        }
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: Self::TIME_BASE_METADATA.to_string(),
+                metadata,
+            })
+            .map_err(mcap_err("metadata"))?;
         Ok(McapLog {
             writer,
             channels: BTreeMap::new(),
             sequence: 0,
             last_flush_ns: 0,
-            wall_epoch_ns,
+            time_base,
             written: BTreeMap::new(),
+            reordered: 0,
         })
     }
 
     fn channel<T: Topic + LogRecord>(&mut self) -> Result<u16, RecordingError> {
-        if let Some(id) = self.channels.get(T::NAME) {
+        if let Some((id, _)) = self.channels.get(T::NAME) {
             return Ok(*id);
         }
-        let schema = serde_json::to_vec(&T::schema()).unwrap_or_default();
+        let schema = serde_json::to_vec(&T::schema()).map_err(|e| RecordingError::Mcap {
+            what: "schema",
+            reason: e.to_string(),
+        })?;
         let sid = self
             .writer
             .add_schema(T::SCHEMA_NAME, "jsonschema", &schema)
             .map_err(mcap_err("schema"))?;
         let cid = self
             .writer
-            .add_channel(sid, T::NAME, "json", &BTreeMap::new())
+            .add_channel(sid, &topic_of(T::NAME), "json", &BTreeMap::new())
             .map_err(mcap_err("channel"))?;
-        self.channels.insert(T::NAME, cid);
+        self.channels.insert(T::NAME, (cid, 0));
         Ok(cid)
     }
 
@@ -95,15 +199,26 @@ impl McapLog {
     pub fn write<T: Topic + LogRecord>(&mut self, msg: &T) -> Result<(), RecordingError> {
         let id = self.channel::<T>()?;
         let h = msg.header();
-        let data = serde_json::to_vec(&msg.to_json()).unwrap_or_default();
-        let log_time = self.wall_epoch_ns + h.publish_ns;
+        let data = serde_json::to_vec(&msg.to_json()).map_err(|e| RecordingError::Mcap {
+            what: "encode",
+            reason: e.to_string(),
+        })?;
+        let mut log_time = self.time_base.log_offset_ns() + h.sample_time_ns;
+        if let Some((_, last)) = self.channels.get_mut(T::NAME) {
+            if log_time < *last {
+                log_time = *last;
+                self.reordered += 1;
+            }
+            *last = log_time;
+        }
+        let publish_time = self.time_base.wall_epoch_ns() + h.publish_ns;
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {
                     channel_id: id,
                     sequence: self.sequence,
                     log_time,
-                    publish_time: self.wall_epoch_ns + h.sample_time_ns,
+                    publish_time,
                 },
                 &data,
             )
@@ -152,12 +267,39 @@ impl McapLog {
 /// One message read back from a recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoggedMessage {
-    /// Topic.
+    /// The Cadence channel: the MCAP topic without its leading `/`.
     pub topic: String,
-    /// Log time, ns (wall clock).
+    /// Log time, ns, on the recording's [`TimeBase`].
     pub log_time: u64,
+    /// Publish time, ns since the Unix epoch (wall clock).
+    pub publish_time: u64,
     /// The JSON record.
     pub data: Value,
+}
+
+/// Every metadata record of a recording, by name (also of one cut short by a crash: the time
+/// base is written first).
+pub fn read_metadata(
+    path: &Path,
+) -> Result<BTreeMap<String, BTreeMap<String, String>>, RecordingError> {
+    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
+    let reader =
+        mcap::read::LinearReader::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
+    let mut out = BTreeMap::new();
+    for record in reader {
+        match record {
+            Ok(mcap::records::Record::Metadata(m)) => {
+                out.insert(m.name, m.metadata);
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    Ok(out)
 }
 
 /// Every attachment of a recording, as (name, contents), in file order.
@@ -182,11 +324,21 @@ pub fn read_attachments(path: &Path) -> Result<Vec<(String, Vec<u8>)>, Recording
     Ok(out)
 }
 
-/// The first and last log time of the messages of `topic` in a recording (ns since the Unix
-/// epoch), also of one cut short by a crash; `None` when it holds none.
+/// The first and last log time of the messages of channel `topic` in a recording (ns on its
+/// [`TimeBase`]), also of one cut short by a crash; `None` when it holds none.
 pub fn log_time_span(path: &Path, topic: &str) -> Option<(u64, u64)> {
+    span(path, topic, |m| m.log_time)
+}
+
+/// The first and last publish time (wall clock, ns since the Unix epoch) of the messages of
+/// channel `topic` in a recording; `None` when it holds none.
+pub fn publish_time_span(path: &Path, topic: &str) -> Option<(u64, u64)> {
+    span(path, topic, |m| m.publish_time)
+}
+
+fn span(path: &Path, topic: &str, time: fn(&LoggedMessage) -> u64) -> Option<(u64, u64)> {
     let msgs = read_messages(path).ok()?;
-    let times = || msgs.iter().filter(|m| m.topic == topic).map(|m| m.log_time);
+    let times = || msgs.iter().filter(|m| m.topic == topic).map(time);
     Some((times().min()?, times().max()?))
 }
 
@@ -203,8 +355,14 @@ pub fn read_messages(path: &Path) -> Result<Vec<LoggedMessage>, RecordingError> 
     for m in stream {
         match m {
             Ok(m) => out.push(LoggedMessage {
-                topic: m.channel.topic.clone(),
+                topic: m
+                    .channel
+                    .topic
+                    .strip_prefix('/')
+                    .unwrap_or(&m.channel.topic)
+                    .to_string(),
                 log_time: m.log_time,
+                publish_time: m.publish_time,
                 data: serde_json::from_slice(&m.data).unwrap_or(Value::Null),
             }),
             // A file cut mid-chunk ends in an incomplete record: keep what came before it.
@@ -236,8 +394,9 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
     }
 }
 
-/// Write one CSV per topic of the recording into `dir` (`<topic>.csv`, one column per scalar
-/// field, nested fields dotted, array elements indexed). Returns rows written per topic.
+/// Write one CSV per channel of the recording into `dir` (`<channel>.csv`, one column per
+/// scalar field, nested fields dotted, array elements indexed, the unit in brackets after the
+/// name where the field has one: `q[0] [rad|m]`). Returns rows written per channel.
 pub fn export_csv(recording: &Path, dir: &Path) -> Result<BTreeMap<String, usize>, RecordingError> {
     let io = |p: &Path, e: std::io::Error| RecordingError::Io {
         path: p.display().to_string(),
@@ -263,7 +422,14 @@ pub fn export_csv(recording: &Path, dir: &Path) -> Result<BTreeMap<String, usize
             }
             flat_rows.push((m.log_time, f));
         }
-        let mut text = columns.join(",");
+        let header: Vec<String> = columns
+            .iter()
+            .map(|c| match super::json::unit(&topic, c) {
+                Some(u) => format!("{c} [{u}]"),
+                None => c.clone(),
+            })
+            .collect();
+        let mut text = header.join(",");
         text.push('\n');
         for (t, f) in &flat_rows {
             let map: BTreeMap<&str, &str> =

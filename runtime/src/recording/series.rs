@@ -37,6 +37,10 @@ pub struct TelemetrySample {
     pub sigma: Vec<f64>,
     /// ISM term.
     pub u_ism: Vec<f64>,
+    /// Filtered equivalent control ũ_eq (empty in a recording made before it was logged).
+    pub u_eq: Vec<f64>,
+    /// v with the switching term replaced by ũ_eq (empty in an older recording).
+    pub v_eq: Vec<f64>,
 }
 
 /// One plan.
@@ -95,8 +99,8 @@ pub struct SegmentInfo {
     pub messages: usize,
     /// First and last state sample time in it, s.
     pub state_span_s: Option<(f64, f64)>,
-    /// Newest log time in it, ns since the Unix epoch.
-    pub last_log_time_ns: Option<u64>,
+    /// Newest publish time in it, ns since the Unix epoch (wall clock).
+    pub last_publish_ns: Option<u64>,
     /// Why it could not be read.
     pub error: Option<String>,
 }
@@ -141,14 +145,14 @@ impl RunSeries {
                 path: path.clone(),
                 messages: 0,
                 state_span_s: None,
-                last_log_time_ns: None,
+                last_publish_ns: None,
                 error: None,
             };
             match read_messages(&path) {
                 Ok(msgs) => {
                     info.messages = msgs.len();
                     for m in msgs {
-                        info.last_log_time_ns = info.last_log_time_ns.max(Some(m.log_time));
+                        info.last_publish_ns = info.last_publish_ns.max(Some(m.publish_time));
                         r.push(&m.topic, &m.data, &mut info);
                     }
                 }
@@ -187,6 +191,8 @@ impl RunSeries {
                 v: floats(&d["v"]),
                 sigma: floats(&d["sigma"]),
                 u_ism: floats(&d["u_ism"]),
+                u_eq: floats(&d["u_eq"]),
+                v_eq: floats(&d["v_eq"]),
             }),
             "plan" => {
                 let u0 = d["u"]

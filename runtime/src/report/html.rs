@@ -6,14 +6,16 @@
 //! the result to `body[data-plots-ok]` (and `console.error` for a plot without one), so a
 //! headless browser can tell a rendered page from a broken one.
 
-use super::plots::{render, Line, Plot};
+use super::plots::{drawn_series, legend_html, render, Line, Mark, Plot, Stroke};
 use crate::recording::RunSeries;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
 const WIDTH: u32 = 900;
-const HEIGHT: u32 = 320;
+const HEIGHT: u32 = 340;
+/// Height of the small per-joint plots (σ).
+const SMALL_HEIGHT: u32 = 240;
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -85,12 +87,20 @@ struct Figures {
 
 impl Figures {
     fn add(&mut self, id: &str, plot: &Plot, caption: &str) {
-        match render(plot, WIDTH, HEIGHT) {
+        self.add_sized(id, plot, caption, HEIGHT)
+    }
+
+    /// A figure: the SVG, its legend in HTML under it (off the data), the caption; the
+    /// number of series it must show drawn goes to `data-series` for the browser check.
+    fn add_sized(&mut self, id: &str, plot: &Plot, caption: &str, height: u32) {
+        match render(plot, WIDTH, height) {
             Ok(svg) => {
                 self.count += 1;
                 let _ = writeln!(
                     self.html,
-                    "<figure class=\"plot\" id=\"{id}\">{svg}<figcaption>{}</figcaption></figure>",
+                    "<figure class=\"plot\" id=\"{id}\" data-series=\"{}\">{svg}{}<figcaption>{}</figcaption></figure>",
+                    drawn_series(plot),
+                    legend_html(plot),
                     esc(caption)
                 );
             }
@@ -106,11 +116,33 @@ impl Figures {
     }
 }
 
-fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Line {
-    Line {
-        label: label.into(),
-        points,
+/// The envelope of a chattering signal: its minimum and maximum over windows of `window_s`
+/// (the slow loop's period), as two light lines.
+fn envelope(label: &str, points: &[(f64, f64)], window_s: f64) -> [Line; 2] {
+    let (mut lo, mut hi) = (Vec::new(), Vec::new());
+    let mut i = 0;
+    while i < points.len() {
+        let t0 = points[i].0;
+        let mut j = i;
+        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+        while j < points.len() && points[j].0 < t0 + window_s {
+            a = a.min(points[j].1);
+            b = b.max(points[j].1);
+            j += 1;
+        }
+        let t = 0.5 * (t0 + points[j - 1].0);
+        lo.push((t, a));
+        hi.push((t, b));
+        i = j;
     }
+    [
+        Line::new(format!("{label} max over {:.0} ms", window_s * 1e3), hi).drawn(Stroke::Light),
+        Line::new(format!("{label} min"), lo).drawn(Stroke::Light),
+    ]
+}
+
+fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Line {
+    Line::new(label, points)
 }
 
 fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
@@ -119,8 +151,7 @@ fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
         x_label: "simulated time (s)".into(),
         y_label: y.into(),
         lines,
-        log_x: false,
-        log_y: false,
+        ..Plot::default()
     }
 }
 
@@ -382,12 +413,19 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
         body.push_str("<h2>Tracking (per joint)</h2>\n");
         table(
             &mut body,
-            &["RMS error", "max abs error", "final error", "E_c = RMS(v)"],
+            &[
+                "RMS error",
+                "max abs error",
+                "final error",
+                "E_c = RMS(v)",
+                "E_c,eq = RMS(v_eq)",
+            ],
             &[vec![
                 cell(&t["rms_error"]),
                 cell(&t["max_abs_error"]),
                 cell(&t["final_error"]),
                 cell(&t["control_effort"]),
+                cell(&t["control_effort_eq"]),
             ]],
         );
     }
@@ -445,9 +483,12 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
             &plot(
                 &format!("Joint {}: q and q_ref", i + 1),
                 "rad",
-                vec![line("q (measured)", q), line("q_ref", q_ref)],
+                vec![
+                    line("q_ref", q_ref).drawn(Stroke::Dashed),
+                    line("q (measured)", q),
+                ],
             ),
-            "Measured position against the reference trajectory.",
+            "Measured position (solid) against the reference trajectory (dashed, beneath).",
         );
     }
     let errors = (0..dof)
@@ -471,46 +512,53 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
     }
     seed004_figures(&mut figs, info, st);
     seed001_figures(&mut figs, info, st);
+    let slow_period_s = s.slow.timing.period_ns() as f64 * 1e-9;
     for i in (0..dof).filter(|_| !backstepping) {
         let v: Vec<(f64, f64)> = tl
             .iter()
             .filter_map(|x| Some((x.t, *x.v.get(i)?)))
             .collect();
-        let u_ism: Vec<(f64, f64)> = tl
-            .iter()
-            .filter_map(|x| Some((x.t, *x.u_ism.get(i)?)))
-            .collect();
         let u_mpc: Vec<(f64, f64)> = tl
             .iter()
             .filter_map(|x| Some((x.t, x.v.get(i)? - x.u_ism.get(i)?)))
             .collect();
+        let v_eq: Vec<(f64, f64)> = tl
+            .iter()
+            .filter_map(|x| Some((x.t, *x.v_eq.get(i)?)))
+            .collect();
+        let [hi, lo] = envelope("v", &v, slow_period_s);
+        let mut lines = vec![hi, lo, line("u_MPC", u_mpc)];
+        if !v_eq.is_empty() {
+            lines.push(line("u_MPC + ũ_eq", v_eq));
+        }
         figs.add(
             &format!("inputs-{}", i + 1),
             &plot(
-                &format!("Joint {}: v = u_MPC + u_ISM", i + 1),
+                &format!("Joint {}: v = u_MPC + u_ISM, its envelope and its equivalent", i + 1),
                 "rad/s²",
-                vec![line("u_ISM", u_ism), line("v", v), line("u_MPC", u_mpc)],
+                lines,
             ),
-            "Commanded acceleration of the fast loop and its two parts (u_MPC drawn last, on top of the switching term).",
+            "The commanded acceleration switches every cycle (the sign law): its envelope per slow period (light), the MPC's part u_MPC, and u_MPC + ũ_eq, the switching term replaced by its filtered equivalent control.",
         );
     }
     let ism = s.fast.ism.as_ref().is_some_and(|m| m.enabled);
     if ism {
-        let sigma = (0..dof)
-            .map(|i| {
-                line(
-                    format!("σ{}", i + 1),
-                    tl.iter()
-                        .filter_map(|x| Some((x.t, *x.sigma.get(i)?)))
-                        .collect(),
-                )
-            })
-            .collect();
-        figs.add(
-            "sigma",
-            &plot("Sliding variable σ", "rad/s", sigma),
-            "The integral sliding surface per joint.",
-        );
+        for i in 0..dof {
+            let sigma: Vec<(f64, f64)> = tl
+                .iter()
+                .filter_map(|x| Some((x.t, *x.sigma.get(i)?)))
+                .collect();
+            figs.add_sized(
+                &format!("sigma-{}", i + 1),
+                &plot(
+                    &format!("Joint {}: sliding variable σ{}", i + 1, i + 1),
+                    "rad/s",
+                    vec![line(format!("σ{}", i + 1), sigma)],
+                ),
+                "The integral sliding surface of the joint.",
+                SMALL_HEIGHT,
+            );
+        }
     }
     let solve: Vec<(f64, f64)> = series
         .plans
@@ -528,6 +576,7 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
         "Wall-clock time of each plan, all joints.",
     );
     for loop_name in ["plant", "fast", "slow", "logger"] {
+        let deadline_us = r["loops"][loop_name]["deadline_us"].as_f64();
         let mut lines = Vec::new();
         for metric in ["wakeup_latency", "compute", "response"] {
             let path = crate::layout::hgrm_file(dir, loop_name, metric);
@@ -546,10 +595,19 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
             &Plot {
                 title: format!("{loop_name} loop: latency by percentile"),
                 x_label: "1/(1−p): 10 = p90, 100 = p99, 1000 = p99.9".into(),
-                y_label: "µs".into(),
+                y_label: "µs (log)".into(),
                 lines,
+                marks: deadline_us
+                    .map(|d| {
+                        vec![Mark {
+                            label: format!("deadline {d:.0} µs"),
+                            y: d,
+                        }]
+                    })
+                    .unwrap_or_default(),
                 log_x: true,
-                log_y: false,
+                log_y: true,
+                svg_legend: false,
             },
             "HdrHistogram percentile distribution (the .hgrm files).",
         );
@@ -566,16 +624,20 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
 
 const CSS: &str = "body{font-family:sans-serif;margin:2em;max-width:960px;color:#222}\
 table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}\
-th{background:#f3f3f3}figure{margin:0 0 1.5em}figcaption{font-size:12px;color:#555}.refused{color:#b00;font-weight:bold}\
-.missing{color:#b00}";
+th{background:#f3f3f3}figure{margin:0 0 1.5em}figcaption{font-size:14px;color:#555}.refused{color:#b00;font-weight:bold}\
+.missing{color:#b00}.legend{font-size:14px;margin:2px 0 4px 86px}.legend span{margin-right:1.2em;white-space:nowrap}\
+.legend i{display:inline-block;width:22px;margin:0 5px 4px 0;vertical-align:middle}";
 
-/// In the browser: every plot must contain a drawn line (a coloured polyline of more than two
-/// points); the count goes to `body[data-plots-ok]`, a failure to `console.error`.
+/// In the browser: every plot must draw each of its series (`data-series`): a coloured
+/// polyline of more than two points whose drawn extent spans at least a tenth of the plot's
+/// width or height, so a series squashed into a line or a dot fails. The count of plots that
+/// pass goes to `body[data-plots-ok]`, a failure to `console.error` naming the plot.
 const SCRIPT: &str = "(function(){var ok=0,figs=document.querySelectorAll('figure.plot');\
-figs.forEach(function(f){var svg=f.querySelector('svg');var drawn=false;\
-if(svg&&svg.getBoundingClientRect().width>0){svg.querySelectorAll('polyline').forEach(function(p){\
-if(p.getAttribute('stroke')!=='#000000'&&p.points&&p.points.numberOfItems>2){drawn=true;}});}\
-if(drawn){ok++;}else{console.error('plot without data: '+f.id);}});\
+figs.forEach(function(f){var svg=f.querySelector('svg');var want=Number(f.getAttribute('data-series'));var seen=0;\
+if(svg){var box=svg.getBoundingClientRect();if(box.width>0){svg.querySelectorAll('polyline').forEach(function(p){\
+if(p.getAttribute('stroke')==='#000000'||!p.points||p.points.numberOfItems<=2){return;}\
+var b=p.getBoundingClientRect();if(b.width>=0.1*box.width||b.height>=0.1*box.height){seen++;}});}}\
+if(seen>=want&&want>0){ok++;}else{console.error('plot without data: '+f.id+' ('+seen+' of '+want+' series drawn with visible extent)');}});\
 document.body.setAttribute('data-plots-ok',String(ok));\
 if(ok!==figs.length){console.error('plots rendered: '+ok+' of '+figs.length);}})();";
 

@@ -276,7 +276,11 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let mut envelopes = Vec::new();
     let mut loops = Map::new();
     let mut processes = Map::new();
-    for role in Role::PROCESSES {
+    // The optional processes where the run started them (they left statistics or an exit).
+    let optional = Role::OPTIONAL
+        .into_iter()
+        .filter(|r| stats.envelope(*r).is_some() || info.record.exits.iter().any(|e| e.role == *r));
+    for role in Role::PROCESSES.into_iter().chain(optional) {
         let st = stats.envelope(role);
         let exit = info.record.exits.iter().rfind(|e| e.role == role);
         processes.insert(
@@ -294,6 +298,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             Role::Plant => s.plant.timing,
             Role::Fast => s.fast.timing,
             Role::Slow => s.slow.timing,
+            Role::Live => s.live.timing,
             _ => s.logger.timing,
         };
         let l = &st["loop"];
@@ -315,6 +320,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
                 "response_us": percentiles(&l["response_us"]),
                 "input_age_us": percentiles(&l["input_age_us"]),
                 "rejects": st["rejects"],
+                "max_rss_kb": st["max_rss_kb"],
             }),
         );
         envelopes.push(st);
@@ -402,9 +408,27 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "fast": value(fast.map(|p| json!(p))),
         "slow": value(slow.map(|p| json!(p))),
         "logger": value(stats.logger.as_ref().map(|p| json!(p.results))),
+        "live": value(stats.live.as_ref().map(|p| json!(p.results))),
+        "recording": recording_size(dir, s.scenario.duration_s),
         "processes": processes,
         "faults": faults,
         "fault_actions": info.record.applied_faults,
+    })
+}
+
+/// The recording's size on disk: every segment, in bytes and per simulated second.
+fn recording_size(dir: &Path, duration_s: f64) -> Value {
+    let segments = crate::layout::segments(dir);
+    let bytes: u64 = segments
+        .iter()
+        .filter_map(|p| std::fs::metadata(p).ok())
+        .map(|m| m.len())
+        .sum();
+    json!({
+        "segments": segments.len(),
+        "bytes": bytes,
+        "bytes_per_s": if duration_s > 0.0 { json!((bytes as f64 / duration_s).round()) } else { Value::Null },
+        "compression": "zstd",
     })
 }
 
@@ -507,6 +531,16 @@ pub fn markdown(r: &Value) -> String {
                 per_joint(&t["control_effort"], 3)
             );
         }
+        if t["control_effort_eq"]
+            .as_array()
+            .is_some_and(|a| !a.is_empty())
+        {
+            let _ = writeln!(
+                o,
+                "| E_c,eq = RMS(v with ũ_eq for the switching term) | {} |",
+                per_joint(&t["control_effort_eq"], 3)
+            );
+        }
     }
     let c = &r["constraints"];
     if c.is_object() {
@@ -584,7 +618,17 @@ pub fn markdown(r: &Value) -> String {
     }
     let lg = &r["logger"];
     if lg.is_object() {
-        let _ = writeln!(o, "\n## Recording\n\n`log.mcap`: {} messages lost by the logger in all. Per channel (received / lost / rejected):\n", lg["lost_total"]);
+        let rec = &r["recording"];
+        let size = match (rec["bytes"].as_f64(), rec["bytes_per_s"].as_f64()) {
+            (Some(b), Some(ps)) => format!(
+                " {:.2} MB in {} segment(s), {:.0} kB per simulated second (zstd);",
+                b / 1e6,
+                rec["segments"],
+                ps / 1e3
+            ),
+            _ => String::new(),
+        };
+        let _ = writeln!(o, "\n## Recording\n\n`log.mcap`:{size} {} messages lost by the logger in all. Per channel (received / lost / rejected):\n", lg["lost_total"]);
         if let Some(ch) = lg["channels"].as_object() {
             for (k, v) in ch {
                 let _ = writeln!(

@@ -213,7 +213,7 @@ fn unrecorded_run(from: &Path, scenario: &Scenario, segs: &[std::path::PathBuf])
         .unwrap_or(scenario.scenario.clock);
     let (mut first, mut last) = (u64::MAX, 0);
     for s in segs {
-        if let Some((a, b)) = crate::recording::log_time_span(
+        if let Some((a, b)) = crate::recording::publish_time_span(
             s,
             <crate::wire::JointState as crate::channels::Topic>::NAME,
         ) {

@@ -6,7 +6,8 @@ use crate::recording::RunSeries;
 use crate::stats::TrackingSummary;
 
 /// Tracking over the recorded fast-loop cycles: e = q − q_ref (the fast loop's convention) of
-/// the state each cycle acted on (same sample time), E_c the RMS of the recorded v. `None` without a recorded cycle. A cycle
+/// the state each cycle acted on (same sample time), E_c the RMS of the recorded v (and of
+/// v_eq, where the recording has it). `None` without a recorded cycle. A cycle
 /// whose state the logger lost is left out, so `samples` counts what was paired.
 pub fn tracking(series: &RunSeries) -> Option<TrackingSummary> {
     let n = series.telemetry.first().map(|t| t.q_ref.len()).unwrap_or(0);
@@ -15,6 +16,8 @@ pub fn tracking(series: &RunSeries) -> Option<TrackingSummary> {
     }
     let mut sum_e2 = vec![0.0; n];
     let mut sum_v2 = vec![0.0; n];
+    let mut sum_veq2 = vec![0.0; n];
+    let mut has_eq = true;
     let mut max_abs = vec![0.0f64; n];
     let mut last = vec![0.0; n];
     let mut samples = 0u64;
@@ -31,6 +34,10 @@ pub fn tracking(series: &RunSeries) -> Option<TrackingSummary> {
             let e = q[j] - tel.q_ref[j];
             sum_e2[j] += e * e;
             sum_v2[j] += tel.v[j] * tel.v[j];
+            match tel.v_eq.get(j) {
+                Some(x) => sum_veq2[j] += x * x,
+                None => has_eq = false,
+            }
             max_abs[j] = max_abs[j].max(e.abs());
             last[j] = e;
         }
@@ -46,6 +53,7 @@ pub fn tracking(series: &RunSeries) -> Option<TrackingSummary> {
         max_abs_error: max_abs,
         final_error: last,
         control_effort: rms(&sum_v2),
+        control_effort_eq: if has_eq { rms(&sum_veq2) } else { Vec::new() },
     })
 }
 
@@ -72,6 +80,8 @@ mod tests {
             v: vec![v],
             sigma: vec![0.0],
             u_ism: vec![0.0],
+            u_eq: vec![0.0],
+            v_eq: vec![v / 2.0],
         }
     }
 
@@ -93,6 +103,7 @@ mod tests {
         assert_eq!(t.max_abs_error, vec![1.0]);
         assert_eq!(t.final_error, vec![0.0]);
         assert!((t.control_effort[0] - 2.0f64.sqrt()).abs() < 1e-12);
+        assert!((t.control_effort_eq[0] - 0.5f64.sqrt()).abs() < 1e-12);
         assert!(tracking(&RunSeries::default()).is_none());
     }
 }

@@ -4,7 +4,7 @@
 //! killed it for good.
 
 use crate::layout;
-use crate::stats::{FastStats, LoggerStats, PlantStats, SlowStats};
+use crate::stats::{FastStats, LiveStats, LoggerStats, PlantStats, SlowStats};
 use crate::wire::Role;
 use serde::de::DeserializeOwned;
 use std::path::Path;
@@ -20,6 +20,8 @@ pub struct RunStats {
     pub slow: Option<SlowStats>,
     /// `stats/logger.json`.
     pub logger: Option<LoggerStats>,
+    /// `stats/live.json`, of a run with a live view.
+    pub live: Option<LiveStats>,
     /// Files that did not parse, and processes whose file is missing.
     pub problems: Vec<String>,
     /// Roles whose file is missing.
@@ -47,6 +49,7 @@ impl RunStats {
             fast: read(dir, Role::Fast, &mut problems),
             slow: read(dir, Role::Slow, &mut problems),
             logger: read(dir, Role::Logger, &mut problems),
+            live: read(dir, Role::Live, &mut problems),
             problems: Vec::new(),
             missing: Vec::new(),
         };
@@ -72,6 +75,7 @@ impl RunStats {
             Role::Fast => self.fast.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Slow => self.slow.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Logger => self.logger.as_ref().map(|s| serde_json::to_value(s).ok())?,
+            Role::Live => self.live.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Launcher => None,
         }
     }

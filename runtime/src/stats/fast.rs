@@ -15,8 +15,13 @@ pub struct TrackingSummary {
     pub max_abs_error: Vec<f64>,
     /// e at the last sample per joint.
     pub final_error: Vec<f64>,
-    /// E_c = RMS of the commanded acceleration v per joint.
+    /// E_c = RMS of the commanded acceleration v per joint (the switching term included).
     pub control_effort: Vec<f64>,
+    /// E_c as the seed writes v on its MPC slide, v = u_MPC + ũ_eq: the RMS of the commanded
+    /// acceleration with the switching term replaced by its filtered equivalent control.
+    /// Absent in reports written before it existed.
+    #[serde(default)]
+    pub control_effort_eq: Vec<f64>,
 }
 
 /// Violation sample counts per joint: |q| > q_max, |q̇| > qd_max, |v| > v_max.
@@ -62,8 +67,12 @@ pub struct FastResults {
     pub law_step_us: Percentiles,
     /// Largest |σ| per joint after the first cycle (zeros for a law without a sliding surface).
     pub sigma_abs_max: Vec<f64>,
-    /// Cycles on the fallback law (no plan covering the instant).
+    /// Cycles on the fallback law (no plan covering the instant), the start-up's not counted.
     pub fallback_cycles: u64,
+    /// Cycles before the first plan came (the fallback law held the start; not a fault while
+    /// the first plan was not overdue).
+    #[serde(default)]
+    pub startup_cycles: u64,
     /// Times the fallback law engaged.
     pub fallback_entries: u64,
     /// Simulated times the fallback law engaged, s (the first 64).

@@ -25,4 +25,9 @@ pub struct LoggerResults {
     pub lost_total: u64,
     /// Per channel.
     pub channels: BTreeMap<String, ChannelCount>,
+    /// Messages whose log time was raised to the previous one of their channel, so that log
+    /// times stay in order per channel (several publishers share heartbeat, loop_stats and
+    /// fault, and their messages arrive in arrival order).
+    #[serde(default)]
+    pub reordered: u64,
 }

@@ -11,12 +11,14 @@
 //! ```
 
 mod fast;
+mod live;
 mod logger;
 mod plant;
 mod slow;
 mod timing;
 
 pub use fast::{FastResults, TrackingSummary, Violations};
+pub use live::LiveResults;
 pub use logger::{ChannelCount, LoggerResults};
 pub use plant::{EnergyReport, PlantCounters, PlantResults, SafeStopReport};
 pub use slow::{IterationStats, MpcReport, SlowResults, TerminalLevel};
@@ -82,6 +84,10 @@ pub struct ProcessStats<R> {
     pub loop_summary: Option<LoopSummary>,
     /// Rejected input messages per reason.
     pub rejects: BTreeMap<String, u64>,
+    /// The process's peak resident memory, kB (`VmHWM` of /proc/self/status; with mlockall
+    /// every mapped page counts). Absent in statistics written before it existed.
+    #[serde(default)]
+    pub max_rss_kb: Option<u64>,
     /// The role's own results.
     pub results: R,
 }
@@ -99,6 +105,7 @@ impl<R> ProcessStats<R> {
             policy: "SCHED_OTHER".into(),
             loop_summary: None,
             rejects: BTreeMap::new(),
+            max_rss_kb: None,
             results,
         }
     }
@@ -117,3 +124,5 @@ pub type FastStats = ProcessStats<FastResults>;
 pub type SlowStats = ProcessStats<SlowResults>;
 /// The logger's statistics file.
 pub type LoggerStats = ProcessStats<LoggerResults>;
+/// `stats/live.json`.
+pub type LiveStats = ProcessStats<LiveResults>;

@@ -27,6 +27,7 @@ pub mod planners;
 pub mod plant;
 pub mod reference;
 pub mod registry;
+pub mod scene;
 pub mod schedule_file;
 pub mod slow;
 pub mod space_robot;

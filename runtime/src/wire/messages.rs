@@ -1,7 +1,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 pub use crate::dims::{MAX_DOF, MAX_PLAN_STEPS};
 
 /// How many entries of a run's messages are in use: `coordinates` generalized coordinates (q,
@@ -47,19 +47,25 @@ pub enum Role {
     Logger = 4,
     /// The launcher that starts and stops a run.
     Launcher = 5,
+    /// The live view: serves the run to Foxglove over WebSocket (optional, off the control
+    /// path like the logger).
+    Live = 6,
 }
 
 impl Role {
     /// Every role, in launch order.
-    pub const ALL: [Role; 5] = [
+    pub const ALL: [Role; 6] = [
         Role::Plant,
         Role::Fast,
         Role::Slow,
         Role::Logger,
         Role::Launcher,
+        Role::Live,
     ];
-    /// The four processes of a run (not the launcher).
+    /// The four processes of every run (not the launcher).
     pub const PROCESSES: [Role; 4] = [Role::Plant, Role::Fast, Role::Slow, Role::Logger];
+    /// The processes a run starts only when its config asks (`[live] port`).
+    pub const OPTIONAL: [Role; 1] = [Role::Live];
 
     /// Wire code.
     pub fn code(self) -> u32 {
@@ -79,6 +85,7 @@ impl Role {
             Role::Slow => "slow",
             Role::Logger => "logger",
             Role::Launcher => "launcher",
+            Role::Live => "live",
         }
     }
 
@@ -111,11 +118,14 @@ pub struct Header {
     pub run_id: u64,
     /// Per-publisher sequence number, strictly increasing from 0.
     pub seq: u64,
-    /// Plant tick the data refers to (state: measured at; command: computed from; plan: start).
+    /// Plant tick the data refers to (state: measured at; command: computed from; plan: start;
+    /// heartbeat, loop statistics and fault event: the tick of the publisher's cycle).
     pub tick: u64,
-    /// Simulated time of the data, ns since the run epoch (`tick × plant period` for states).
+    /// Simulated time of the data, ns since the run epoch (`tick × plant period`): the time
+    /// base of the recording.
     pub sample_time_ns: u64,
-    /// CLOCK_MONOTONIC when the message was published, ns since the run epoch (data age).
+    /// CLOCK_MONOTONIC when the message was published, ns since the run epoch (data age); 0 for
+    /// a message published before the start barrier.
     pub publish_ns: u64,
 }
 
@@ -189,6 +199,10 @@ pub mod command_flags {
     pub const HOLD: u32 = 1 << 1;
     /// The fast loop judges the sensor frozen (state unchanged while motion is commanded).
     pub const SENSOR_FROZEN: u32 = 1 << 2;
+    /// Start-up: no plan has come yet and the first is not overdue (one slow period after the
+    /// slow loop's first release); the fallback law holds the start (with
+    /// [`FALLBACK_LAW`]), and no fault event is sent for it.
+    pub const STARTUP: u32 = 1 << 3;
 }
 
 /// Joint torque command, published by the fast loop every fast period.
@@ -299,7 +313,7 @@ impl Plan {
 /// What the fast loop did in one cycle, for the logger and the reports.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.Telemetry.v1")]
+#[type_name("cadence.Telemetry.v2")]
 pub struct Telemetry {
     /// Common header; `tick` as the command of the same cycle.
     pub header: Header,
@@ -317,6 +331,14 @@ pub struct Telemetry {
     pub aux_a: [f64; MAX_DOF],
     /// Controller-specific signal (u_ISM for ISM, 0 otherwise).
     pub aux_b: [f64; MAX_DOF],
+    /// Controller-specific signal (ũ_eq, the low-pass filtered equivalent control, for ISM;
+    /// 0 otherwise).
+    pub aux_c: [f64; MAX_DOF],
+    /// The commanded acceleration with the switching term replaced by its equivalent control
+    /// (u_MPC + ũ_eq for ISM; `v` for a law without a switching term).
+    pub v_eq: [f64; MAX_DOF],
+    /// Tracking error e = q − q_ref of the state this cycle acted on.
+    pub error: [f64; MAX_DOF],
 }
 
 impl Default for Telemetry {
@@ -330,6 +352,9 @@ impl Default for Telemetry {
             v: [0.0; MAX_DOF],
             aux_a: [0.0; MAX_DOF],
             aux_b: [0.0; MAX_DOF],
+            aux_c: [0.0; MAX_DOF],
+            v_eq: [0.0; MAX_DOF],
+            error: [0.0; MAX_DOF],
         }
     }
 }

@@ -146,7 +146,7 @@ fn logger(j: &mut Judging<'_>) {
         + 2 * ev.scenario.logger.timing.period_ns()
         + 100_000_000;
     let lost_ns = match (first, kill_wall) {
-        (Some(g), Some(k)) if g.error.is_none() => g.last_log_time_ns.map(|t| k.saturating_sub(t)),
+        (Some(g), Some(k)) if g.error.is_none() => g.last_publish_ns.map(|t| k.saturating_sub(t)),
         _ => None,
     };
     match lost_ns {

@@ -51,6 +51,9 @@ pub struct FastTask {
     fallback_entries: u64,
     fallback_entry_times: Vec<f64>,
     plans_adopted: u64,
+    startup_until_ns: u64,
+    startup_over: bool,
+    startup_cycles: u64,
 }
 
 impl core::fmt::Debug for FastTask {
@@ -90,6 +93,10 @@ impl FastTask {
             fallback_entries: 0,
             fallback_entry_times: Vec::with_capacity(ENTRIES_KEPT),
             plans_adopted: 0,
+            // The first plan is due one slow period after the slow loop's first release.
+            startup_until_ns: s.slow.timing.phase_ns() + s.slow.timing.period_ns(),
+            startup_over: false,
+            startup_cycles: 0,
         })
     }
 
@@ -105,6 +112,12 @@ impl FastTask {
             self.hold = Some(ReferencePoint::at_rest(&q));
         }
         true
+    }
+
+    /// A plan came and was rejected: from now on a missing plan is a fault, also before the
+    /// first valid one.
+    pub fn plan_rejected(&mut self) {
+        self.startup_over = true;
     }
 
     /// True while the sensor is judged frozen.
@@ -134,7 +147,12 @@ impl FastTask {
                 true,
             ),
         };
-        self.fallback_cycles += fallback as u64;
+        // Before the first plan the fallback holds the start: the start-up, not a fault, as
+        // long as the first plan is not overdue.
+        let startup =
+            fallback && self.plans_adopted == 0 && !self.startup_over && t < self.startup_until_ns;
+        self.startup_cycles += startup as u64;
+        self.fallback_cycles += (fallback && !startup) as u64;
         let input = LawInput {
             q: state.q,
             qd: state.qd,
@@ -143,20 +161,32 @@ impl FastTask {
             dt,
             first,
         };
-        let mut out = LawOutput::default();
+        let mut out = LawOutput {
+            v_eq: [f64::NAN; MAX_DOF],
+            ..LawOutput::default()
+        };
         let tick = Tick {
             k: state.header.tick,
             t_ns: t,
         };
         self.law.step(tick, &input, &mut out);
+        for (eq, v) in out.v_eq.iter_mut().zip(&out.v) {
+            if eq.is_nan() {
+                *eq = *v;
+            }
+        }
         let (q, v) = (&state.q, &out.v);
         if !first {
             for i in 0..self.dof {
                 self.sigma_abs_max[i] = self.sigma_abs_max[i].max(out.aux_a[i].abs());
             }
         }
-        self.tracking
-            .record(&q[..self.dof], &reference.q_ref[..self.dof], &v[..self.dof]);
+        self.tracking.record(
+            &q[..self.dof],
+            &reference.q_ref[..self.dof],
+            &v[..self.dof],
+            &out.v_eq[..self.dof],
+        );
         if let Some((q_max, qd_max, v_max)) = &self.bounds {
             for i in 0..self.dof {
                 self.violations[0][i] += (q[i].abs() > q_max[i]) as u64;
@@ -177,7 +207,9 @@ impl FastTask {
         if self.frozen.frozen {
             flags |= command_flags::SENSOR_FROZEN;
         }
-        if fallback != self.in_fallback {
+        if startup {
+            flags |= command_flags::STARTUP;
+        } else if fallback != self.in_fallback {
             self.in_fallback = fallback;
             self.fallback_entries += fallback as u64;
             if fallback && self.fallback_entry_times.len() < ENTRIES_KEPT {
@@ -200,6 +232,11 @@ impl FastTask {
         telemetry.v = out.v;
         telemetry.aux_a = out.aux_a;
         telemetry.aux_b = out.aux_b;
+        telemetry.aux_c = out.aux_c;
+        telemetry.v_eq = out.v_eq;
+        for i in 0..self.dof {
+            telemetry.error[i] = state.q[i] - reference.q_ref[i];
+        }
         events
     }
 
@@ -216,6 +253,7 @@ impl FastTask {
             },
             sigma_abs_max: self.sigma_abs_max[..self.dof].to_vec(),
             fallback_cycles: self.fallback_cycles,
+            startup_cycles: self.startup_cycles,
             fallback_entries: self.fallback_entries,
             fallback_entries_s: self.fallback_entry_times.clone(),
             plans_adopted: self.plans_adopted,

@@ -95,8 +95,10 @@ impl Task for IsmMpcLaw {
             if self.enabled {
                 out.aux_b[i] = self.ism[i].step(x.q[i], x.qd[i], u, x.dt);
                 out.aux_a[i] = self.ism[i].sigma;
+                out.aux_c[i] = self.ism[i].u_eq;
             }
             out.v[i] = u + out.aux_b[i];
+            out.v_eq[i] = u + out.aux_c[i];
         }
         inverse_dynamics_torque(&*self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
     }

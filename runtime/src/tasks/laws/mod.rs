@@ -41,6 +41,12 @@ pub struct LawOutput {
     pub aux_a: JointVec,
     /// A law's second signal, logged (u_ISM for ISM).
     pub aux_b: JointVec,
+    /// A law's third signal, logged (ũ_eq, the filtered equivalent control, for ISM).
+    pub aux_c: JointVec,
+    /// `v` with the switching term replaced by its equivalent control (u_MPC + ũ_eq for ISM).
+    /// The fast task fills it with NaN before the step and copies `v` into every entry the law
+    /// left NaN, so a law without a switching term need not write it.
+    pub v_eq: JointVec,
 }
 
 impl Default for LawOutput {
@@ -50,6 +56,8 @@ impl Default for LawOutput {
             v: ZERO_VEC,
             aux_a: ZERO_VEC,
             aux_b: ZERO_VEC,
+            aux_c: ZERO_VEC,
+            v_eq: ZERO_VEC,
         }
     }
 }

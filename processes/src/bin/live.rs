@@ -1,0 +1,4 @@
+//! The live-view process: see `cadence::process::live`.
+fn main() -> std::process::ExitCode {
+    cadence_processes::process_main::<cadence::process::live::LiveShell>()
+}

@@ -71,12 +71,25 @@ fn metadata(dir: &Path) -> Value {
 }
 
 /// What the official reader says of every segment: topics start with '/', chunks are zstd,
-/// log times in order per channel, `stamp` and `t_s` agree, and log time − stamp is the time
-/// base's offset. Returns the offset.
-fn check_with_official_reader(dir: &Path) -> Option<i64> {
+/// log times in order per channel, `stamp` and `t_s` agree, log time − stamp is the time
+/// base's offset, and the segments together span the run's `duration_ns` within one period.
+/// Returns the offset.
+fn check_with_official_reader(dir: &Path, duration_ns: u64) -> Option<i64> {
     let segs: Vec<PathBuf> = cadence::layout::segments(dir);
     let refs: Vec<&Path> = segs.iter().map(|p| p.as_path()).collect();
     let v = outside_reader("mcap_summary.py", &refs)?;
+    let (mut first, mut last) = (u64::MAX, 0);
+    for f in v.as_object().unwrap().values() {
+        for t in f["topics"].as_object().unwrap().values() {
+            first = first.min(t["first_ns"].as_u64().unwrap());
+            last = last.max(t["last_ns"].as_u64().unwrap());
+        }
+    }
+    assert!(
+        (last - first).abs_diff(duration_ns) <= PERIOD_NS,
+        "the official reader finds a span of {} ns for a run of {duration_ns} ns",
+        last - first
+    );
     let mut offset = None;
     for (file, f) in v.as_object().unwrap() {
         assert_eq!(f["compressions"], serde_json::json!(["zstd"]), "{file}");
@@ -108,7 +121,7 @@ fn a_lockstep_recording_is_on_simulated_time_and_spans_the_run() {
     let meta = metadata(&dir);
     assert_eq!(meta["time_base"], "simulated", "{meta}");
     assert_eq!(meta["clock"], "lockstep");
-    if let Some(offset) = check_with_official_reader(&dir) {
+    if let Some(offset) = check_with_official_reader(&dir, 2_000_000_000) {
         assert_eq!(offset, 0, "lockstep log time is simulated time");
     }
     // The equivalent control is recorded and the effort reported both ways.
@@ -172,7 +185,7 @@ fn a_restarted_logger_continues_the_same_timeline() {
         "the restarted segment starts at {t} s"
     );
     assert_span(&dir, 3_000_000_000, 0, "lockstep with a logger restart");
-    if let Some(offset) = check_with_official_reader(&dir) {
+    if let Some(offset) = check_with_official_reader(&dir, 3_000_000_000) {
         assert_eq!(offset, 0);
     }
     assert_all_gone(&guard);
@@ -187,7 +200,7 @@ fn a_realtime_recording_is_on_the_wall_clock_and_interval_logs_align_with_it() {
     assert_eq!(meta["time_base"], "wall_clock", "{meta}");
     let wall_epoch: u64 = meta["wall_epoch_ns"].as_str().unwrap().parse().unwrap();
     assert_span(&dir, 1_500_000_000, wall_epoch, "realtime");
-    if let Some(offset) = check_with_official_reader(&dir) {
+    if let Some(offset) = check_with_official_reader(&dir, 1_500_000_000) {
         assert_eq!(
             offset as u64, wall_epoch,
             "realtime log time = epoch + stamp"

@@ -45,11 +45,13 @@ const COORD: &str = "SI unit of the coordinate: rad (revolute), m (prismatic or 
 /// amplitude. `None` for counts, codes and names.
 pub fn unit(channel: &str, field: &str) -> Option<&'static str> {
     let base = field.split('[').next().unwrap_or(field);
-    if base.ends_with("_ns") || base == "stamp.nsec" || base == "log_time_ns" {
+    if base.ends_with("_ns") || base.ends_with("stamp.nsec") || base == "log_time_ns" {
         return Some("ns");
     }
+    if base == "t_s" || base.ends_with("stamp.sec") {
+        return Some("s");
+    }
     Some(match (channel, base) {
-        (_, "t_s" | "stamp.sec") => "s",
         ("state", "q") | ("telemetry" | "plan", "q_ref") | ("plan", "q") | ("telemetry", "e") => {
             "rad|m"
         }
@@ -83,14 +85,13 @@ fn code_name(code: u32, names: &[&'static str], first: u32) -> Value {
 fn record(h: &Header, fields: Value) -> Value {
     let mut m = Map::new();
     let t = h.sample_time_ns;
-    m.insert(
-        "stamp".into(),
-        json!({"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000}),
-    );
+    let stamp = json!({"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000});
+    m.insert("stamp".into(), stamp.clone());
     m.insert("t_s".into(), json!(t as f64 * 1e-9));
+    // Also as `header.stamp`, where Foxglove's "header stamp" timestamp method looks.
     m.insert(
         "header".into(),
-        json!({"schema": h.schema, "source": h.source,
+        json!({"stamp": stamp, "schema": h.schema, "source": h.source,
             "source_name": code_name(h.source, &SOURCE_NAMES, 1), "pid": h.pid,
             "run_id": format!("{:016x}", h.run_id), "seq": h.seq, "tick": h.tick,
             "sample_time_ns": h.sample_time_ns, "publish_ns": h.publish_ns}),
@@ -153,16 +154,19 @@ fn object(description: &str, props: Vec<(&str, Value)>) -> Value {
 
 /// A message schema: `stamp`, `t_s` and `header` before the payload's own properties.
 fn message(description: &str, props: Vec<(&str, Value)>) -> Value {
-    let stamp = object(
-        "Simulated time of the data (header.sample_time_ns), Foxglove's time convention",
-        vec![
-            ("sec", integer("whole seconds since the run epoch, s")),
-            ("nsec", integer("nanoseconds within the second, 0..1e9, ns")),
-        ],
-    );
+    let stamp = || {
+        object(
+            "Simulated time of the data (header.sample_time_ns), Foxglove's time convention",
+            vec![
+                ("sec", integer("whole seconds since the run epoch, s")),
+                ("nsec", integer("nanoseconds within the second, 0..1e9, ns")),
+            ],
+        )
+    };
     let header = object(
         "Common header of every Cadence message",
         vec![
+            ("stamp", stamp()),
             ("schema", integer("wire layout version of the writer")),
             (
                 "source",
@@ -199,7 +203,7 @@ fn message(description: &str, props: Vec<(&str, Value)>) -> Value {
         ],
     );
     let mut all = vec![
-        ("stamp", stamp),
+        ("stamp", stamp()),
         (
             "t_s",
             number("simulated time of the data since the run epoch, s"),
@@ -680,6 +684,10 @@ mod tests {
         }
         .to_json();
         assert_eq!(r["stamp"], json!({"sec": 2, "nsec": 500_000_001}));
+        assert_eq!(
+            r["header"]["stamp"], r["stamp"],
+            "where Foxglove's header stamp looks"
+        );
         assert_eq!(r["t_s"], json!(2.500000001));
         assert_eq!(r["header"]["source_name"], json!("plant"));
         assert_eq!(r["flag_names"], json!(["watchdog", "saturated"]));

@@ -20,6 +20,26 @@ pub fn wall_clock_ns() -> u64 {
     clock_ns(libc::CLOCK_REALTIME)
 }
 
+/// The wall-clock time (ns since the Unix epoch) of the CLOCK_MONOTONIC instant `mono_ns`.
+/// The two clocks are read as a pair, between two monotonic reads, five times; the pair with
+/// the tightest bracket wins, so a preemption between the reads (a VM stalls for ms) does not
+/// shift the answer. Every process that maps the run's epoch this way agrees to within
+/// microseconds.
+pub fn wall_clock_of(mono_ns: u64) -> u64 {
+    let mut best = (u64::MAX, 0u64, 0u64);
+    for _ in 0..5 {
+        let before = monotonic_ns();
+        let wall = wall_clock_ns();
+        let after = monotonic_ns();
+        let width = after.saturating_sub(before);
+        if width < best.0 {
+            best = (width, wall, before + width / 2);
+        }
+    }
+    let (_, wall, mono) = best;
+    (wall as i128 - (mono as i128 - mono_ns as i128)).max(0) as u64
+}
+
 /// Sleep until the absolute CLOCK_MONOTONIC time `t_ns` with `clock_nanosleep(TIMER_ABSTIME)`,
 /// waking `spin_ns` early and busy-waiting the rest (a short spin trades CPU for a wake-up that
 /// does not depend on the idle state of the core). Returns the time of waking.
@@ -96,5 +116,17 @@ mod tests {
         // A time in the past returns at once.
         let past = monotonic_ns().saturating_sub(1_000_000);
         assert!(sleep_until(past, 0) >= past);
+    }
+
+    #[test]
+    fn an_instant_maps_to_the_wall_clock_and_two_mappings_agree() {
+        let mono = monotonic_ns();
+        let (a, b) = (wall_clock_of(mono), wall_clock_of(mono));
+        // The same instant mapped twice: the tightest brackets differ by their widths only.
+        assert!(a.abs_diff(b) < 1_000_000, "{a} against {b}");
+        // An instant 1 s ago maps 1 s before one of now.
+        let earlier = wall_clock_of(mono - 1_000_000_000);
+        assert!((a - earlier).abs_diff(1_000_000_000) < 1_000_000);
+        assert!(wall_clock_ns().abs_diff(a) < 60_000_000_000, "near now");
     }
 }

@@ -170,8 +170,7 @@ fn cycles<S: Shell>(
         };
         let mut lp = PeriodicLoop::new(Monotonic { spin_ns }, schedule, timing.deadline_ns());
         let (interval_ns, intervals) = s.interval_plan();
-        let wall_epoch_ns = crate::time::wall_clock_ns()
-            .saturating_sub(crate::time::monotonic_ns().saturating_sub(epoch));
+        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
         lp.metrics
             .enable_intervals(interval_ns, intervals, epoch, wall_epoch_ns);
         let r = realtime(s, shell, &mut lp, epoch, per_cycle, last, stats_every);

@@ -14,7 +14,6 @@ use crate::live::{LinkFrame, LiveServer};
 use crate::recording::{LogRecord, TimeBase};
 use crate::stats::LiveResults;
 use crate::tasks::scene::ArmScene;
-use crate::time::{monotonic_ns, wall_clock_ns};
 use crate::wire::*;
 use std::collections::BTreeMap;
 
@@ -149,7 +148,7 @@ impl Shell for LiveShell {
     }
 
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
-        let wall_epoch_ns = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
+        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
         let time_base = match self.clock {
             ClockMode::Lockstep => TimeBase::Simulated { wall_epoch_ns },
             ClockMode::Realtime => TimeBase::WallClock { wall_epoch_ns },

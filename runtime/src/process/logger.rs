@@ -11,7 +11,6 @@ use crate::config::{ClockMode, LoopTiming, Scenario};
 use crate::layout;
 use crate::recording::{LogRecord, McapLog, TimeBase};
 use crate::stats::{ChannelCount, LoggerResults};
-use crate::time::{monotonic_ns, wall_clock_ns};
 use crate::wire::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -126,7 +125,7 @@ impl Shell for LoggerShell {
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
         // The run epoch on the wall clock: realtime log times start there, so viewers show
         // when the run happened; lockstep log times are simulated time.
-        let wall_epoch_ns = wall_clock_ns().saturating_sub(monotonic_ns().saturating_sub(epoch));
+        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
         let time_base = match self.clock {
             ClockMode::Lockstep => TimeBase::Simulated { wall_epoch_ns },
             ClockMode::Realtime => TimeBase::WallClock { wall_epoch_ns },

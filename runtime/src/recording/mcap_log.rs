@@ -277,50 +277,50 @@ pub struct LoggedMessage {
     pub data: Value,
 }
 
+/// Visit every record of a recording in file order, also of one cut short by a crash (up to
+/// its last whole record).
+fn for_each_record(
+    path: &Path,
+    mut visit: impl FnMut(mcap::records::Record<'_>),
+) -> Result<(), RecordingError> {
+    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
+    let reader =
+        mcap::read::LinearReader::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
+    for record in reader {
+        match record {
+            Ok(r) => visit(r),
+            Err(_) => break,
+        }
+    }
+    Ok(())
+}
+
 /// Every metadata record of a recording, by name (also of one cut short by a crash: the time
 /// base is written first).
 pub fn read_metadata(
     path: &Path,
 ) -> Result<BTreeMap<String, BTreeMap<String, String>>, RecordingError> {
-    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
-    let reader =
-        mcap::read::LinearReader::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
     let mut out = BTreeMap::new();
-    for record in reader {
-        match record {
-            Ok(mcap::records::Record::Metadata(m)) => {
-                out.insert(m.name, m.metadata);
-            }
-            Ok(_) => {}
-            Err(_) => break,
+    for_each_record(path, |r| {
+        if let mcap::records::Record::Metadata(m) = r {
+            out.insert(m.name, m.metadata);
         }
-    }
+    })?;
     Ok(out)
 }
 
 /// Every attachment of a recording, as (name, contents), in file order.
 pub fn read_attachments(path: &Path) -> Result<Vec<(String, Vec<u8>)>, RecordingError> {
-    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
-    let reader =
-        mcap::read::LinearReader::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
     let mut out = Vec::new();
-    for record in reader {
-        match record {
-            Ok(mcap::records::Record::Attachment { header, data, .. }) => {
-                out.push((header.name, data.into_owned()))
-            }
-            Ok(_) => {}
-            Err(_) => break,
+    for_each_record(path, |r| {
+        if let mcap::records::Record::Attachment { header, data, .. } = r {
+            out.push((header.name, data.into_owned()));
         }
-    }
+    })?;
     Ok(out)
 }
 

@@ -110,10 +110,26 @@ fn answer_plan(w: &mut Writer<Plan>, seq: u64, transfer: Transfer) -> Result<(),
     Ok(())
 }
 
-/// The echo peer: pinned to core 1, answers every ping until the one stamped `u64::MAX`.
-pub fn echo(run_id: u64, transfer: Transfer, answer: Answer) -> Result<(), String> {
+/// Wait for the peer: spin when it has a core of its own, give the core up when it shares
+/// this one (it cannot answer while this process spins).
+fn snooze(same_core: bool) {
+    if same_core {
+        std::thread::yield_now();
+    } else {
+        core::hint::spin_loop();
+    }
+}
+
+/// The echo peer: pinned to core 1 (core 0 with `same_core`), answers every ping until the one
+/// stamped `u64::MAX`.
+pub fn echo(
+    run_id: u64,
+    transfer: Transfer,
+    answer: Answer,
+    same_core: bool,
+) -> Result<(), String> {
     let _rt = rt::apply(&RtRequest {
-        core: Some(1),
+        core: Some(if same_core { 0 } else { 1 }),
         cpu_dma_latency: true,
         ..Default::default()
     });
@@ -126,7 +142,7 @@ pub fn echo(run_id: u64, transfer: Transfer, answer: Answer) -> Result<(), Strin
     let mut plans = plan_ep.writer::<Plan>().map_err(|e| e.to_string())?;
     loop {
         let Some(s) = ping.next_valid().map_err(|e| e.to_string())? else {
-            core::hint::spin_loop();
+            snooze(same_core);
             continue;
         };
         let (tick, seq) = (s.header.tick, s.header.seq);
@@ -167,18 +183,24 @@ pub struct Measured {
     pub allocations: u64,
 }
 
-/// Measure `samples` one-way transfers of `answer` moved by `transfer`. `peer` starts the echo
-/// peer for a run id; `allocations` reads this process's allocation counter.
+/// Measure `samples` one-way transfers of `answer` moved by `transfer`, the peer on the other
+/// core or, with `same_core`, on this one (both then yield while they wait: a lockstep
+/// hand-off between the plant and the fast loop). `peer` starts the echo
+/// peer for a run id; `start_counting` is called where the measured part starts and returns
+/// this process's allocation counter, which `allocations` reads at its end.
 pub fn one_way(
     samples: u64,
     transfer: Transfer,
     answer: Answer,
+    same_core: bool,
     peer: &dyn Fn(u64) -> Result<std::process::Child, String>,
+    start_counting: &dyn Fn() -> u64,
     allocations: &dyn Fn() -> u64,
 ) -> Result<Measured, String> {
     let run_id = 0xBE4C_0000_0000_0000
         | (u64::from(std::process::id()) << 8)
         | (transfer as u64) << 4
+        | (same_core as u64) << 2
         | answer as u64;
     let _rt = rt::apply(&RtRequest {
         core: Some(0),
@@ -246,7 +268,7 @@ pub fn one_way(
         let mut before = 0;
         for i in 0..warmup + samples {
             if i == warmup {
-                before = allocations();
+                before = start_counting();
             }
             let seq = send_ping(i + 1)?;
             let t0 = monotonic_ns();
@@ -260,7 +282,7 @@ pub fn one_way(
                 if monotonic_ns() - t0 > 1_000_000_000 {
                     return Err(format!("echo peer did not answer sample {i} within 1 s"));
                 }
-                core::hint::spin_loop();
+                snooze(same_core);
             }
             // Pace the samples so each one starts from an idle channel.
             let until = monotonic_ns() + 20_000;

@@ -117,27 +117,27 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
     }
 }
 
-#[test]
-fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer_table() {
-    let s = scenario("default.toml");
+/// Run `file`'s closed loop for 1000 ticks (slow step every 20th), counting the fast and slow
+/// steps' allocations apart: (fast, slow, the slow task's MPC account).
+fn ism_mpc_allocations(file: &str) -> (u64, u64, cadence::stats::MpcReport) {
+    let s = scenario(file);
     let mut plant = PlantTask::from_scenario(&s).unwrap();
     let mut fast = FastTask::from_scenario(&s).unwrap();
     let mut slow = SlowTask::from_scenario(&s).unwrap();
-    // Setup and the first solves (Clarabel sizes its work space) are not the hot path.
+    // Setup and the first solve (Clarabel sizes its work space) are not the hot path.
     let mut plan = Box::<Plan>::default();
     let st = plant.state();
     slow.step(&st, &mut plan);
     fast.accept_plan(&plan);
+    let before = slow.mpc_report().unwrap();
     let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
     let mut fast_allocs = 0;
     let mut slow_allocs = 0;
-    let mut solves = 0;
-    for k in 0..400u64 {
+    for k in 1..1000u64 {
         let st = plant.state();
         if k % 20 == 0 {
             let (n, _) = allocations(|| slow.step(&st, &mut plan));
             slow_allocs += n;
-            solves += 3;
             fast.accept_plan(&plan);
         }
         let (n, _) = allocations(|| fast.step(&st, &mut cmd, &mut tel));
@@ -145,16 +145,45 @@ fn the_ism_mpc_fast_step_allocates_nothing_and_an_mpc_solve_only_clarabels_timer
         plant.accept(&cmd);
         plant.advance(1).unwrap();
     }
+    let mut m = slow.mpc_report().unwrap();
+    m.solves -= before.solves;
+    m.unconstrained_solves -= before.unconstrained_solves;
+    m.interior_point_solves -= before.interior_point_solves;
+    m.polished_solves -= before.polished_solves;
+    (fast_allocs, slow_allocs, m)
+}
+
+#[test]
+fn the_ism_mpc_cycles_allocate_nothing_on_the_unconstrained_path() {
+    let (fast, slow, m) = ism_mpc_allocations("default.toml");
+    assert_eq!(fast, 0, "ISM + inverse dynamics allocated {fast} times");
+    // Seed 000's arm keeps inside its bounds: every solve is the unconstrained minimiser.
+    assert_eq!(m.interior_point_solves, 0, "{m:?}");
     assert_eq!(
-        fast_allocs, 0,
-        "ISM + inverse dynamics allocated {fast_allocs} times"
+        slow, 0,
+        "MPC: {slow} allocations in {} joint solves",
+        m.solves
     );
-    // Clarabel 0.11.1 rebuilds one nested hash table of its internal timers per solve
-    // (timers.rs: InnerTimer::reset clears the parent map, dropping the children's tables).
-    // Everything else of a solve allocates nothing; the count is pinned exactly.
+}
+
+#[test]
+fn a_clarabel_solve_allocates_only_its_timer_table_and_the_refinement_nothing() {
+    let (fast, slow, m) = ism_mpc_allocations("seed000-fast-quintic.toml");
+    assert_eq!(fast, 0, "the fast step allocated {fast} times");
+    assert!(
+        m.interior_point_solves > 20 && m.unconstrained_solves > 20,
+        "{m:?}"
+    );
+    assert_eq!(m.polished_solves, m.interior_point_solves, "{m:?}");
+    // Clarabel 0.11.1 rebuilds one hash table of its internal timers per solve (timers.rs:
+    // `InnerTimer::reset` clears the "solve" timer's children, so the first insertion into the
+    // "IP iteration" timer's map allocates anew); nothing turns its timers off. Everything
+    // else (the unconstrained minimiser, the data updates, the active-set refinement)
+    // allocates nothing, so the count is pinned exactly: one per Clarabel solve.
     assert_eq!(
-        slow_allocs, solves,
-        "MPC: {slow_allocs} allocations for {solves} joint solves"
+        slow, m.interior_point_solves,
+        "MPC: {slow} allocations for {} Clarabel solves",
+        m.interior_point_solves
     );
 }
 
@@ -174,7 +203,7 @@ fn the_parallel_manipulator_s_plant_ism_step_and_kinematics_allocate_nothing() {
     for k in 0..200u64 {
         let st = plant.state();
         if k % 20 == 0 {
-            // the slow loop's Clarabel timer table is counted in the default scenario's test
+            // the slow loop's allocations are counted in the MPC scenarios' tests
             slow.step(&st, &mut plan);
             fast.accept_plan(&plan);
         }

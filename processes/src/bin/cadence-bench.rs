@@ -15,21 +15,42 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 struct Counting;
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+/// Set when the measured part starts and `CADENCE_BENCH_TRACE_ALLOC` is set: the next
+/// allocation prints its backtrace (to find which call allocates).
+static TRACE_NEXT: AtomicBool = AtomicBool::new(false);
+
+/// Count an allocation; print the backtrace of the first one after [`arm_trace`].
+fn counted() {
+    ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    if TRACE_NEXT.swap(false, Ordering::Relaxed) {
+        // The capture allocates too; the flag is already down, so it does not recurse.
+        let bt = std::backtrace::Backtrace::force_capture();
+        eprintln!("cadence-bench: first allocation of the measured part:\n{bt}");
+    }
+}
+
+/// Start counting allocations of a measured part (and arm the trace when asked for).
+fn arm_trace() -> u64 {
+    if std::env::var_os("CADENCE_BENCH_TRACE_ALLOC").is_some() {
+        TRACE_NEXT.store(true, Ordering::Relaxed);
+    }
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        counted();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        counted();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -65,11 +86,15 @@ struct Cli {
     /// Internal: the echo peer answers with plans.
     #[arg(long, hide = true)]
     echo_plan: bool,
+    /// Internal: the echo peer shares core 0 and yields while it waits.
+    #[arg(long, hide = true)]
+    echo_same_core: bool,
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 24] = [
+const BENCHES: [&str; 30] = [
     "ipc_one_way",
+    "ipc_one_way_same_core",
     "ipc_one_way_copy",
     "ipc_plan_one_way",
     "ipc_plan_one_way_copy",
@@ -81,6 +106,7 @@ const BENCHES: [&str; 24] = [
     "chain_mass_matrix",
     "chain_inverse_dynamics",
     "mpc_solve_3joints",
+    "mpc_solve_3joints_constrained",
     "ism_step",
     "backstepping_step",
     "elastic_plant_period",
@@ -93,6 +119,10 @@ const BENCHES: [&str; 24] = [
     "space_robot_plant_period",
     "tvlqr_step",
     "mpc_settings",
+    "plant_substeps",
+    "cost_growth",
+    "lockstep_realtime_factor",
+    "lockstep_factor_by_duration",
 ];
 
 /// The states of the default scenario's closed loop (lockstep rule, in-process), every tick.
@@ -102,19 +132,53 @@ fn closed_loop_states(s: &cadence::config::Scenario) -> Result<Vec<JointState>, 
     Ok(states)
 }
 
-/// One MPC cycle of the default scenario (3 joints, persistent solvers), on the states the
-/// closed loop visits at the MPC's instants, cycled.
-fn mpc_solve(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
-    let s = load(dir, "default.toml")?;
+/// One MPC cycle of `file`'s scenario (3 joints, persistent solvers), on the states the
+/// closed loop visits at the MPC's instants, cycled. Beside the whole distribution: the cycles
+/// each path answered (every joint by the unconstrained minimiser, or at least one Clarabel
+/// solve: a plan's `iterations` is then > 0), their mean and their allocations.
+fn mpc_solve(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, String> {
+    let s = load(dir, file)?;
     let states = closed_loop_states(&s)?;
     let ratio = s.slow_ratio() as usize;
     let at: Vec<JointState> = states.iter().step_by(ratio).copied().collect();
     let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
     let mut plan = Box::<cadence::wire::Plan>::default();
-    Ok(time_batched(samples.min(5000), 1, |i| {
-        slow.step(black_box(&at[i as usize % at.len()]), &mut plan);
-        black_box(&plan);
-    }))
+    for st in at.iter().take(50) {
+        slow.step(st, &mut plan);
+    }
+    let mut all = LatencyHistogram::new();
+    // [unconstrained, interior point]: cycles, time sum (ns), allocations
+    let mut cycles = [0u64; 2];
+    let mut time_ns = [0u64; 2];
+    let mut allocs = [0u64; 2];
+    let before = arm_trace();
+    for i in 0..samples.min(5000) {
+        let st = &at[i as usize % at.len()];
+        let a0 = ALLOCATIONS.load(Ordering::Relaxed);
+        let t0 = monotonic_ns();
+        slow.step(black_box(st), &mut plan);
+        let t1 = monotonic_ns();
+        let a1 = ALLOCATIONS.load(Ordering::Relaxed);
+        let path = usize::from(black_box(&plan).iterations > 0);
+        cycles[path] += 1;
+        time_ns[path] += t1 - t0;
+        allocs[path] += a1 - a0;
+        all.record(t1 - t0);
+    }
+    let total = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let mut v = summary(&all, total);
+    let mean_us = |k: usize| time_ns[k] as f64 / cycles[k].max(1) as f64 / 1e3;
+    v["cycles_unconstrained"] = json!(cycles[0]);
+    v["cycles_interior_point"] = json!(cycles[1]);
+    v["mean_unconstrained"] = json!(mean_us(0));
+    v["mean_interior_point"] = json!(mean_us(1));
+    v["allocations_unconstrained"] = json!(allocs[0]);
+    v["allocations_interior_point"] = json!(allocs[1]);
+    cadence_processes::note!(
+        "  {file}: {} cycles unconstrained (mean {:.2} µs, {} allocations), {} with Clarabel (mean {:.1} µs, {} allocations)",
+        cycles[0], mean_us(0), allocs[0], cycles[1], mean_us(1), allocs[1]
+    );
+    Ok(v)
 }
 
 /// One fast-loop step of the default scenario: plan sampling, ISM on 3 joints, inverse dynamics
@@ -424,6 +488,8 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
         time_limit_ms: f64::INFINITY,
         equilibrate: true,
         iterative_refinement: true,
+        unconstrained_shortcut: false,
+        polish: false,
     };
     let mut reference = with(tight)?;
     let u0_ref: Vec<[f64; 3]> = at
@@ -434,51 +500,30 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
         })
         .collect();
     let mut rows = Map::new();
+    // Clarabel's own settings on every solve (the shortcut off), then the chosen combination.
+    let clarabel =
+        |tolerance: f64, equilibrate: bool, iterative_refinement: bool| MpcSolverSettings {
+            tolerance,
+            equilibrate,
+            iterative_refinement,
+            unconstrained_shortcut: false,
+            polish: false,
+            ..Default::default()
+        };
     for (name, st) in [
-        (
-            "tol1e-5",
-            MpcSolverSettings {
-                tolerance: 1e-5,
-                ..Default::default()
-            },
-        ),
-        ("tol1e-6 (chosen)", MpcSolverSettings::default()),
-        (
-            "tol1e-7",
-            MpcSolverSettings {
-                tolerance: 1e-7,
-                ..Default::default()
-            },
-        ),
-        (
-            "tol1e-8",
-            MpcSolverSettings {
-                tolerance: 1e-8,
-                ..Default::default()
-            },
-        ),
-        (
-            "tol1e-6 equilibrate",
-            MpcSolverSettings {
-                equilibrate: true,
-                ..Default::default()
-            },
-        ),
-        (
-            "tol1e-6 refinement",
-            MpcSolverSettings {
-                iterative_refinement: true,
-                ..Default::default()
-            },
-        ),
+        ("clarabel tol1e-5", clarabel(1e-5, false, false)),
+        ("clarabel tol1e-6", clarabel(1e-6, false, false)),
+        ("clarabel tol1e-7", clarabel(1e-7, false, false)),
+        ("clarabel tol1e-8", clarabel(1e-8, false, false)),
+        ("clarabel tol1e-6 equilibrate", clarabel(1e-6, true, false)),
+        ("clarabel tol1e-6 refinement", clarabel(1e-6, false, true)),
         (
             "clarabel defaults (tol 1e-8, both on)",
-            MpcSolverSettings {
-                tolerance: 1e-8,
-                equilibrate: true,
-                iterative_refinement: true,
-                ..Default::default()
-            },
+            clarabel(1e-8, true, true),
+        ),
+        (
+            "tol1e-6 + unconstrained shortcut (chosen)",
+            MpcSolverSettings::default(),
         ),
     ] {
         let mut task = with(st)?;
@@ -505,6 +550,293 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
     Ok(Value::Object(rows))
 }
 
+/// The plant's RK4 sub-steps per 1 ms period against the cost of a period and how far the
+/// default scenario's closed loop moves from a reference integration (40 sub-steps): the
+/// largest |Δq| over the run (rad), and the tracking RMS error per joint.
+fn plant_substeps(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let base = load(dir, "default.toml")?;
+    let trajectory = |substeps: u32| -> Result<(Vec<JointState>, Vec<f64>), String> {
+        let mut s = base.clone();
+        s.plant.substeps = substeps;
+        let mut states = Vec::new();
+        let out = cadence::sim::simulate_observed(&s, |st| states.push(*st))
+            .map_err(|e| e.to_string())?;
+        Ok((states, out.tracking.rms_error))
+    };
+    let (reference, rms_ref) = trajectory(40)?;
+    let mut rows = Map::new();
+    for substeps in [1u32, 2, 4, 5, 10, 20] {
+        let (states, rms) = trajectory(substeps)?;
+        let mut dq: f64 = 0.0;
+        for (a, b) in states.iter().zip(&reference) {
+            for i in 0..base.robot.dof {
+                dq = dq.max((a.q[i] - b.q[i]).abs());
+            }
+        }
+        let mut s = base.clone();
+        s.plant.substeps = substeps;
+        let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+        let mut cmd = JointCommand {
+            inputs: 3,
+            ..Default::default()
+        };
+        cmd.tau[1] = -37.0;
+        let period = plant_periods(&mut plant, &mut cmd, samples.min(5000))?;
+        let mean = period["mean"].as_f64().unwrap_or(f64::NAN);
+        cadence_processes::note!(
+            "  plant_substeps {substeps:>2}: period mean {mean:>6.2} µs  max |Δq| vs 40 sub-steps {dq:.2e} rad  tracking RMS {rms:.4?} (40: {rms_ref:.4?})"
+        );
+        rows.insert(
+            substeps.to_string(),
+            json!({"period_mean_us": mean, "max_dq_rad": dq, "tracking_rms": rms, "tracking_rms_40": rms_ref}),
+        );
+    }
+    Ok(Value::Object(rows))
+}
+
+/// One joint's MPC of the default scenario's joint 1 (T = 20 ms, Q, R, bounds, ρ as there)
+/// for horizon `n`, with the settings of the default scenario (`shortcut` on or off).
+fn joint_mpc(
+    s: &cadence::config::Scenario,
+    n: usize,
+    shortcut: bool,
+) -> Result<cadence::control::mpc::JointMpc, String> {
+    use cadence::control::mpc::{JointBounds, JointMpc, MpcSolverSettings};
+    let m = s.slow.mpc.as_ref().ok_or("no [slow.mpc]")?;
+    let c = s.constraints.as_ref().ok_or("no [constraints]")?;
+    let t = s.slow.plan_step_ns() as f64 * 1e-9;
+    let lq = cadence::control::lqr::LqDesign::double_integrator(
+        t,
+        m.q_weight[0],
+        m.q_weight[1],
+        m.r_weight,
+    )
+    .map_err(|e| e.to_string())?;
+    let u_max = cadence::config::rules::mpc_input_bound(s, 0);
+    let level = lq.terminal_level(u_max, 0.0, c.q_max[0], c.qd_max[0]);
+    let st = &m.solver;
+    JointMpc::new(
+        n,
+        lq,
+        m.r_weight,
+        JointBounds {
+            u_max,
+            q_max: c.q_max[0],
+            qd_max: c.qd_max[0],
+            rho: level.rho,
+        },
+        &MpcSolverSettings {
+            tolerance: st.tolerance,
+            max_iter: st.max_iter,
+            time_limit_ms: f64::INFINITY,
+            equilibrate: st.equilibrate,
+            iterative_refinement: st.iterative_refinement,
+            unconstrained_shortcut: shortcut,
+            polish: st.polish,
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// How cost grows (docs/performance.md): one joint's MPC against its horizon N (10, 20, 40)
+/// on both paths; J joints' solves (3, 6, 12) at N = 10, as the planner runs one per joint;
+/// the plant period of the PUMA closed form (3 joints), the AKB chain with its wrist locked
+/// (3) and unlocked (6), and the flexible space robot (15 coordinates). Mean µs each.
+fn cost_growth(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
+    let s = load(dir, "default.toml")?;
+    let samples = samples.min(2000);
+    // Errors of a joint at rest near a reference at rest: states the default run visits.
+    let mut rng = cadence::rng::SplitMix64::new(9, 0);
+    let starts: Vec<(f64, f64)> = (0..64)
+        .map(|_| (0.05 * rng.symmetric(), 0.2 * rng.symmetric()))
+        .collect();
+    let mut per_horizon = Map::new();
+    for n in [10usize, 20, 40] {
+        let mut row = Map::new();
+        for (path, shortcut) in [("unconstrained_us", true), ("clarabel_us", false)] {
+            let mut m = joint_mpc(&s, n, shortcut)?;
+            let zeros = vec![0.0; n + 1];
+            let v = time_batched(samples, 1, |i| {
+                let (q0, qd0) = starts[i as usize % starts.len()];
+                black_box(m.solve(q0, qd0, &zeros, &zeros, &zeros));
+            });
+            row.insert(path.into(), v["mean"].clone());
+        }
+        cadence_processes::note!(
+            "  cost_growth MPC N = {n:>2}: unconstrained {:.2} µs, Clarabel {:.1} µs per joint",
+            row["unconstrained_us"].as_f64().unwrap_or(0.0),
+            row["clarabel_us"].as_f64().unwrap_or(0.0)
+        );
+        per_horizon.insert(n.to_string(), Value::Object(row));
+    }
+    let mut per_joints = Map::new();
+    for joints in [3usize, 6, 12] {
+        let mut row = Map::new();
+        for (path, shortcut) in [("unconstrained_us", true), ("clarabel_us", false)] {
+            let mut ms = (0..joints)
+                .map(|_| joint_mpc(&s, 10, shortcut))
+                .collect::<Result<Vec<_>, _>>()?;
+            let zeros = vec![0.0; 11];
+            let v = time_batched(samples, 1, |i| {
+                for (j, m) in ms.iter_mut().enumerate() {
+                    let (q0, qd0) = starts[(i as usize + j) % starts.len()];
+                    black_box(m.solve(q0, qd0, &zeros, &zeros, &zeros));
+                }
+            });
+            row.insert(path.into(), v["mean"].clone());
+        }
+        cadence_processes::note!("  cost_growth MPC {joints:>2} joints, N = 10: unconstrained {:.2} µs, Clarabel {:.1} µs per plan", row["unconstrained_us"].as_f64().unwrap_or(0.0), row["clarabel_us"].as_f64().unwrap_or(0.0));
+        per_joints.insert(joints.to_string(), Value::Object(row));
+    }
+    // Plant periods: 10 RK4 sub-steps of 0.1 ms, as the default plant integrates.
+    let mut plants = Map::new();
+    let closed = plant_period(dir, samples)?;
+    plants.insert("puma560_closed_form_3".into(), closed["mean"].clone());
+    let text =
+        std::fs::read_to_string(dir.join("robots/puma560-akb.toml")).map_err(|e| e.to_string())?;
+    for (name, text) in [
+        ("puma560_chain_3", text.clone()),
+        (
+            "puma560_chain_6",
+            text.replace("locked = true", "locked = false"),
+        ),
+    ] {
+        let chain = cadence::config::ChainSection::from_text(&text, "bench", "puma560-akb.toml")
+            .map_err(|e| e.to_string())?;
+        let model = cadence::tasks::builders::chain(&chain, "bench").map_err(|e| e.to_string())?;
+        let n = cadence::model::Manipulator::dof(&model);
+        let physics = cadence::model::physics::PlantPhysics {
+            model: Box::new(model),
+            friction: None,
+            disturbance: cadence::model::physics::Disturbance::new(None, 1, 0),
+            t: 0.0,
+        };
+        let mut tau = [0.0; cadence::wire::MAX_DOF];
+        tau[1] = -37.0;
+        let (mut q, mut qd) = ([0.0; cadence::wire::MAX_DOF], [0.0; cadence::wire::MAX_DOF]);
+        let v = time_batched(samples, 1, |i| {
+            if i % 500 == 0 {
+                (q, qd) = ([0.0; cadence::wire::MAX_DOF], [0.0; cadence::wire::MAX_DOF]);
+            }
+            for _ in 0..10 {
+                cadence::model::rk4_step_fused(n, &mut q, &mut qd, 1e-4, |qs, vs, a| {
+                    physics.accel_and_power(qs, vs, &tau, a)
+                });
+            }
+            black_box(&q);
+        });
+        plants.insert(name.to_string(), v["mean"].clone());
+    }
+    let space = space_robot_plant_period(samples)?;
+    plants.insert("space_robot_15".into(), space["mean"].clone());
+    cadence_processes::note!(
+        "  cost_growth plant period (µs): {}",
+        Value::Object(plants.clone())
+    );
+    Ok(
+        json!({"mpc_per_joint_by_horizon": per_horizon, "mpc_plan_by_joints": per_joints, "plant_period_us": plants}),
+    )
+}
+
+/// Let this process (and what it starts) run on every online core: a lockstep run places its
+/// processes itself, and its launcher must not inherit the benchmark's pinning to core 0.
+fn unpin() {
+    // SAFETY: a zeroed cpu_set_t is an empty set; CPU_SET writes inside it for cores below
+    // CPU_SETSIZE; pid 0 is this thread.
+    unsafe {
+        let online = libc::sysconf(libc::_SC_NPROCESSORS_ONLN).max(1) as usize;
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for c in 0..online.min(libc::CPU_SETSIZE as usize) {
+            libc::CPU_SET(c, &mut set);
+        }
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}
+
+/// The `cadence` binary beside this one.
+fn cadence_exe() -> Result<PathBuf, String> {
+    let me = std::env::current_exe().map_err(|e| e.to_string())?;
+    let exe = me.with_file_name("cadence");
+    if exe.exists() {
+        Ok(exe)
+    } else {
+        Err(format!("{} not found (build the workspace)", exe.display()))
+    }
+}
+
+/// Simulated seconds per wall second of `runs` lockstep runs of the default scenario (MPC/ISM,
+/// every process separate) lasting `duration_s`: wall time is `report.json` → `wall_s`, from
+/// the start barrier to the last tick. Not µs: a ratio.
+fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Result<Value, String> {
+    let exe = cadence_exe()?;
+    unpin();
+    let out = std::env::temp_dir().join(format!("cadence-bench-lockstep-{}", std::process::id()));
+    let mut factors = Vec::new();
+    let mut last_report = Value::Null;
+    for _ in 0..runs {
+        let st = std::process::Command::new(&exe)
+            .args(["run", "--clock", "lockstep", "--force", "--duration"])
+            .arg(duration_s.to_string())
+            .arg("--config")
+            .arg(dir.join("default.toml"))
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+        if !st.success() {
+            return Err(format!(
+                "the lockstep run failed ({st}); see {}",
+                out.display()
+            ));
+        }
+        let r: Value = std::fs::read_to_string(out.join("report.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .ok_or("no report.json")?;
+        let wall = r["wall_s"]
+            .as_f64()
+            .filter(|w| *w > 0.0)
+            .ok_or("report.json has no wall_s")?;
+        factors.push(duration_s / wall);
+        last_report = r;
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    // back on core 0 for whatever runs next
+    core_affinity::set_for_current(core_affinity::CoreId { id: 0 });
+    factors.sort_by(f64::total_cmp);
+    let median = factors[factors.len() / 2];
+    cadence_processes::note!(
+        "  lockstep_realtime_factor {duration_s} s: median {median:.1}× real time (min {:.1}, max {:.1}, {runs} runs); plant waited for the logger {} times in the last",
+        factors[0],
+        factors[factors.len() - 1],
+        last_report["plant"]["recorder_waits"]
+    );
+    let lost = last_report["logger"]["lost_total"].clone();
+    Ok(json!({
+        "median": median, "min": factors[0], "max": factors[factors.len() - 1], "runs": runs,
+        "duration_s": duration_s, "unit": "simulated s per wall s",
+        "last_run": {
+            "plant_compute_mean_us": last_report["loops"]["plant"]["compute_us"]["mean"],
+            "fast_compute_mean_us": last_report["loops"]["fast"]["compute_us"]["mean"],
+            "logger_compute_total_ms": last_report["loops"]["logger"]["compute_us"]["mean"].as_f64().unwrap_or(0.0)
+                * last_report["loops"]["logger"]["cycles"].as_f64().unwrap_or(0.0) / 1e3,
+            "plant_waited_for_logger_ms": last_report["plant"]["recorder_wait_ms"],
+            "logger_lost": lost,
+        },
+    }))
+}
+
+/// The lockstep factor against the run's length (1, 5, 20 s; 3 runs each).
+fn lockstep_by_duration(dir: &std::path::Path) -> Result<Value, String> {
+    let mut rows = Map::new();
+    for d in [1.0, 5.0, 20.0] {
+        rows.insert(format!("{d}"), lockstep_factor(dir, d, 3)?);
+    }
+    Ok(Value::Object(rows))
+}
+
 /// Time `f` in batches of `batch` calls; each sample is the mean time of one call in a batch
 /// (a single call is too short for the clock to resolve). Allocations are counted over all
 /// timed calls.
@@ -513,7 +845,7 @@ fn time_batched(samples: u64, batch: u64, mut f: impl FnMut(u64)) -> Value {
         f(i);
     }
     let mut hist = LatencyHistogram::new();
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = arm_trace();
     let mut i = 0;
     for _ in 0..samples {
         let t0 = monotonic_ns();
@@ -674,7 +1006,7 @@ fn summary(h: &LatencyHistogram, allocations: u64) -> Value {
 
 /// One-way latency of `answer` messages between two processes, moved by `transfer` (see
 /// `cadence_processes::ipc_bench`).
-fn ipc(samples: u64, transfer: Transfer, answer: Answer) -> Result<Value, String> {
+fn ipc(samples: u64, transfer: Transfer, answer: Answer, same_core: bool) -> Result<Value, String> {
     let peer = |run_id: u64| {
         let exe = std::env::current_exe().map_err(|e| e.to_string())?;
         let mut cmd = std::process::Command::new(exe);
@@ -685,12 +1017,21 @@ fn ipc(samples: u64, transfer: Transfer, answer: Answer) -> Result<Value, String
         if answer == Answer::Plan {
             cmd.arg("--echo-plan");
         }
+        if same_core {
+            cmd.arg("--echo-same-core");
+        }
         cmd.spawn()
             .map_err(|e| format!("cannot start the echo peer: {e}"))
     };
-    let m = ipc_bench::one_way(samples, transfer, answer, &peer, &|| {
-        ALLOCATIONS.load(Ordering::Relaxed)
-    })?;
+    let m = ipc_bench::one_way(
+        samples,
+        transfer,
+        answer,
+        same_core,
+        &peer,
+        &arm_trace,
+        &|| ALLOCATIONS.load(Ordering::Relaxed),
+    )?;
     Ok(summary(&m.latency, m.allocations))
 }
 
@@ -715,7 +1056,7 @@ fn main() -> ExitCode {
         } else {
             Answer::Command
         };
-        return match ipc_bench::echo(id, transfer, answer) {
+        return match ipc_bench::echo(id, transfer, answer, cli.echo_same_core) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 cadence_processes::note!("cadence-bench echo: {e}");
@@ -732,6 +1073,22 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
+    // Single-process benchmarks run on core 0 with the idle states held off, as the fast loop
+    // does; what was granted goes beside every number.
+    let session = cadence::rt::apply(&cadence::rt::RtRequest {
+        core: Some(0),
+        cpu_dma_latency: true,
+        timer_slack_ns: Some(1),
+        ..Default::default()
+    });
+    for refusal in session.grants.refusals() {
+        cadence_processes::note!(
+            "cadence-bench: WARNING: {refusal}: figures are not representative"
+        );
+    }
+    // SAFETY: sysconf has no preconditions.
+    let cores = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1);
+    let grants = serde_json::to_value(&session.grants).unwrap_or(Value::Null);
     let mut results = Map::new();
     let mut failed = false;
     for name in BENCHES {
@@ -739,10 +1096,11 @@ fn main() -> ExitCode {
             continue;
         }
         let r = match name {
-            "ipc_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Command),
-            "ipc_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Command),
-            "ipc_plan_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Plan),
-            "ipc_plan_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Plan),
+            "ipc_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Command, false),
+            "ipc_one_way_same_core" => ipc(cli.samples, Transfer::InPlace, Answer::Command, true),
+            "ipc_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Command, false),
+            "ipc_plan_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Plan, false),
+            "ipc_plan_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Plan, false),
             "plant_period" => plant_period(&cli.config_dir, cli.samples),
             "plant_cycle" => plant_cycle(&cli.config_dir, cli.samples, Transfer::InPlace),
             "plant_cycle_copy" => plant_cycle(&cli.config_dir, cli.samples, Transfer::Copy),
@@ -761,7 +1119,10 @@ fn main() -> ExitCode {
                 "inverse_dynamics",
                 cli.samples,
             ),
-            "mpc_solve_3joints" => mpc_solve(&cli.config_dir, cli.samples),
+            "mpc_solve_3joints" => mpc_solve(&cli.config_dir, "default.toml", cli.samples),
+            "mpc_solve_3joints_constrained" => {
+                mpc_solve(&cli.config_dir, "seed000-fast-quintic.toml", cli.samples)
+            }
             "ism_step" => ism_step(&cli.config_dir, cli.samples),
             "backstepping_step" => fast_step(&cli.config_dir, "elastic-joint.toml", cli.samples),
             "elastic_plant_period" => elastic_plant_period(&cli.config_dir, cli.samples),
@@ -774,10 +1135,47 @@ fn main() -> ExitCode {
             "space_robot_plant_period" => space_robot_plant_period(cli.samples),
             "tvlqr_step" => tvlqr_step(cli.samples),
             "mpc_settings" => mpc_settings(&cli.config_dir),
+            "plant_substeps" => plant_substeps(&cli.config_dir, cli.samples),
+            "cost_growth" => cost_growth(&cli.config_dir, cli.samples),
+            "lockstep_realtime_factor" => lockstep_factor(&cli.config_dir, 5.0, 5),
+            "lockstep_factor_by_duration" => lockstep_by_duration(&cli.config_dir),
             _ => Err(format!("no runner for {name}")),
         };
+        let peer = match name {
+            "ipc_one_way_same_core" => {
+                json!("echo process on core 0 too (pinned, yields while it waits)")
+            }
+            n if n.starts_with("ipc_") => {
+                json!("echo process on core 1 (pinned, spins while it waits)")
+            }
+            _ => Value::Null,
+        };
+        let placement = if name.starts_with("lockstep_") {
+            json!("a whole lockstep run: each process pinned to its loop's core (lockstep.pin), SCHED_OTHER; the run's grants are in its report.json → machine")
+        } else {
+            json!("this process on core 0, SCHED_OTHER")
+        };
+        let conditions = json!({
+            "cores_online": cores, "placement": placement, "this_process": grants.clone(), "peer": peer,
+            "build": if cfg!(debug_assertions) { "debug" } else { "release" },
+        });
+        let r = r.map(|mut v| {
+            if let Value::Object(m) = &mut v {
+                m.insert("conditions".into(), conditions);
+            }
+            v
+        });
         match r {
-            Ok(v) if name == "mpc_settings" => {
+            Ok(v)
+                if matches!(
+                    name,
+                    "mpc_settings"
+                        | "plant_substeps"
+                        | "cost_growth"
+                        | "lockstep_realtime_factor"
+                        | "lockstep_factor_by_duration"
+                ) =>
+            {
                 results.insert(name.into(), v);
             }
             Ok(v) => {

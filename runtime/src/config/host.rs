@@ -174,16 +174,27 @@ pub struct LockstepSection {
     /// How long a tick waits for an input before the peer is declared absent, ms (wall clock).
     #[serde(default = "default_timeout_ms")]
     pub timeout_ms: u64,
+    /// Pin each process to its loop's `core` in lockstep too (affinity only: no SCHED_FIFO, no
+    /// memory locking). The placement puts the processes that alternate on one core (plant and
+    /// fast loop), so a wait hands the core straight to the peer it waits for; off, the
+    /// scheduler places them and a wait spins before it yields.
+    #[serde(default = "default_pin")]
+    pub pin: bool,
 }
 
 fn default_timeout_ms() -> u64 {
     3000
 }
 
+fn default_pin() -> bool {
+    true
+}
+
 impl Default for LockstepSection {
     fn default() -> Self {
         LockstepSection {
             timeout_ms: default_timeout_ms(),
+            pin: default_pin(),
         }
     }
 }

@@ -152,6 +152,19 @@ impl ScenarioSection {
 }
 
 impl Scenario {
+    /// The core `role`'s loop is placed on, if the scenario places it.
+    pub fn core_of(&self, role: crate::wire::Role) -> Option<usize> {
+        use crate::wire::Role;
+        match role {
+            Role::Plant => self.plant.timing.core,
+            Role::Fast => self.fast.timing.core,
+            Role::Slow => self.slow.timing.core,
+            Role::Logger => self.logger.timing.core,
+            Role::Live => self.live.timing.core,
+            _ => None,
+        }
+    }
+
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
         let mut table = parse::table(text)?;

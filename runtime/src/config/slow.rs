@@ -99,6 +99,19 @@ pub struct SolverSection {
     /// Iterative refinement of the KKT solves.
     #[serde(default)]
     pub iterative_refinement: bool,
+    /// Try the unconstrained minimiser first: when it keeps every constraint it is the
+    /// optimum and Clarabel is not called (see docs/performance.md). Off: Clarabel solves
+    /// every problem.
+    #[serde(default = "default_shortcut")]
+    pub unconstrained_shortcut: bool,
+    /// Refine Clarabel's answer on its active set (Newton on the KKT conditions, accepted only
+    /// as a verified KKT point): u₀ to rounding instead of to the tolerance's square root.
+    #[serde(default = "default_shortcut")]
+    pub polish: bool,
+}
+
+fn default_shortcut() -> bool {
+    true
 }
 
 fn default_tol() -> f64 {
@@ -119,6 +132,8 @@ impl Default for SolverSection {
             time_limit_ms: default_time_limit_ms(),
             equilibrate: false,
             iterative_refinement: false,
+            unconstrained_shortcut: default_shortcut(),
+            polish: default_shortcut(),
         }
     }
 }

@@ -33,7 +33,22 @@ pub fn rk4_step_with_power<M: ForwardDynamics + ?Sized>(
     dt: f64,
     power: impl Fn(&JointVec, &JointVec) -> [f64; 2],
 ) -> [f64; 2] {
-    let n = model.dof();
+    rk4_step_fused(model.dof(), q, qd, dt, |qs, vs, a| {
+        let p = power(qs, vs);
+        model.accel(qs, vs, tau, a);
+        p
+    })
+}
+
+/// [`rk4_step_with_power`] for a model that returns the powers with its acceleration:
+/// `accel_power(q, q̇, q̈) → [p₀, p₁]` at each stage (one evaluation of what both need).
+pub fn rk4_step_fused(
+    n: usize,
+    q: &mut JointVec,
+    qd: &mut JointVec,
+    dt: f64,
+    accel_power: impl Fn(&JointVec, &JointVec, &mut JointVec) -> [f64; 2],
+) -> [f64; 2] {
     let mut a = [[0.0; MAX_DOF]; 4];
     let mut v = [[0.0; MAX_DOF]; 4];
     let mut p = [[0.0; 2]; 4];
@@ -48,8 +63,7 @@ pub fn rk4_step_with_power<M: ForwardDynamics + ?Sized>(
             }
         }
         v[stage] = vs;
-        p[stage] = power(&qs, &vs);
-        model.accel(&qs, &vs, tau, &mut a[stage]);
+        p[stage] = accel_power(&qs, &vs, &mut a[stage]);
     }
     for i in 0..n {
         q[i] += dt / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);

@@ -37,10 +37,31 @@ pub fn mat_vec(n: usize, a: &JointMat, x: &JointVec, y: &mut JointVec) {
     }
 }
 
+/// [`solve_spd`] for a fixed size N on N × N storage: the same operations in the same order
+/// (so the same result to the bit), without zeroing a [`JointMat`] per call.
+pub fn solve_spd_fixed<const N: usize>(
+    a: &[[f64; N]; N],
+    b: &mut JointVec,
+) -> Result<(), LinalgError> {
+    let mut l = [[0.0; N]; N];
+    cholesky_solve(N, a, &mut l, b)
+}
+
 /// Solve `A x = b` for symmetric positive definite `A` by Cholesky (A = L Lᵀ). `b` is replaced by
 /// `x`; `a` is left untouched.
 pub fn solve_spd(n: usize, a: &JointMat, b: &mut JointVec) -> Result<(), LinalgError> {
     let mut l = ZERO_MAT;
+    cholesky_solve(n, a, &mut l, b)
+}
+
+/// The leading n × n block of `a` factored into `l` (rows of C, zeroed by the caller), then
+/// `b` solved in place.
+fn cholesky_solve<const C: usize>(
+    n: usize,
+    a: &[[f64; C]],
+    l: &mut [[f64; C]],
+    b: &mut JointVec,
+) -> Result<(), LinalgError> {
     for j in 0..n {
         let mut d = a[j][j];
         for k in 0..j {

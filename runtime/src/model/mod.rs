@@ -25,7 +25,7 @@ pub mod space_robot;
 
 pub use double_integrator::DoubleIntegrator;
 pub use elastic_joint::{ElasticJoint, ElasticJointParams};
-pub use integrate::{rk4_step, rk4_step_with_power, ForwardDynamics};
+pub use integrate::{rk4_step, rk4_step_fused, rk4_step_with_power, ForwardDynamics};
 pub use linalg::{JointMat, JointVec, LinalgError};
 pub use puma560::{Puma560, Puma560Params, Uncertain, AKB_UNCERTAINTY};
 pub use serial_chain::SerialChain;

@@ -161,12 +161,31 @@ impl ForwardDynamics for PlantPhysics {
     }
 
     fn accel(&self, q: &JointVec, qd: &JointVec, u: &JointVec, qdd: &mut JointVec) {
+        self.accel_and_power(q, qd, u, qdd);
+    }
+}
+
+impl PlantPhysics {
+    /// [`ForwardDynamics::accel`], returning also the input power (B u)·q̇ and the friction
+    /// power τ_f·q̇ at the same state: the input map and the friction are evaluated once for
+    /// both.
+    pub fn accel_and_power(
+        &self,
+        q: &JointVec,
+        qd: &JointVec,
+        u: &JointVec,
+        qdd: &mut JointVec,
+    ) -> [f64; 2] {
         let n = self.model.dof();
         let mut f_net = ZERO_VEC;
         self.model.generalized_force(q, u, &mut f_net);
-        if let Some(f) = &self.friction {
-            for i in 0..n {
-                f_net[i] -= f.torque(i, qd[i]);
+        let (mut p_in, mut p_f) = (0.0, 0.0);
+        for i in 0..n {
+            p_in += f_net[i] * qd[i];
+            if let Some(f) = &self.friction {
+                let t = f.torque(i, qd[i]);
+                p_f += t * qd[i];
+                f_net[i] -= t;
             }
         }
         if self
@@ -178,10 +197,11 @@ impl ForwardDynamics for PlantPhysics {
             for x in qdd.iter_mut().take(n) {
                 *x = f64::NAN;
             }
-            return;
+            return [p_in, p_f];
         }
         for i in 0..n {
             qdd[i] += self.disturbance.accel(i, self.t, q[i], qd[i]);
         }
+        [p_in, p_f]
     }
 }

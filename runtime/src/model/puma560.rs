@@ -8,7 +8,7 @@
 //! Departures from the seed's OCR text (see `docs/models.md`): I7 = 0.298 (not 2.98e-4), the
 //! m13 entry is present, and g2 carries the `+ g4·C23` term without which g is not a gradient.
 
-use super::linalg::{JointMat, JointVec};
+use super::linalg::{solve_spd_fixed, JointMat, JointVec, LinalgError};
 use super::Manipulator;
 
 /// The abbreviated constants. Sums of AKB constants appear as one coefficient, rounded as AKB
@@ -218,9 +218,8 @@ impl Puma560 {
     }
 
     /// ∂M/∂q_k for k = 0..3 (M does not depend on q1, so k = 0 is zero).
-    fn mass_matrix_derivatives(&self, q: &JointVec) -> [[[f64; 3]; 3]; 3] {
+    fn mass_matrix_derivatives(&self, t: &Trig) -> [[[f64; 3]; 3]; 3] {
         let p = &self.p;
-        let t = trig(q);
         let mut d = [[[0.0; 3]; 3]; 3];
         // ∂/∂q2
         d[1][0][0] = -2.0 * p.i3 * t.c2 * t.s2
@@ -243,35 +242,23 @@ impl Puma560 {
         }
         d
     }
-}
 
-impl Manipulator for Puma560 {
-    fn dof(&self) -> usize {
-        3
-    }
-
-    fn mass_matrix(&self, q: &JointVec, m: &mut JointMat) {
+    /// M from the joint angles' sines and cosines.
+    fn mass_matrix_at(&self, t: &Trig) -> [[f64; 3]; 3] {
         let p = &self.p;
-        let t = trig(q);
         let m11 =
             p.m11_base + p.i3 * t.c2 * t.c2 + p.i7 * t.s23 * t.s23 + 2.0 * p.i5 * t.c2 * t.s23;
         let m12 = p.i4 * t.s2 + p.i8 * t.c23 + p.i9 * t.c2;
         let m13 = p.i8 * t.c23 + p.i13 * t.s23;
         let m22 = p.m22_base + 2.0 * p.i5 * t.s3;
         let m23 = p.i6 + p.i5 * t.s3 + p.i12 * t.c3;
-        m[0][0] = m11;
-        m[0][1] = m12;
-        m[1][0] = m12;
-        m[0][2] = m13;
-        m[2][0] = m13;
-        m[1][1] = m22;
-        m[1][2] = m23;
-        m[2][1] = m23;
-        m[2][2] = p.m33;
+        [[m11, m12, m13], [m12, m22, m23], [m13, m23, p.m33]]
     }
 
-    fn coriolis_matrix(&self, q: &JointVec, qd: &JointVec, c: &mut JointMat) {
-        let d = self.mass_matrix_derivatives(q);
+    /// C(q, q̇) from the Christoffel symbols of ∂M/∂q.
+    fn coriolis_matrix_at(&self, t: &Trig, qd: &JointVec) -> [[f64; 3]; 3] {
+        let d = self.mass_matrix_derivatives(t);
+        let mut c = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
                 let mut s = 0.0;
@@ -281,19 +268,124 @@ impl Manipulator for Puma560 {
                 c[i][j] = s;
             }
         }
+        c
+    }
+
+    /// g(q).
+    fn gravity_at(&self, t: &Trig) -> [f64; 3] {
+        let p = &self.p;
+        [
+            0.0,
+            p.g[0] * t.c2 + p.g[1] * t.s23 + p.g[2] * t.s2 + p.g[3] * t.c23,
+            p.g[1] * t.s23 + p.g[3] * t.c23,
+        ]
+    }
+}
+
+impl Manipulator for Puma560 {
+    fn dof(&self) -> usize {
+        3
+    }
+
+    fn mass_matrix(&self, q: &JointVec, m: &mut JointMat) {
+        let mm = self.mass_matrix_at(&trig(q));
+        for i in 0..3 {
+            m[i][..3].copy_from_slice(&mm[i]);
+        }
+    }
+
+    fn coriolis_matrix(&self, q: &JointVec, qd: &JointVec, c: &mut JointMat) {
+        let cc = self.coriolis_matrix_at(&trig(q), qd);
+        for i in 0..3 {
+            c[i][..3].copy_from_slice(&cc[i]);
+        }
     }
 
     fn gravity(&self, q: &JointVec, g: &mut JointVec) {
-        let p = &self.p;
+        g[..3].copy_from_slice(&self.gravity_at(&trig(q)));
+    }
+
+    /// The trait's evaluation (M, C q̇ + g, Cholesky) with the trigonometry done once and 3 × 3
+    /// storage: the same operations in the same order, so the same result to the bit (a test
+    /// holds it), in a fraction of the time (`scripts/bench --only plant_period`).
+    fn forward_dynamics_generalized(
+        &self,
+        q: &JointVec,
+        qd: &JointVec,
+        f: &JointVec,
+        qdd: &mut JointVec,
+    ) -> Result<(), LinalgError> {
         let t = trig(q);
-        g[0] = 0.0;
-        g[1] = p.g[0] * t.c2 + p.g[1] * t.s23 + p.g[2] * t.s2 + p.g[3] * t.c23;
-        g[2] = p.g[1] * t.s23 + p.g[3] * t.c23;
+        let m = self.mass_matrix_at(&t);
+        let c = self.coriolis_matrix_at(&t, qd);
+        let g = self.gravity_at(&t);
+        for i in 0..3 {
+            // bias n = C q̇ (as mat_vec sums it) + g
+            let mut s = 0.0;
+            for j in 0..3 {
+                s += c[i][j] * qd[j];
+            }
+            let n = s + g[i];
+            qdd[i] = f[i] - n;
+        }
+        solve_spd_fixed(&m, qdd)
     }
 
     fn potential_energy(&self, q: &JointVec) -> f64 {
         let p = &self.p;
         let t = trig(q);
         p.g[0] * t.s2 - p.g[1] * t.c23 - p.g[2] * t.c2 + p.g[3] * t.s23
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::linalg::{mat_vec, solve_spd, ZERO_MAT, ZERO_VEC};
+
+    /// The trait's generic evaluation, written out: M, C q̇ + g, Cholesky on 16 × 16 storage.
+    fn generic(m: &Puma560, q: &JointVec, qd: &JointVec, f: &JointVec) -> JointVec {
+        let mut mm = ZERO_MAT;
+        let mut c = ZERO_MAT;
+        let (mut ct, mut g) = (ZERO_VEC, ZERO_VEC);
+        m.mass_matrix(q, &mut mm);
+        m.coriolis_matrix(q, qd, &mut c);
+        mat_vec(3, &c, qd, &mut ct);
+        m.gravity(q, &mut g);
+        let mut qdd = ZERO_VEC;
+        for i in 0..3 {
+            let n = ct[i] + g[i];
+            qdd[i] = f[i] - n;
+        }
+        solve_spd(3, &mm, &mut qdd).unwrap();
+        qdd
+    }
+
+    #[test]
+    fn the_fused_forward_dynamics_equals_the_generic_evaluation_to_the_bit() {
+        let model = Puma560::new(Puma560Params::default());
+        let mut rng = crate::rng::SplitMix64::new(11, 0);
+        for _ in 0..500 {
+            let (mut q, mut qd, mut f) = (ZERO_VEC, ZERO_VEC, ZERO_VEC);
+            for i in 0..3 {
+                q[i] = 3.0 * rng.symmetric();
+                qd[i] = 4.0 * rng.symmetric();
+                f[i] = 100.0 * rng.symmetric();
+            }
+            let mut fused = ZERO_VEC;
+            model
+                .forward_dynamics_generalized(&q, &qd, &f, &mut fused)
+                .unwrap();
+            let want = generic(&model, &q, &qd, &f);
+            for i in 0..3 {
+                assert_eq!(
+                    fused[i].to_bits(),
+                    want[i].to_bits(),
+                    "q̈[{i}] at q {q:?}: {} vs {}",
+                    fused[i],
+                    want[i]
+                );
+            }
+        }
     }
 }

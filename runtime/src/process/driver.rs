@@ -127,6 +127,7 @@ pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
     }
     stats.loop_summary = Some(metrics.summary());
     stats.max_rss_kb = peak_rss_kb();
+    stats.cpu_s = cpu_seconds();
     stats.rejects = rejects;
     let _ = s.beat(crate::wire::process_state::STOPPING);
     let files = outputs::files(&stats, &h);
@@ -140,6 +141,17 @@ pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
 }
 
 /// This process's peak resident set, kB (`VmHWM` in /proc/self/status), where Linux says.
+/// User and system CPU time of this process so far, s.
+fn cpu_seconds() -> Option<f64> {
+    // SAFETY: a zeroed rusage is valid output storage; RUSAGE_SELF is this process.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return None;
+    }
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Some(s(u.ru_utime) + s(u.ru_stime))
+}
+
 fn peak_rss_kb() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;

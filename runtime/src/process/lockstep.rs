@@ -87,7 +87,9 @@ impl Lockstep {
         self.absent & (1 << peer.code()) != 0
     }
 
-    fn set_absent(
+    /// Mark `peer` absent or present again at `tick`: a fault event and a log line on each
+    /// change; while any peer is absent the cycles are paced at real time ([`Lockstep::pace`]).
+    pub(super) fn set_absent(
         &mut self,
         s: &mut Session,
         peer: Role,
@@ -124,7 +126,10 @@ impl Lockstep {
         } else {
             t0 + self.timeout_ns
         };
-        let mut backoff = Backoff::default();
+        let mut backoff = Backoff {
+            polls: 0,
+            same_core: s.shares_core_with(peer),
+        };
         loop {
             if let Some(arrival) = link.next_arrival()? {
                 self.set_absent(s, peer, false, tick)?;
@@ -143,7 +148,7 @@ impl Lockstep {
                     message: None,
                 });
             }
-            if backoff.polls % 256 == 0 && s.stop_requested() {
+            if backoff.polls.is_multiple_of(256) && s.stop_requested() {
                 return Err(ProcessError::Stopped { role: s.role });
             }
             if monotonic_ns() > deadline {
@@ -211,25 +216,37 @@ impl Lockstep {
     }
 }
 
-/// Polling backoff for lockstep waits: spin briefly (the peer is usually microseconds away),
-/// then yield the core (plant and fast loop may share one), then sleep so a dead peer costs
-/// no CPU.
-#[derive(Debug, Default)]
+/// Polls a wait spins before it sleeps, when the peer runs on another core (each poll is a
+/// receive and 32 pause instructions: about 1.5 µs, so about 100 µs in all).
+const SPIN_POLLS: u64 = 64;
+
+/// Polling backoff for lockstep waits.
+/// - The peer shares this core: yield it at once (spinning holds off the very process waited
+///   for); a yield hands over in about 1 µs (`scripts/bench --only ipc_one_way_same_core`).
+/// - The peer runs on another core: spin briefly (it is usually microseconds away), then sleep
+///   in short steps. Not yield: a yielding process stays runnable, and the process it shares
+///   its core with (the logger, compressing) then keeps the core for a whole time slice of
+///   milliseconds; a sleeper that wakes takes the core back at once.
+/// - After a long wait (a dead or paused peer), sleep longer so it costs no CPU.
+#[derive(Debug)]
 struct Backoff {
     polls: u64,
+    same_core: bool,
 }
 
 impl Backoff {
     fn snooze(&mut self) {
         self.polls += 1;
-        if self.polls < 64 {
+        if self.polls > 4096 + SPIN_POLLS {
+            std::thread::sleep(std::time::Duration::from_micros(50));
+        } else if self.same_core {
+            std::thread::yield_now();
+        } else if self.polls < SPIN_POLLS {
             for _ in 0..32 {
                 core::hint::spin_loop();
             }
-        } else if self.polls < 4096 {
-            std::thread::yield_now();
         } else {
-            std::thread::sleep(std::time::Duration::from_micros(50));
+            std::thread::sleep(std::time::Duration::from_micros(10));
         }
     }
 }

@@ -165,6 +165,11 @@ impl Shell for LoggerShell {
                 .record_input_age(cx.now_rel().saturating_sub(published));
             // The logger's own messages carry the run's simulated time: the newest state's.
             cx.s.sim_tick = cx.s.sim_tick.max(tick);
+            // In lockstep the plant paces itself by the recording's progress
+            // (`recorder_pace`): say how far it is.
+            if self.clock == ClockMode::Lockstep {
+                cx.s.beat(process_state::RUNNING)?;
+            }
         }
         Ok(())
     }

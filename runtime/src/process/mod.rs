@@ -13,11 +13,13 @@
 
 pub mod driver;
 pub mod fast;
+mod launched_faults;
 pub mod live;
 pub mod lockstep;
 pub mod logger;
 pub mod outputs;
 pub mod plant;
+mod recorder_pace;
 mod session;
 pub mod slow;
 

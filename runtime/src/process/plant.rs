@@ -2,11 +2,13 @@
 //! the faults that act on them.
 
 use super::driver::{Cycle, Shell, Step};
+use super::launched_faults::LaunchedFaults;
 use super::lockstep::Lockstep;
 use super::outputs::{rejects_by_name, Histograms};
+use super::recorder_pace::RecorderPace;
 use super::{ProcessError, Session};
 use crate::channels::Writer;
-use crate::config::{LoopTiming, Scenario};
+use crate::config::{ClockMode, LoopTiming, Scenario};
 use crate::faults::corrupt::Corruptor;
 use crate::faults::link::Link;
 use crate::faults::local::{PlantStep, PlantSteps, SensorFaults};
@@ -31,6 +33,10 @@ pub struct PlantShell {
     steps: PlantSteps,
     sent: [(u64, u64); SENT_RING],
     sense_to_actuate: LatencyHistogram,
+    /// Lockstep only: the recording's progress, which bounds the plant's lead.
+    pace: Option<RecorderPace>,
+    /// Lockstep only: real-time pacing around the faults the launcher applies.
+    launched: LaunchedFaults,
 }
 
 /// Offer a command to the plant; an adopted one closes a sense-to-actuate measurement.
@@ -109,6 +115,14 @@ impl Shell for PlantShell {
             steps: PlantSteps::from_scenario(&s.scenario),
             sent: [(u64::MAX, 0); SENT_RING],
             sense_to_actuate: LatencyHistogram::new(),
+            pace: match s.args.clock {
+                ClockMode::Lockstep => Some(RecorderPace::open(s)?),
+                ClockMode::Realtime => None,
+            },
+            launched: match s.args.clock {
+                ClockMode::Lockstep => LaunchedFaults::from_scenario(&s.scenario),
+                ClockMode::Realtime => LaunchedFaults::default(),
+            },
         })
     }
 
@@ -118,6 +132,9 @@ impl Shell for PlantShell {
 
     fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError> {
         self.state_out.set_epoch(epoch_ns);
+        if let Some(p) = self.pace.as_mut() {
+            p.start();
+        }
         Ok(())
     }
 
@@ -180,6 +197,10 @@ impl Shell for PlantShell {
                 self.offer(&late);
             }
         }
+        if let Some(p) = self.pace.as_mut() {
+            p.hold(cx.s, ls, k)?;
+        }
+        self.launched.pace(k);
         let start = monotonic_ns();
         if k > 0 {
             self.apply_steps(cx.s)?;
@@ -223,6 +244,11 @@ impl Shell for PlantShell {
             commands_applied: t.commands_applied(),
             watchdog_entries_s: t.watchdog_entries_s().to_vec(),
             sense_to_actuate_us: self.sense_to_actuate.summary_us(),
+            recorder_waits: self.pace.as_ref().map_or(0, |p| p.waits),
+            recorder_wait_ms: self
+                .pace
+                .as_ref()
+                .map_or(0.0, |p| p.waited_ns as f64 * 1e-6),
         };
         (results, rejects_by_name(&[self.command_in.rejects()]))
     }

@@ -160,11 +160,17 @@ impl Session {
         ))
     }
 
-    /// Apply the loop's real-time requests (realtime clock only; lockstep asks for nothing, so
-    /// that waiting processes share cores fairly). Refusals are logged loudly, never fatal.
+    /// Apply the loop's real-time requests. Lockstep asks only for the loop's core (when
+    /// `lockstep.pin`): simulated time needs no priority, and the placement lets a wait hand
+    /// its core to the peer. Refusals are logged loudly, never fatal.
     pub fn apply_realtime(&mut self, timing: &LoopTiming) {
         let req = match self.args.clock {
-            ClockMode::Lockstep => RtRequest::default(),
+            ClockMode::Lockstep => RtRequest {
+                core: timing.core.filter(|_| self.scenario.lockstep.pin),
+                // the short sleeps of a lockstep wait end on time
+                timer_slack_ns: Some(self.scenario.realtime.timer_slack_ns),
+                ..RtRequest::default()
+            },
             ClockMode::Realtime => {
                 let rt = &self.scenario.realtime;
                 RtRequest {
@@ -181,6 +187,20 @@ impl Session {
             tracing::warn!(role = %self.role, "REAL-TIME REQUEST REFUSED: {refusal}; timing figures of this run are not representative");
         }
         self.rt = Some(session);
+    }
+
+    /// Whether this process and `peer` were placed on one core and this process's pinning was
+    /// granted: a wait for that peer must give up the core at once (spinning holds off the
+    /// very process it waits for).
+    pub fn shares_core_with(&self, peer: Role) -> bool {
+        let pinned = self
+            .grants()
+            .is_some_and(|g| matches!(g.pinned, crate::stats::Grant::Granted));
+        let (mine, theirs) = (
+            self.scenario.core_of(self.role),
+            self.scenario.core_of(peer),
+        );
+        pinned && mine.is_some() && mine == theirs
     }
 
     /// What the real-time requests got, once applied.

@@ -16,6 +16,11 @@ pub trait LogRecord {
     fn to_json(&self) -> Value;
     /// JSON schema of [`LogRecord::to_json`]'s output.
     fn schema() -> Value;
+    /// [`LogRecord::to_json`]'s record serialised straight into `out`, byte for byte the same,
+    /// for the messages of every tick; `false` (and nothing written) for a type without one.
+    fn write_json(&self, _out: &mut Vec<u8>) -> bool {
+        false
+    }
 }
 
 /// Names of the bits of [`state_flags`], bit 0 first.
@@ -36,7 +41,7 @@ pub const FAULT_KIND_NAMES: [&str; 6] = [
     "peer_absent",
 ];
 
-const SOURCE_NAMES: [&str; 6] = ["plant", "fast", "slow", "logger", "launcher", "live"];
+pub(super) const SOURCE_NAMES: [&str; 6] = ["plant", "fast", "slow", "logger", "launcher", "live"];
 const COORD: &str = "SI unit of the coordinate: rad (revolute), m (prismatic or modal)";
 
 /// The unit of a record's field, for column headers (`field` as the CSV export names it:
@@ -228,6 +233,10 @@ fn dof(n: u32) -> usize {
 
 impl LogRecord for JointState {
     const SCHEMA_NAME: &'static str = "cadence.JointState";
+    fn write_json(&self, out: &mut Vec<u8>) -> bool {
+        super::direct::state(self, out);
+        true
+    }
     fn to_json(&self) -> Value {
         let (n, m) = (dof(self.dof), dof(self.inputs));
         record(
@@ -267,6 +276,10 @@ impl LogRecord for JointState {
 
 impl LogRecord for JointCommand {
     const SCHEMA_NAME: &'static str = "cadence.JointCommand";
+    fn write_json(&self, out: &mut Vec<u8>) -> bool {
+        super::direct::command(self, out);
+        true
+    }
     fn to_json(&self) -> Value {
         let m = dof(self.inputs);
         record(
@@ -304,6 +317,10 @@ impl LogRecord for JointCommand {
 
 impl LogRecord for Telemetry {
     const SCHEMA_NAME: &'static str = "cadence.Telemetry";
+    fn write_json(&self, out: &mut Vec<u8>) -> bool {
+        super::direct::telemetry(self, out);
+        true
+    }
     fn to_json(&self) -> Value {
         let n = dof(self.dof);
         record(

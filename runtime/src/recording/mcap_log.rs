@@ -106,6 +106,8 @@ pub struct McapLog {
     /// Messages whose log time was raised to their channel's previous one (a channel with
     /// several publishers receives them in arrival order, not always in time order).
     pub reordered: u64,
+    /// The last record's encoding, kept for its capacity.
+    encoded: Vec<u8>,
 }
 
 impl McapLog {
@@ -172,6 +174,7 @@ impl McapLog {
             time_base,
             written: BTreeMap::new(),
             reordered: 0,
+            encoded: Vec::with_capacity(4096),
         })
     }
 
@@ -199,10 +202,14 @@ impl McapLog {
     pub fn write<T: Topic + LogRecord>(&mut self, msg: &T) -> Result<(), RecordingError> {
         let id = self.channel::<T>()?;
         let h = msg.header();
-        let data = serde_json::to_vec(&msg.to_json()).map_err(|e| RecordingError::Mcap {
-            what: "encode",
-            reason: e.to_string(),
-        })?;
+        let mut data = std::mem::take(&mut self.encoded);
+        data.clear();
+        if !msg.write_json(&mut data) {
+            serde_json::to_writer(&mut data, &msg.to_json()).map_err(|e| RecordingError::Mcap {
+                what: "encode",
+                reason: e.to_string(),
+            })?;
+        }
         let mut log_time = self.time_base.log_offset_ns() + h.sample_time_ns;
         if let Some((_, last)) = self.channels.get_mut(T::NAME) {
             if log_time < *last {
@@ -223,6 +230,7 @@ impl McapLog {
                 &data,
             )
             .map_err(mcap_err("write"))?;
+        self.encoded = data;
         self.sequence = self.sequence.wrapping_add(1);
         *self.written.entry(T::NAME).or_default() += 1;
         if h.publish_ns >= self.last_flush_ns + Self::FLUSH_EVERY_NS {

@@ -8,6 +8,7 @@
 //! The logger writes it; chunks are closed every [`McapLog::FLUSH_EVERY_NS`] so a crash loses at
 //! most the last chunk, and a file cut short by a kill stays readable up to its last chunk.
 
+mod direct;
 mod json;
 mod mcap_log;
 pub mod series;

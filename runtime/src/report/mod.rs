@@ -321,6 +321,10 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
                 "input_age_us": percentiles(&l["input_age_us"]),
                 "rejects": st["rejects"],
                 "max_rss_kb": st["max_rss_kb"],
+                "cpu_s": st["cpu_s"],
+                // what the loop costs its core over the run (set-up included, spinning too)
+                "busy_percent": st["cpu_s"].as_f64().filter(|_| info.record.wall_s > 0.0)
+                    .map(|c| 100.0 * c / info.record.wall_s),
             }),
         );
         envelopes.push(st);
@@ -574,8 +578,8 @@ pub fn markdown(r: &Value) -> String {
     let mpc = &r["mpc"];
     if mpc.is_object() {
         let s = &mpc["solve_us"];
-        let _ = writeln!(o, "\n## MPC\n\n| | |\n|---|---|\n| solve, all joints (µs) | mean {} · p50 {} · p99 {} · max {} |\n| iterations | mean {} · max {} |\n| status | {} |\n| fallback plans | {} |",
-            num(&s["mean"], 1), num(&s["p50"], 1), num(&s["p99"], 1), num(&s["max"], 1), num(&mpc["iterations"]["mean"], 2), mpc["iterations"]["max"], mpc["status"], mpc["fallback_plans"]);
+        let _ = writeln!(o, "\n## MPC\n\n| | |\n|---|---|\n| solve, all joints (µs) | mean {} · p50 {} · p99 {} · max {} |\n| iterations | mean {} · max {} |\n| status | {} |\n| joint solves: unconstrained minimiser · Clarabel | {} · {} |\n| fallback plans | {} |",
+            num(&s["mean"], 1), num(&s["p50"], 1), num(&s["p99"], 1), num(&s["max"], 1), num(&mpc["iterations"]["mean"], 2), mpc["iterations"]["max"], mpc["status"], mpc["unconstrained_solves"], mpc["interior_point_solves"], mpc["fallback_plans"]);
     }
     let p4 = &r["seed004"];
     if p4["pose_error_rms"].is_array() {

@@ -88,6 +88,10 @@ pub struct ProcessStats<R> {
     /// every mapped page counts). Absent in statistics written before it existed.
     #[serde(default)]
     pub max_rss_kb: Option<u64>,
+    /// CPU time the process used, user and system, s (`getrusage`): over the run's wall time,
+    /// what the loop costs its core, spinning included.
+    #[serde(default)]
+    pub cpu_s: Option<f64>,
     /// The role's own results.
     pub results: R,
 }
@@ -106,6 +110,7 @@ impl<R> ProcessStats<R> {
             loop_summary: None,
             rejects: BTreeMap::new(),
             max_rss_kb: None,
+            cpu_s: None,
             results,
         }
     }

@@ -108,4 +108,11 @@ pub struct PlantResults {
     pub watchdog_entries_s: Vec<f64>,
     /// From publishing state k to the fast loop publishing the command computed from it.
     pub sense_to_actuate_us: Percentiles,
+    /// Lockstep: checks at which the plant waited for the logger to catch up (its lead over
+    /// the recording is bounded by the logger's queues).
+    #[serde(default)]
+    pub recorder_waits: u64,
+    /// Lockstep: wall time the plant waited for the logger, ms.
+    #[serde(default)]
+    pub recorder_wait_ms: f64,
 }

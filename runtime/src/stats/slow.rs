@@ -34,7 +34,7 @@ pub struct IterationStats {
 pub struct MpcReport {
     /// Compute time of one plan (every joint), µs.
     pub solve_us: Percentiles,
-    /// Iterations per joint solve.
+    /// Interior-point iterations per joint solve (0 on the unconstrained path).
     pub iterations: IterationStats,
     /// Joint solves per solver outcome.
     pub status: BTreeMap<String, u64>,
@@ -42,6 +42,16 @@ pub struct MpcReport {
     pub fallback_plans: u64,
     /// Joint solves.
     pub solves: u64,
+    /// Joint solves answered by the unconstrained minimiser (it kept every constraint).
+    #[serde(default)]
+    pub unconstrained_solves: u64,
+    /// Joint solves that ran Clarabel's interior-point method.
+    #[serde(default)]
+    pub interior_point_solves: u64,
+    /// Of those, the ones whose answer was refined on its active set to a verified KKT point
+    /// (the optimum to rounding); the others keep Clarabel's answer (fallback plans included).
+    #[serde(default)]
+    pub polished_solves: u64,
     /// Terminal level per joint.
     pub terminal_level: Vec<TerminalLevel>,
 }

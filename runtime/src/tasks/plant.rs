@@ -9,7 +9,7 @@ use crate::control::SafeStop;
 use crate::model::bounds::over_box;
 use crate::model::linalg::{mat_vec, vec_from, JointVec, ZERO_MAT, ZERO_VEC};
 use crate::model::physics::PlantPhysics;
-use crate::model::{rk4_step_with_power, Model};
+use crate::model::{rk4_step_fused, Model};
 use crate::rng::SplitMix64;
 use crate::stats::{EnergyReport, PlantCounters, SafeStopReport};
 use crate::wire::{command_flags, state_flags, JointCommand, JointState, MAX_DOF};
@@ -338,32 +338,14 @@ impl PlantTask {
             self.physics.disturbance.resample(self.dof);
             let t0 = self.tick as f64 * self.period_ns as f64 * 1e-9;
             let n = self.dof;
-            let friction = self.physics.friction;
-            let model = &self.physics.model;
             for s in 0..self.substeps {
                 self.physics.t = t0 + s as f64 * dt;
-                // Input power (B u)·q̇ and friction power τ_f·q̇, integrated with the state.
-                let w = rk4_step_with_power(
-                    &self.physics,
-                    &mut self.q,
-                    &mut self.qd,
-                    &tau,
-                    dt,
-                    |qs, v| {
-                        // at the stage's configuration: an input map may turn with the bodies
-                        let mut force = ZERO_VEC;
-                        model.generalized_force(qs, &tau, &mut force);
-                        let mut p_in = 0.0;
-                        let mut p_f = 0.0;
-                        for i in 0..n {
-                            p_in += force[i] * v[i];
-                            if let Some(f) = &friction {
-                                p_f += f.torque(i, v[i]) * v[i];
-                            }
-                        }
-                        [p_in, p_f]
-                    },
-                );
+                // Input power (B u)·q̇ and friction power τ_f·q̇, integrated with the state
+                // (at each stage's configuration: an input map may turn with the bodies).
+                let physics = &self.physics;
+                let w = rk4_step_fused(n, &mut self.q, &mut self.qd, dt, |qs, vs, a| {
+                    physics.accel_and_power(qs, vs, &tau, a)
+                });
                 self.energy.input_work += w[0];
                 self.energy.friction_loss += w[1];
             }

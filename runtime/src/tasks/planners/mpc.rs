@@ -6,7 +6,7 @@
 use super::Planner;
 use crate::config::{rules, ClockMode, ConfigError, Scenario};
 use crate::control::lqr::{LqDesign, TerminalLevel as Level};
-use crate::control::mpc::{JointBounds, JointMpc, MpcSolverSettings, MpcStatus};
+use crate::control::mpc::{JointBounds, JointMpc, MpcSolverSettings, MpcStatus, SolvePath};
 use crate::control::Reference;
 use crate::stats::{IterationStats, MpcReport, TerminalLevel};
 use crate::tasks::{reference, Task, Tick};
@@ -21,6 +21,8 @@ pub struct MpcPlanner {
     fallback_plans: u64,
     iterations_total: u64,
     iterations_max: u32,
+    unconstrained_solves: u64,
+    polished_solves: u64,
     levels: Vec<Level>,
 }
 
@@ -98,6 +100,8 @@ pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
         },
         equilibrate: st.equilibrate,
         iterative_refinement: st.iterative_refinement,
+        unconstrained_shortcut: st.unconstrained_shortcut,
+        polish: st.polish,
     };
     let trajectory = reference(s);
     let end_s = s.scenario.duration_s + s.slow.plan_steps as f64 * t;
@@ -132,6 +136,8 @@ pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
         fallback_plans: 0,
         iterations_total: 0,
         iterations_max: 0,
+        unconstrained_solves: 0,
+        polished_solves: 0,
         levels,
     }))
 }
@@ -141,7 +147,8 @@ impl Task for MpcPlanner {
     type Output = Plan;
 
     /// One solve per joint; a failed solve plans the saturated terminal law and flags the plan.
-    /// Allocation-free (but for Clarabel's timer table, pinned by a test).
+    /// Allocation-free on the unconstrained path; a Clarabel solve allocates its timer table
+    /// once (pinned by a test).
     fn step(&mut self, _tick: Tick, state: &JointState, p: &mut Plan) {
         let n = self.steps;
         let mut any_fallback = false;
@@ -171,6 +178,8 @@ impl Task for MpcPlanner {
             self.status[idx] += 1;
             self.iterations_total += sol.iterations as u64;
             self.iterations_max = self.iterations_max.max(sol.iterations);
+            self.unconstrained_solves += (sol.path == SolvePath::Unconstrained) as u64;
+            self.polished_solves += (sol.path == SolvePath::Polished) as u64;
             p.iterations = p.iterations.max(sol.iterations);
             if sol.fallback {
                 any_fallback = true;
@@ -202,6 +211,9 @@ impl Planner for MpcPlanner {
                 .collect(),
             fallback_plans: self.fallback_plans,
             solves,
+            unconstrained_solves: self.unconstrained_solves,
+            interior_point_solves: solves - self.unconstrained_solves,
+            polished_solves: self.polished_solves,
             terminal_level: self
                 .levels
                 .iter()

@@ -9,13 +9,24 @@
 //!
 //! P and A never change; each solve only rewrites q and b (`update_q` / `update_b`, presolve
 //! off), so setup (factorisation structure, allocations) happens once.
+//!
+//! The unconstrained shortcut: the cost is a strictly convex quadratic, so its unconstrained
+//! minimiser `U* = −P⁻¹ q` (P⁻¹ computed once at setup) is the optimum of the constrained
+//! problem whenever it satisfies every constraint, the cone included. Each solve first forms
+//! U*, rolls it out and checks the bounds and the terminal set; only when one is violated does
+//! Clarabel (the solver of record) run. Clarabel 0.11 has no warm start, so that path starts
+//! cold, and its answer is then refined on its active set ([`polish`]) to the optimum itself.
+//! The shortcut allocates nothing; a Clarabel solve allocates one table of its timers.
+
+mod polish;
 
 use super::lqr::LqDesign;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-/// Most horizon steps.
-pub const MAX_HORIZON: usize = crate::dims::MAX_PLAN_STEPS;
+/// Most horizon steps of one joint's problem (a plan carries at most
+/// [`crate::dims::MAX_PLAN_STEPS`]; longer horizons are for studies of the solver's cost).
+pub const MAX_HORIZON: usize = 64;
 
 /// The solver settings of the MPC: one plain struct; `Default` is what was measured (see
 /// docs/seed-000.md).
@@ -31,6 +42,11 @@ pub struct MpcSolverSettings {
     pub equilibrate: bool,
     /// Iterative refinement of the KKT solves.
     pub iterative_refinement: bool,
+    /// Try the unconstrained minimiser first and call Clarabel only when it violates a
+    /// constraint (off: Clarabel solves every problem).
+    pub unconstrained_shortcut: bool,
+    /// Refine Clarabel's answer on its active set to the optimum (see [`polish`]).
+    pub polish: bool,
 }
 
 impl Default for MpcSolverSettings {
@@ -41,8 +57,21 @@ impl Default for MpcSolverSettings {
             time_limit_ms: 5.0,
             equilibrate: false,
             iterative_refinement: false,
+            unconstrained_shortcut: true,
+            polish: true,
         }
     }
+}
+
+/// Which way a solve found its plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SolvePath {
+    /// The unconstrained minimiser satisfied every constraint: it is the optimum.
+    Unconstrained,
+    /// Clarabel's interior-point method, refined on its active set to a verified KKT point.
+    Polished,
+    /// Clarabel's interior-point answer as it stands (the refinement did not verify).
+    InteriorPoint,
 }
 
 /// Bounds of one joint's problem.
@@ -145,8 +174,25 @@ pub struct MpcSolution {
     pub status: MpcStatus,
     /// The plan is the saturated terminal law, not the QP's solution.
     pub fallback: bool,
-    /// Interior-point iterations.
+    /// Interior-point iterations (0 on the unconstrained path).
     pub iterations: u32,
+    /// Which way the plan was found.
+    pub path: SolvePath,
+}
+
+impl MpcSolution {
+    /// A plan of zeros, to be filled, found by `path`.
+    fn blank(status: MpcStatus, fallback: bool, iterations: u32, path: SolvePath) -> Self {
+        MpcSolution {
+            u: [0.0; MAX_HORIZON],
+            q: [0.0; MAX_HORIZON + 1],
+            qd: [0.0; MAX_HORIZON + 1],
+            status,
+            fallback,
+            iterations,
+            path,
+        }
+    }
 }
 
 /// The MPC of one joint with its persistent solver.
@@ -159,6 +205,14 @@ pub struct JointMpc {
     sutw: Vec<f64>,
     /// Lᵀ (2×2).
     lt: [[f64; 2]; 2],
+    /// P⁻¹ (N × N, row-major), when the shortcut is on.
+    p_inv: Option<Vec<f64>>,
+    /// P (N × N, row-major).
+    p_dense: Vec<f64>,
+    refine: bool,
+    /// S_u (2N × N, row-major: q_1, q̇_1, …, q_N, q̇_N).
+    su: Vec<f64>,
+    polish: polish::Workspace,
     q_buf: Vec<f64>,
     b_buf: Vec<f64>,
     solver: DefaultSolver<f64>,
@@ -250,6 +304,16 @@ impl JointMpc {
                 pv.push(2.0 * s);
             }
         }
+        let mut p_dense = vec![0.0; n * n];
+        for ((&r, &c), &v) in pi_.iter().zip(&pj).zip(&pv) {
+            p_dense[r * n + c] = v;
+            p_dense[c * n + r] = v;
+        }
+        let p_inv = if settings.unconstrained_shortcut {
+            Some(inverse_of_upper(n, &pi_, &pj, &pv)?)
+        } else {
+            None
+        };
         let p = CscMatrix::new_from_triplets(n, n, pi_, pj, pv);
         // A: ±I for the inputs, ±S_u rows for the states, then the cone rows −Lᵀ S_u,N.
         let l = lq.pi_cholesky();
@@ -308,8 +372,22 @@ impl JointMpc {
         };
         let q0 = vec![0.0; n];
         let b0 = vec![0.0; m];
-        let solver = DefaultSolver::new(&p, &q0, &a, &b0, &cones, s)
+        let mut solver = DefaultSolver::new(&p, &q0, &a, &b0, &cones, s)
             .map_err(|e| MpcSetupError::Solver(e.to_string()))?;
+        // One solve at setup (at rest on the reference, every bound slack): Clarabel's first
+        // solve builds its timer tree, which is setup, not a control cycle's work.
+        let mut b_rest = vec![0.0; m];
+        b_rest[..2 * n].fill(bounds.u_max);
+        for k in 0..n {
+            b_rest[2 * n + 2 * k] = bounds.q_max;
+            b_rest[2 * n + 2 * k + 1] = bounds.qd_max;
+            b_rest[4 * n + 2 * k] = bounds.q_max;
+            b_rest[4 * n + 2 * k + 1] = bounds.qd_max;
+        }
+        b_rest[6 * n] = bounds.rho.sqrt();
+        if solver.update_b(&b_rest).is_ok() {
+            solver.solve();
+        }
         Ok(JointMpc {
             n,
             lq,
@@ -317,6 +395,11 @@ impl JointMpc {
             r,
             sutw,
             lt,
+            p_inv,
+            p_dense,
+            refine: settings.polish,
+            su,
+            polish: polish::Workspace::new(n),
             q_buf: q0,
             b_buf: b0,
             solver,
@@ -362,6 +445,9 @@ impl JointMpc {
             }
             self.q_buf[i] = 2.0 * s - 2.0 * self.r * u_ref[i];
         }
+        if let Some(sol) = self.unconstrained(q0, qd0, q_ref, qd_ref) {
+            return sol;
+        }
         let bd = self.bounds;
         for k in 0..n {
             self.b_buf[k] = bd.u_max;
@@ -393,15 +479,11 @@ impl JointMpc {
         let iterations = self.solver.solution.iterations;
         let finite = self.solver.solution.x.iter().all(|x| x.is_finite());
         if status == MpcStatus::Solved && finite {
-            let mut sol = MpcSolution {
-                u: [0.0; MAX_HORIZON],
-                q: [0.0; MAX_HORIZON + 1],
-                qd: [0.0; MAX_HORIZON + 1],
-                status,
-                fallback: false,
-                iterations,
-            };
-            sol.u[..n].copy_from_slice(&self.solver.solution.x[..n]);
+            let mut sol = MpcSolution::blank(status, false, iterations, SolvePath::Polished);
+            if !(self.refine && self.polish(&mut sol.u)) {
+                sol.path = SolvePath::InteriorPoint;
+                sol.u[..n].copy_from_slice(&self.solver.solution.x[..n]);
+            }
             self.rollout(q0, qd0, &mut sol);
             sol
         } else {
@@ -410,6 +492,43 @@ impl JointMpc {
             sol.iterations = iterations;
             sol
         }
+    }
+
+    /// The unconstrained minimiser `U* = −P⁻¹ q` as the plan, if it satisfies every constraint
+    /// (then it is the constrained optimum); `None` when the shortcut is off or a constraint
+    /// is violated. Reads `q_buf`.
+    fn unconstrained(
+        &self,
+        q0: f64,
+        qd0: f64,
+        q_ref: &[f64],
+        qd_ref: &[f64],
+    ) -> Option<MpcSolution> {
+        let p_inv = self.p_inv.as_ref()?;
+        let n = self.n;
+        let bd = self.bounds;
+        let mut sol = MpcSolution::blank(MpcStatus::Solved, false, 0, SolvePath::Unconstrained);
+        for (i, u) in sol.u[..n].iter_mut().enumerate() {
+            let row = &p_inv[i * n..(i + 1) * n];
+            *u = -row.iter().zip(&self.q_buf).map(|(a, b)| a * b).sum::<f64>();
+            if !keeps(u.abs(), bd.u_max) {
+                return None;
+            }
+        }
+        self.rollout(q0, qd0, &mut sol);
+        for k in 1..=n {
+            if !(keeps(sol.q[k].abs(), bd.q_max) && keeps(sol.qd[k].abs(), bd.qd_max)) {
+                return None;
+            }
+        }
+        let (eq, eqd) = (sol.q[n] - q_ref[n], sol.qd[n] - qd_ref[n]);
+        let c0 = self.lt[0][0] * eq + self.lt[0][1] * eqd;
+        let c1 = self.lt[1][0] * eq + self.lt[1][1] * eqd;
+        // ‖Lᵀ e_N‖ ≤ √ρ, compared squared.
+        if !keeps(c0 * c0 + c1 * c1, bd.rho) {
+            return None;
+        }
+        Some(sol)
     }
 
     fn rollout(&self, q0: f64, qd0: f64, sol: &mut MpcSolution) {
@@ -433,14 +552,7 @@ impl JointMpc {
         u_ref: &[f64],
     ) -> MpcSolution {
         let t = self.lq.period;
-        let mut sol = MpcSolution {
-            u: [0.0; MAX_HORIZON],
-            q: [0.0; MAX_HORIZON + 1],
-            qd: [0.0; MAX_HORIZON + 1],
-            status: MpcStatus::Solved,
-            fallback: true,
-            iterations: 0,
-        };
+        let mut sol = MpcSolution::blank(MpcStatus::Solved, true, 0, SolvePath::InteriorPoint);
         sol.q[0] = q0;
         sol.qd[0] = qd0;
         for k in 0..self.n {
@@ -463,6 +575,32 @@ impl JointMpc {
 #[inline]
 pub fn terminal_law(lq: &LqDesign, u_max: f64, e_q: f64, e_qd: f64, u_ref: f64) -> f64 {
     (u_ref - lq.k[0] * e_q - lq.k[1] * e_qd).clamp(-u_max, u_max)
+}
+
+/// `x ≤ bound`, false for a NaN (a bound check that a NaN fails).
+#[inline]
+fn keeps(x: f64, bound: f64) -> bool {
+    x <= bound
+}
+
+/// The inverse of the symmetric positive definite matrix given by its upper triangle as
+/// triplets (row, column, value), row-major N × N. Setup only.
+fn inverse_of_upper(
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    vals: &[f64],
+) -> Result<Vec<f64>, MpcSetupError> {
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
+        m[(r, c)] = v;
+        m[(c, r)] = v;
+    }
+    let chol = m.cholesky().ok_or_else(|| {
+        MpcSetupError::Solver("the cost's Hessian P is not positive definite".into())
+    })?;
+    let inv = chol.inverse();
+    Ok((0..n * n).map(|k| inv[(k / n, k % n)]).collect())
 }
 
 /// The diagonal Q the design was made with, stored alongside it.

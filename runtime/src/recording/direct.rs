@@ -5,7 +5,7 @@
 //! a recording, and in lockstep the logger's encoding bounds how fast a run goes
 //! (docs/performance.md). A test compares both encodings on varied messages.
 
-use super::json::{COMMAND_FLAG_NAMES, SOURCE_NAMES, STATE_FLAG_NAMES};
+use super::names::{COMMAND_FLAG_NAMES, SOURCE_NAMES, STATE_FLAG_NAMES};
 use crate::wire::{Header, JointCommand, JointState, Telemetry, MAX_DOF};
 use std::io::Write;
 

@@ -23,25 +23,9 @@ pub trait LogRecord {
     }
 }
 
-/// Names of the bits of [`state_flags`], bit 0 first.
-pub const STATE_FLAG_NAMES: [&str; 3] = ["watchdog", "limit", "saturated"];
-/// Names of the bits of [`command_flags`], bit 0 first.
-pub const COMMAND_FLAG_NAMES: [&str; 4] = ["fallback_law", "hold", "sensor_frozen", "startup"];
-/// Names of the bits of [`plan_status`], bit 0 first.
-pub const PLAN_STATUS_NAMES: [&str; 3] = ["fallback", "limit_hit", "hold"];
-/// Names of [`process_state`] values 1, 2, 3.
-pub const PROCESS_STATE_NAMES: [&str; 3] = ["ready", "running", "stopping"];
-/// Names of [`fault_kind`] values 1..=6.
-pub const FAULT_KIND_NAMES: [&str; 6] = [
-    "reject",
-    "fallback",
-    "watchdog",
-    "sensor_frozen",
-    "injected",
-    "peer_absent",
-];
+use super::names::SOURCE_NAMES;
+pub use super::names::*;
 
-pub(super) const SOURCE_NAMES: [&str; 6] = ["plant", "fast", "slow", "logger", "launcher", "live"];
 const COORD: &str = "SI unit of the coordinate: rad (revolute), m (prismatic or modal)";
 
 /// The unit of a record's field, for column headers (`field` as the CSV export names it:

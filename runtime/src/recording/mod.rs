@@ -11,6 +11,7 @@
 mod direct;
 mod json;
 mod mcap_log;
+mod names;
 pub mod series;
 
 pub use json::LogRecord;

@@ -97,11 +97,15 @@ impl RecorderPace {
         let heard = self.heard_ns;
         self.listen()?;
         if ls.is_absent(Role::Logger) {
-            if self.heard_ns != heard {
-                ls.set_absent(s, Role::Logger, false, k)?;
-            } else {
+            if self.heard_ns == heard {
                 return Ok(());
             }
+            ls.set_absent(s, Role::Logger, false, k)?;
+        }
+        // Gone now, not only once the plant is far ahead: from here on the run goes at real
+        // time, so a restart rejoins where it would in a realtime run.
+        if !self.present() {
+            return ls.set_absent(s, Role::Logger, true, k);
         }
         if k <= self.recorded + MAX_LEAD {
             return Ok(());

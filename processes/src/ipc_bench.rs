@@ -2,8 +2,9 @@
 //! cores, from the moment the sender starts writing a message to the moment the receiver has
 //! read it, so that what the transfer costs (a copy in, a copy out) is inside the figure.
 //!
-//! The benchmark process pings a peer (the same binary, `--echo`); the peer answers each ping
-//! with a message it writes in place in a loaned sample (`InPlace`, how the runtime sends) or
+//! The benchmark process pings a peer (the same binary, `--echo`) with a joint state; the peer
+//! answers each ping with a joint state too (state-sized each way, on the state channel of a
+//! sibling run id, so the two directions are two services) or a plan, which it writes in place in a loaned sample (`InPlace`, how the runtime sends) or
 //! builds on its stack and copies in (`Copy`, how it sent before), carrying the
 //! CLOCK_MONOTONIC time it started writing. The benchmark process reads the answer where it lies
 //! (`InPlace`) or copies it out first (`Copy`), then takes the time.
@@ -12,7 +13,7 @@ use cadence::channels::{clean_run, Endpoint, ReaderDepth, Writer};
 use cadence::metrics::LatencyHistogram;
 use cadence::rt::{self, RtRequest};
 use cadence::time::monotonic_ns;
-use cadence::wire::{Dims, JointCommand, JointState, Plan, Role, MAX_DOF};
+use cadence::wire::{Dims, JointState, Plan, Role, MAX_DOF};
 use std::hint::black_box;
 
 /// How a message is moved through a channel.
@@ -28,8 +29,9 @@ pub enum Transfer {
 /// Which message the peer answers with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Answer {
-    /// A 6-joint command: state-sized, what crosses the 1 kHz loop.
-    Command,
+    /// A 6-joint state, every field written: the message each way of the 1 kHz loop is at
+    /// most this big (the command is smaller).
+    State,
     /// A plan (3 joints, 10 steps written; 25 KB in all): what the slow loop sends at 50 Hz.
     Plan,
 }
@@ -38,15 +40,24 @@ const JOINTS: usize = 6;
 const PLAN_JOINTS: usize = 3;
 const PLAN_STEPS: usize = 10;
 
-/// Write the answer to ping `seq` into `c`, stamped `t0`.
-fn fill_command(c: &mut JointCommand, seq: u64, t0: u64) {
-    c.inputs = JOINTS as u32;
-    c.state_seq = seq;
+/// The run id of the answers' state channel: the ping's run id with bit 7 set.
+fn answer_run(run_id: u64) -> u64 {
+    run_id | 0x80
+}
+
+/// Write the answer to ping `seq` into `m`, stamped `t0`.
+fn fill_state(m: &mut JointState, seq: u64, t0: u64) {
+    m.dof = JOINTS as u32;
+    m.inputs = JOINTS as u32;
+    // the ping answered rides in the tick
+    m.header.tick = seq;
     for i in 0..JOINTS {
-        c.tau[i] = i as f64;
+        m.q[i] = i as f64;
+        m.qd[i] = -(i as f64);
+        m.tau_applied[i] = 0.5 * i as f64;
     }
     // The stamp rides in the last (unused) input: exact below 2^53 ns (104 days of uptime).
-    c.tau[MAX_DOF - 1] = t0 as f64;
+    m.tau_applied[MAX_DOF - 1] = t0 as f64;
 }
 
 /// Write a plan answering ping `seq` into `p`, stamped `t0` (in `solve_ns`).
@@ -71,22 +82,18 @@ fn fill_plan(p: &mut Plan, seq: u64, t0: u64) {
     }
 }
 
-fn answer_command(
-    w: &mut Writer<JointCommand>,
-    seq: u64,
-    transfer: Transfer,
-) -> Result<(), String> {
+fn answer_state(w: &mut Writer<JointState>, seq: u64, transfer: Transfer) -> Result<(), String> {
     let t0 = monotonic_ns();
     match transfer {
         Transfer::InPlace => {
-            let mut c = w.loan().map_err(|e| e.to_string())?;
-            fill_command(&mut c, seq, t0);
-            w.send(c).map_err(|e| e.to_string())?;
+            let mut m = w.loan().map_err(|e| e.to_string())?;
+            fill_state(&mut m, seq, t0);
+            w.send(m).map_err(|e| e.to_string())?;
         }
         Transfer::Copy => {
-            let mut c = JointCommand::default();
-            fill_command(&mut c, seq, t0);
-            w.publish(black_box(c)).map_err(|e| e.to_string())?;
+            let mut m = JointState::default();
+            fill_state(&mut m, seq, t0);
+            w.publish(black_box(m)).map_err(|e| e.to_string())?;
         }
     }
     Ok(())
@@ -137,7 +144,10 @@ pub fn echo(
     let mut ping = ep
         .reader::<JointState>(ReaderDepth::Control, Dims::full(JOINTS))
         .map_err(|e| e.to_string())?;
-    let mut commands = ep.writer::<JointCommand>().map_err(|e| e.to_string())?;
+    let answer_ep = Endpoint::create(Role::Plant, answer_run(run_id)).map_err(|e| e.to_string())?;
+    let mut states = answer_ep
+        .writer::<JointState>()
+        .map_err(|e| e.to_string())?;
     let plan_ep = Endpoint::create(Role::Slow, run_id).map_err(|e| e.to_string())?;
     let mut plans = plan_ep.writer::<Plan>().map_err(|e| e.to_string())?;
     loop {
@@ -151,17 +161,19 @@ pub fn echo(
             return Ok(());
         }
         match answer {
-            Answer::Command => answer_command(&mut commands, seq, transfer)?,
+            Answer::State => answer_state(&mut states, seq, transfer)?,
             Answer::Plan => answer_plan(&mut plans, seq, transfer)?,
         }
     }
 }
 
 /// Read an answer: (its stamp, the seq of the ping it answers).
-fn read_command(c: &JointCommand) -> (u64, u64) {
-    let sum: f64 = c.tau[..JOINTS].iter().sum();
+fn read_state(m: &JointState) -> (u64, u64) {
+    let sum: f64 = (0..JOINTS)
+        .map(|i| m.q[i] + m.qd[i] + m.tau_applied[i])
+        .sum();
     black_box(sum);
-    (c.tau[MAX_DOF - 1] as u64, c.state_seq)
+    (m.tau_applied[MAX_DOF - 1] as u64, m.header.tick)
 }
 
 fn read_plan(p: &Plan) -> (u64, u64) {
@@ -208,11 +220,12 @@ pub fn one_way(
         ..Default::default()
     });
     let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
+    let answer_ep = Endpoint::create(Role::Fast, answer_run(run_id)).map_err(|e| e.to_string())?;
     let mut child = peer(run_id)?;
     let result = (|| {
         let mut ping = ep.writer::<JointState>().map_err(|e| e.to_string())?;
-        let mut commands = ep
-            .reader::<JointCommand>(ReaderDepth::Control, Dims::full(JOINTS))
+        let mut states = answer_ep
+            .reader::<JointState>(ReaderDepth::Control, Dims::full(JOINTS))
             .map_err(|e| e.to_string())?;
         let mut plans = ep
             .reader::<Plan>(ReaderDepth::Control, Dims::full(PLAN_JOINTS))
@@ -229,10 +242,10 @@ pub fn one_way(
         // The answer to ping `seq`: (its stamp, the time it was read), if it arrived.
         let mut take = |seq: u64| -> Result<Option<(u64, u64)>, String> {
             let got = match answer {
-                Answer::Command => commands.next_valid().map_err(|e| e.to_string())?.map(|c| {
+                Answer::State => states.next_valid().map_err(|e| e.to_string())?.map(|m| {
                     let (stamp, s) = match transfer {
-                        Transfer::InPlace => read_command(&c),
-                        Transfer::Copy => read_command(&black_box(*c)),
+                        Transfer::InPlace => read_state(&m),
+                        Transfer::Copy => read_state(&black_box(*m)),
                     };
                     (stamp, s, monotonic_ns())
                 }),
@@ -302,6 +315,8 @@ pub fn one_way(
     }
     let _ = child.wait();
     drop(ep);
+    drop(answer_ep);
     clean_run(run_id);
+    clean_run(answer_run(run_id));
     result
 }

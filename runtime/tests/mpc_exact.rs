@@ -1,12 +1,12 @@
 //! The MPC's fast paths are exact. On every MPC cycle of the default scenario and of a scenario
 //! whose constraints are active (`seed000-fast-quintic.toml`), against a tight Clarabel solve
-//! (tolerance 1e-10, equilibration and iterative refinement on, Clarabel on every problem, no
-//! refinement):
+//! (Clarabel on every problem at 1e-12, or at the tightest tolerance at which it reports
+//! Solved, equilibration and iterative refinement on, no refinement of ours):
 //! - the plan keeps every constraint and its cost is no higher than the tight solve's, judged
 //!   here from the plan itself (predicted states, references, Q, Π, R);
-//! - u₀ is within 1e-6 rad/s² of the tight solve's where no constraint is active, and within the
-//!   tight solve's own accuracy where one is (Clarabel's u₀ converges to ours as its tolerance
-//!   tightens; at 1e-12 it no longer reports Solved);
+//! - u₀ is within 1e-6 rad/s² of the tight solve's wherever Clarabel solves at 1e-12, and
+//!   within Clarabel's own accuracy (about √tolerance) on the few cycles with an active bound
+//!   where it stops short of 1e-12; Clarabel's u₀ converges to ours as its tolerance tightens;
 //! - the closed loop's tracking does not move beyond that.
 
 // Joint loops index several per-joint arrays at once, as the equations do.
@@ -91,7 +91,10 @@ fn feasible_within(p: &Plan, j: usize, s: &Scenario, lq: &LqDesign, rho: f64, to
 
 /// What one scenario's comparison found.
 struct Compared {
-    /// Largest |Δu₀| against `tolerance`'s Clarabel, over every cycle and joint.
+    /// Per reference tolerance, tightest first: (tolerance, cycles it was the reference of,
+    /// largest |Δu₀| over those cycles and every joint).
+    levels: Vec<(f64, u64, f64)>,
+    /// Largest |Δu₀| over every cycle.
     worst: f64,
     /// Largest |Δu₀| on the cycles where every joint took the unconstrained path.
     worst_unconstrained: f64,
@@ -99,7 +102,21 @@ struct Compared {
     solves: u64,
 }
 
-fn compare(file: &str, tolerance: f64) -> Compared {
+impl Compared {
+    /// The row of `tolerance`.
+    fn at(&self, tolerance: f64) -> (u64, f64) {
+        self.levels
+            .iter()
+            .find(|l| l.0 == tolerance)
+            .map_or((0, 0.0), |l| (l.1, l.2))
+    }
+}
+
+/// Compare the shipped MPC with Clarabel alone on every MPC cycle of `file`. The reference of
+/// a cycle is the tightest of `tolerances` (tightest first) at which Clarabel reports every
+/// joint Solved: near the edge of double precision it sometimes stops short, and then the
+/// next one is the tight solve there.
+fn compare(file: &str, tolerances: &[f64]) -> Compared {
     let s = scenario(file);
     let at = mpc_instants(&s);
     let mpc = s.slow.mpc.as_ref().unwrap();
@@ -107,7 +124,10 @@ fn compare(file: &str, tolerance: f64) -> Compared {
     let lq =
         LqDesign::double_integrator(t, mpc.q_weight[0], mpc.q_weight[1], mpc.r_weight).unwrap();
     let mut fast = SlowTask::from_scenario(&s).unwrap();
-    let mut reference = SlowTask::from_scenario(&with_solver(&s, clarabel(tolerance))).unwrap();
+    let mut references: Vec<SlowTask> = tolerances
+        .iter()
+        .map(|&tol| SlowTask::from_scenario(&with_solver(&s, clarabel(tol))).unwrap())
+        .collect();
     let rho: Vec<f64> = fast
         .mpc_report()
         .unwrap()
@@ -115,22 +135,34 @@ fn compare(file: &str, tolerance: f64) -> Compared {
         .iter()
         .map(|l| l.rho)
         .collect();
-    let (mut p, mut r) = (Box::<Plan>::default(), Box::<Plan>::default());
+    let mut p = Box::<Plan>::default();
+    let mut plans: Vec<Box<Plan>> = tolerances.iter().map(|_| Box::default()).collect();
+    let mut levels: Vec<(f64, u64, f64)> = tolerances.iter().map(|&t| (t, 0, 0.0)).collect();
     let (mut worst, mut worst_unconstrained): (f64, f64) = (0.0, 0.0);
     let mut reference_infeasible = 0;
+    let fallback = cadence::wire::plan_status::FALLBACK;
     for st in &at {
         fast.step(st, &mut p);
-        reference.step(st, &mut r);
+        for (task, plan) in references.iter_mut().zip(plans.iter_mut()) {
+            task.step(st, plan);
+        }
         let tick = st.header.tick;
-        let fallback = cadence::wire::plan_status::FALLBACK;
+        // the tightest solved reference, or the loosest one (whose fallback must then agree)
+        let level = plans
+            .iter()
+            .position(|r| r.status & fallback == 0)
+            .unwrap_or(plans.len() - 1);
+        let r = &plans[level];
         assert_eq!(
             p.status & fallback,
             r.status & fallback,
             "{file}: tick {tick}: the fallback differs"
         );
+        levels[level].1 += 1;
         for j in 0..s.robot.dof {
             let d = (p.u[0][j] - r.u[0][j]).abs();
             worst = worst.max(d);
+            levels[level].2 = levels[level].2.max(d);
             if p.iterations == 0 {
                 worst_unconstrained = worst_unconstrained.max(d);
             }
@@ -143,11 +175,11 @@ fn compare(file: &str, tolerance: f64) -> Compared {
             );
             let (ours, theirs) = (
                 cost(&p, j, &lq, mpc.r_weight),
-                cost(&r, j, &lq, mpc.r_weight),
+                cost(r, j, &lq, mpc.r_weight),
             );
             // An interior-point answer may leave a constraint by its tolerance and so cost
             // less than the optimum: the costs compare only where the tight solve is feasible.
-            if !feasible_within(&r, j, &s, &lq, rho[j], 1e-12) {
+            if !feasible_within(r, j, &s, &lq, rho[j], 1e-12) {
                 reference_infeasible += 1;
                 continue;
             }
@@ -164,11 +196,21 @@ fn compare(file: &str, tolerance: f64) -> Compared {
         m.polished_solves, m.interior_point_solves,
         "{file}: every Clarabel answer of a solved problem is refined"
     );
+    let rows: Vec<String> = levels
+        .iter()
+        .map(|(t, n, w)| format!("at {t:e}: {n} cycles, max |Δu0| {w:e}"))
+        .collect();
     eprintln!(
-        "{file} against Clarabel at {tolerance:e}: {} joint solves: {} unconstrained, {} Clarabel ({} polished); max |Δu0| {worst:e} (unconstrained cycles {worst_unconstrained:e}); {reference_infeasible} of its plans outside a constraint by > 1e-12",
-        m.solves, m.unconstrained_solves, m.interior_point_solves, m.polished_solves
+        "{file}: {} cycles, {} joint solves: {} unconstrained, {} Clarabel ({} polished); against Clarabel {}; unconstrained cycles max |Δu0| {worst_unconstrained:e}; {reference_infeasible} reference plans outside a constraint by > 1e-12",
+        at.len(),
+        m.solves,
+        m.unconstrained_solves,
+        m.interior_point_solves,
+        m.polished_solves,
+        rows.join("; ")
     );
     Compared {
+        levels,
         worst,
         worst_unconstrained,
         unconstrained: m.unconstrained_solves,
@@ -178,7 +220,7 @@ fn compare(file: &str, tolerance: f64) -> Compared {
 
 #[test]
 fn the_first_move_equals_a_tight_clarabel_solve_on_every_cycle_of_the_default_scenario() {
-    let c = compare("default.toml", 1e-10);
+    let c = compare("default.toml", &[1e-12, 1e-10]);
     assert!(c.worst <= 1e-6, "max |Δu0| = {:e} rad/s²", c.worst);
     // Seed 000's arm tracks well inside its bounds: the shortcut answers almost every solve.
     assert!(
@@ -190,28 +232,38 @@ fn the_first_move_equals_a_tight_clarabel_solve_on_every_cycle_of_the_default_sc
 }
 
 #[test]
-fn with_the_constraints_active_clarabel_converges_to_the_refined_first_move() {
-    let c10 = compare("seed000-fast-quintic.toml", 1e-10);
+fn with_the_constraints_active_the_first_move_equals_the_tightest_clarabel_solve() {
+    let c = compare("seed000-fast-quintic.toml", &[1e-12, 1e-11, 1e-10]);
     // The scenario must exercise Clarabel, or it tests nothing.
-    let interior = c10.solves - c10.unconstrained;
+    let interior = c.solves - c.unconstrained;
     assert!(
-        interior * 5 >= c10.solves,
+        interior * 5 >= c.solves,
         "only {interior} of {} joint solves needed Clarabel",
-        c10.solves
+        c.solves
     );
+    assert!(c.worst_unconstrained <= 1e-6, "{:e}", c.worst_unconstrained);
+    // Where Clarabel solves at 1e-12, u0 agrees to 1e-6 (measured 6.3e-7 on 43 of 51 cycles).
+    let (n12, w12) = c.at(1e-12);
+    assert!(w12 <= 1e-6, "max |Δu0| against Clarabel at 1e-12: {w12:e}");
     assert!(
-        c10.worst_unconstrained <= 1e-6,
-        "{:e}",
-        c10.worst_unconstrained
+        n12 * 4 >= c.levels.iter().map(|l| l.1).sum::<u64>() * 3,
+        "{n12} cycles solved at 1e-12"
     );
-    // Clarabel's u₀ approaches ours as its tolerance tightens (measured: 8.5e-4, 9.5e-5,
-    // 9.5e-6 rad/s² at 1e-6, 1e-8, 1e-10).
-    let c6 = compare("seed000-fast-quintic.toml", 1e-6).worst;
-    let c8 = compare("seed000-fast-quintic.toml", 1e-8).worst;
+    // Where it stops short of 1e-12, its answer at 1e-11 is within its own accuracy there: an
+    // interior point's u0 on an active bound is off by about √tolerance (measured 3.4e-6).
+    let (_, w11) = c.at(1e-11);
+    assert!(w11 <= 5e-6, "max |Δu0| against Clarabel at 1e-11: {w11:e}");
+    assert_eq!(c.at(1e-10).0, 0, "every cycle solves at 1e-11 or tighter");
+}
+
+#[test]
+fn clarabel_converges_to_the_refined_first_move_as_its_tolerance_tightens() {
+    // measured: 8.5e-4, 9.5e-5, 9.5e-6 rad/s² at 1e-6, 1e-8, 1e-10: √tolerance
+    let w = |tol: f64| compare("seed000-fast-quintic.toml", &[tol]).worst;
+    let (c6, c8, c10) = (w(1e-6), w(1e-8), w(1e-10));
     assert!(
-        c6 > c8 && c8 > c10.worst && c10.worst <= 2e-5,
-        "max |Δu0| at 1e-6, 1e-8, 1e-10: {c6:e} {c8:e} {:e}",
-        c10.worst
+        c6 > c8 && c8 > c10 && c10 <= 2e-5,
+        "max |Δu0| at 1e-6, 1e-8, 1e-10: {c6:e} {c8:e} {c10:e}"
     );
 }
 

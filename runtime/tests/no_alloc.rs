@@ -1,5 +1,5 @@
-//! The hot paths allocate nothing: plant step, fast step, slow step, loop accounting, receive
-//! through iceoryx2; a publish allocates only iceoryx2's own per-sample block. A counting global allocator counts allocations made by
+//! The hot paths allocate nothing: plant step, fast step, slow step, loop accounting, publish
+//! and receive through iceoryx2. A counting global allocator counts allocations made by
 //! the test's own thread while armed.
 
 // Joint loops index several per-joint arrays at once, as the equations do.
@@ -332,7 +332,7 @@ fn loop_accounting_allocates_nothing() {
 }
 
 #[test]
-fn in_place_sends_and_receives_allocate_only_iceoryx2s_one_loan_block() {
+fn in_place_sends_and_receives_allocate_nothing() {
     let id = 0xA110_C000_0000_0000 | u64::from(std::process::id());
     let _cleanup = Cleanup(id);
     let dims = Dims::full(3);
@@ -364,25 +364,21 @@ fn in_place_sends_and_receives_allocate_only_iceoryx2s_one_loan_block() {
         p.step_ns = 1_000_000;
         plan_out.send(p).unwrap();
     };
-    // Warm up: the first send and receive establish the connections (that may allocate).
+    // Warm up: the first send and receive establish the connections (that may allocate), and
+    // the first loans fill the pool of per-sample blocks.
     send_all();
     state_in.drain_latest().unwrap();
     cmd_in.drain_latest().unwrap();
     plan_in.drain_latest().unwrap();
-    // iceoryx2 0.10 allocates one small reference-counted block per loaned sample
-    // (`ChunkMutSharedState::new` in `SampleMutUninit::new`) and frees it on send: measured as
-    // exactly one allocation per loan. Receiving and reading in place allocate nothing.
-    // Everything of Cadence's own around the transport allocates nothing, so the count is
-    // pinned exactly.
+    // With `ipc::Service` iceoryx2 0.10 allocates one small reference-counted block per loaned
+    // sample (`ChunkMutSharedState::new` in `SampleMutUninit::new`); the channels' own service
+    // type takes it from a per-thread pool (`channels/service.rs`).
     let (n_pub, _) = allocations(|| {
         for _ in 0..100 {
             send_all();
         }
     });
-    assert_eq!(
-        n_pub, 300,
-        "sending allocated {n_pub} times for 300 samples"
-    );
+    assert_eq!(n_pub, 0, "sending allocated {n_pub} times for 300 samples");
     let (n_recv, received) = allocations(|| {
         let mut received = 0;
         for _ in 0..100 {
@@ -397,10 +393,7 @@ fn in_place_sends_and_receives_allocate_only_iceoryx2s_one_loan_block() {
         received
     });
     assert_eq!(received, 300);
-    assert_eq!(
-        n_recv, 300,
-        "receive must add nothing to the one allocation per loan"
-    );
+    assert_eq!(n_recv, 0, "300 receives and sends allocated {n_recv} times");
 }
 
 #[test]
@@ -473,13 +466,8 @@ fn fault_injection_on_the_hot_paths_allocates_nothing() {
         assert_eq!(extra, 500 * 30_000_000);
         delivered
     });
-    // Exactly iceoryx2's one block per loan (1000 loans), nothing of the injection's own.
-    assert_eq!(
-        n,
-        1000,
-        "fault injection allocated {} times beyond the loans",
-        n as i64 - 1000
-    );
+    // 1000 loans and the injection around them: nothing.
+    assert_eq!(n, 0, "fault injection allocated {n} times in 500 cycles");
     assert!(corrupt_cmd.corrupted > 50 && corrupt_state.corrupted > 50);
     let c = cmd_in.counters();
     assert!(c.dropped > 50 && c.delayed > 20, "{c:?}");

@@ -41,6 +41,13 @@ fn arm_trace() -> u64 {
     ALLOCATIONS.load(Ordering::Relaxed)
 }
 
+/// End the measured part: disarm the trace (what allocates afterwards, a teardown, is not
+/// the measured part's) and read the counter.
+fn end_counting() -> u64 {
+    TRACE_NEXT.store(false, Ordering::Relaxed);
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         counted();
@@ -165,7 +172,7 @@ fn mpc_solve(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, S
         allocs[path] += a1 - a0;
         all.record(t1 - t0);
     }
-    let total = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let total = end_counting() - before;
     let mut v = summary(&all, total);
     let mean_us = |k: usize| time_ns[k] as f64 / cycles[k].max(1) as f64 / 1e3;
     v["cycles_unconstrained"] = json!(cycles[0]);
@@ -769,6 +776,9 @@ fn cadence_exe() -> Result<PathBuf, String> {
 /// the start barrier to the last tick. Not µs: a ratio.
 fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Result<Value, String> {
     let exe = cadence_exe()?;
+    // The machine's speed at this moment, beside the factor (a shared VM's speed varies from
+    // day to day): the plant's period, measured as its own benchmark is, just before the runs.
+    let speed = plant_period(dir, 5000)?;
     unpin();
     let out = std::env::temp_dir().join(format!("cadence-bench-lockstep-{}", std::process::id()));
     let mut factors = Vec::new();
@@ -814,10 +824,26 @@ fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Resul
         last_report["plant"]["recorder_waits"]
     );
     let lost = last_report["logger"]["lost_total"].clone();
+    // CPU per tick of the two cores' processes (plant and fast loop on core 0, slow loop and
+    // logger on core 1, setup included): where the wall time per tick goes.
+    let ticks = duration_s * 1e9 / load(dir, "default.toml")?.plant.timing.period_ns() as f64;
+    let cpu_per_tick = |roles: [&str; 2]| {
+        roles
+            .iter()
+            .map(|r| last_report["loops"][r]["cpu_s"].as_f64().unwrap_or(0.0))
+            .sum::<f64>()
+            * 1e6
+            / ticks
+    };
     Ok(json!({
         "median": median, "min": factors[0], "max": factors[factors.len() - 1], "runs": runs,
         "duration_s": duration_s, "unit": "simulated s per wall s",
+        "plant_period_mean_us_before": speed["mean"],
         "last_run": {
+            "wall_us_per_tick": last_report["wall_s"].as_f64().unwrap_or(0.0) * 1e6 / ticks,
+            "core0_cpu_us_per_tick": cpu_per_tick(["plant", "fast"]),
+            "core1_cpu_us_per_tick": cpu_per_tick(["slow", "logger"]),
+            "slow_input_age_mean_us": last_report["loops"]["slow"]["input_age_us"]["mean"],
             "plant_compute_mean_us": last_report["loops"]["plant"]["compute_us"]["mean"],
             "fast_compute_mean_us": last_report["loops"]["fast"]["compute_us"]["mean"],
             "logger_compute_total_ms": last_report["loops"]["logger"]["compute_us"]["mean"].as_f64().unwrap_or(0.0)
@@ -856,7 +882,7 @@ fn time_batched(samples: u64, batch: u64, mut f: impl FnMut(u64)) -> Value {
         let t1 = monotonic_ns();
         hist.record((t1 - t0) / batch);
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocations = end_counting() - before;
     summary(&hist, allocations)
 }
 
@@ -1030,7 +1056,7 @@ fn ipc(samples: u64, transfer: Transfer, answer: Answer, same_core: bool) -> Res
         same_core,
         &peer,
         &arm_trace,
-        &|| ALLOCATIONS.load(Ordering::Relaxed),
+        &end_counting,
     )?;
     Ok(summary(&m.latency, m.allocations))
 }
@@ -1054,7 +1080,7 @@ fn main() -> ExitCode {
         let answer = if cli.echo_plan {
             Answer::Plan
         } else {
-            Answer::Command
+            Answer::State
         };
         return match ipc_bench::echo(id, transfer, answer, cli.echo_same_core) {
             Ok(()) => ExitCode::SUCCESS,
@@ -1096,9 +1122,9 @@ fn main() -> ExitCode {
             continue;
         }
         let r = match name {
-            "ipc_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Command, false),
-            "ipc_one_way_same_core" => ipc(cli.samples, Transfer::InPlace, Answer::Command, true),
-            "ipc_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Command, false),
+            "ipc_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::State, false),
+            "ipc_one_way_same_core" => ipc(cli.samples, Transfer::InPlace, Answer::State, true),
+            "ipc_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::State, false),
             "ipc_plan_one_way" => ipc(cli.samples, Transfer::InPlace, Answer::Plan, false),
             "ipc_plan_one_way_copy" => ipc(cli.samples, Transfer::Copy, Answer::Plan, false),
             "plant_period" => plant_period(&cli.config_dir, cli.samples),

@@ -2,6 +2,7 @@
 //! this user's files are ever listed or removed, and only of runs proven over.
 
 use super::root::{ipc_root, owned_by_me};
+use super::Ipc;
 use super::{iceoryx_config, run_prefix};
 use iceoryx2::prelude::*;
 use std::path::{Path, PathBuf};
@@ -86,7 +87,7 @@ impl CleanOutcome {
 fn list_nodes(run_id: u64, clean_dead: bool) -> CleanOutcome {
     let config = iceoryx_config(run_id);
     let mut outcome = CleanOutcome::default();
-    let _ = Node::<ipc::Service>::list(&config, |state| {
+    let _ = Node::<Ipc>::list(&config, |state| {
         match state {
             NodeState::Alive(_) => outcome.alive_nodes += 1,
             NodeState::Dead(view) => {

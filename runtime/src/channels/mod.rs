@@ -36,6 +36,7 @@
 mod cleanup;
 mod reader;
 mod root;
+mod service;
 mod writer;
 
 pub use cleanup::{
@@ -43,6 +44,7 @@ pub use cleanup::{
 };
 pub use reader::{Reader, Received};
 pub use root::{current_uid, ensure_ipc_root, ipc_root, owned_by_me, seal_run_files};
+pub use service::{Ipc, PooledGuard, PooledRc};
 pub use writer::{HasHeaderMut, Loan, Writer, ZeroValid};
 
 use crate::wire::validate::{Expect, SeqTracker};
@@ -199,7 +201,7 @@ pub fn quiet_iceoryx_logging() {
 
 /// One process's access to the channels of one run.
 pub struct Endpoint {
-    node: Node<ipc::Service>,
+    node: Node<Ipc>,
     role: Role,
     run_id: u64,
 }
@@ -218,7 +220,7 @@ impl Endpoint {
             .name(&name)
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+            .create::<Ipc>()
             .map_err(|e| ChannelError::Node {
                 role,
                 reason: format!("{e:?}"),
@@ -236,7 +238,7 @@ impl Endpoint {
         self.run_id
     }
 
-    fn service<T: Topic>(&self) -> Result<PubSubFactory<ipc::Service, T, ()>, ChannelError> {
+    fn service<T: Topic>(&self) -> Result<PubSubFactory<Ipc, T, ()>, ChannelError> {
         let name = format!("cadence/{:016x}/{}", self.run_id, T::NAME);
         let name = ServiceName::new(&name).map_err(|e| ChannelError::Service {
             channel: T::NAME,

@@ -1,11 +1,11 @@
 //! The reading side of a channel: every sample validated where it lies in shared memory and
 //! read there; a rejected one is counted per kind and never handed out.
 
+use super::Ipc;
 use super::{ChannelError, Topic};
 use crate::wire::validate::{Expect, SeqTracker};
 use crate::wire::*;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
@@ -13,7 +13,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 /// Hold it briefly: a reader may borrow at most two samples at once. `*received` copies it out
 /// for whoever must keep it.
 pub struct Received<T: Topic> {
-    sample: Sample<ipc::Service, T, ()>,
+    sample: Sample<Ipc, T, ()>,
 }
 
 impl<T: Topic> core::ops::Deref for Received<T> {
@@ -45,8 +45,8 @@ impl<T: Topic> core::fmt::Debug for Received<T> {
 /// # Ok(()) }
 /// ```
 pub struct Reader<T: Topic> {
-    pub(super) _service: PubSubFactory<ipc::Service, T, ()>,
-    pub(super) subscriber: Subscriber<ipc::Service, T, ()>,
+    pub(super) _service: PubSubFactory<Ipc, T, ()>,
+    pub(super) subscriber: Subscriber<Ipc, T, ()>,
     pub(super) expect: Expect,
     pub(super) seq: SeqTracker,
     pub(super) rejects: RejectCounters,

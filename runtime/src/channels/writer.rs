@@ -1,11 +1,11 @@
 //! The writing side of a channel: a sample loaned from shared memory, zeroed and written in
 //! place, then stamped and sent. Nothing is copied between the writer and its readers.
 
+use super::Ipc;
 use super::{ChannelError, Topic};
 use crate::time::monotonic_ns;
 use crate::wire::*;
 use iceoryx2::port::publisher::Publisher;
-use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
@@ -64,7 +64,7 @@ has_header!(
 /// A message being written in the channel's shared memory: zeroed when loaned, written in
 /// place through `DerefMut`, sent by [`Writer::send`]. Dropping it unsent returns the memory.
 pub struct Loan<T: Topic> {
-    sample: SampleMut<ipc::Service, T, ()>,
+    sample: SampleMut<Ipc, T, ()>,
 }
 
 impl<T: Topic> core::ops::Deref for Loan<T> {
@@ -95,8 +95,8 @@ impl<T: Topic> core::ops::DerefMut for Loan<T> {
 /// # Ok(()) }
 /// ```
 pub struct Writer<T: Topic> {
-    pub(super) _service: PubSubFactory<ipc::Service, T, ()>,
-    pub(super) publisher: Publisher<ipc::Service, T, ()>,
+    pub(super) _service: PubSubFactory<Ipc, T, ()>,
+    pub(super) publisher: Publisher<Ipc, T, ()>,
     pub(super) header: Header,
     pub(super) epoch_ns: u64,
 }

@@ -71,6 +71,10 @@ pub trait Shell: Sized {
     fn open(s: &Session) -> Result<Self, ProcessError>;
     /// The loop's timing section.
     fn timing(s: &Scenario) -> LoopTiming;
+    /// The loop's timing under `clock` (a wall-clock role of a lockstep run may run faster).
+    fn timing_under(s: &Scenario, _clock: ClockMode) -> LoopTiming {
+        Self::timing(s)
+    }
     /// Plant ticks per cycle (1 but for the slow loop).
     fn ticks_per_cycle(_s: &Scenario) -> u64 {
         1
@@ -102,7 +106,7 @@ pub trait Shell: Sized {
 /// Run `S` in the session to the end of the run (or its stop), then write its statistics.
 pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
     let mut shell = S::open(s)?;
-    let timing = S::timing(&s.scenario);
+    let timing = S::timing_under(&s.scenario, s.args.clock);
     s.apply_realtime(&timing);
     let mut metrics = LoopMetrics::new(timing.period_ns(), timing.deadline_ns());
     let result = cycles(s, &mut shell, &timing, &mut metrics);

@@ -51,7 +51,19 @@ pub struct Lockstep {
     /// Peers (bit per role code) whose input stopped arriving.
     absent: u32,
     pace_deadline_ns: u64,
+    /// The clock input's pace: the last arrival (tick, wall ns) and the wall time per tick
+    /// between arrivals (a running mean), so a wait for a tick many ticks ahead can sleep
+    /// through most of them.
+    last_arrival: Option<(u64, u64)>,
+    wall_ns_per_tick: f64,
 }
+
+/// A wait sleeps through at most this share of the ticks still to come (the rest it polls),
+/// so a burst of faster ticks does not make it late.
+const SLEEP_SHARE: f64 = 0.6;
+
+/// The longest sleep of a wait between two polls.
+const MAX_NAP_NS: u64 = 5_000_000;
 
 impl Lockstep {
     /// Rules with the scenario's `lockstep.timeout_ms`; `tick_ns` is the plant period (fault
@@ -62,6 +74,8 @@ impl Lockstep {
             tick_ns,
             absent: 0,
             pace_deadline_ns: 0,
+            last_arrival: None,
+            wall_ns_per_tick: 0.0,
         }
     }
 
@@ -120,15 +134,26 @@ impl Lockstep {
         tick: u64,
         peer: Role,
     ) -> Result<Answer<T>, ProcessError> {
+        let mut backoff = Backoff::new(s.shares_core_with(peer));
+        self.answer_with(s, link, tick, peer, &mut backoff)
+    }
+
+    /// [`Lockstep::answer`] with the caller's backoff: a wait that goes on past earlier
+    /// messages (a state every tick, for a loop that computes on every 20th) keeps its place
+    /// in the backoff instead of spinning afresh after each one.
+    fn answer_with<T: Topic>(
+        &mut self,
+        s: &mut Session,
+        link: &mut Link<T>,
+        tick: u64,
+        peer: Role,
+        backoff: &mut Backoff,
+    ) -> Result<Answer<T>, ProcessError> {
         let t0 = monotonic_ns();
         let deadline = if self.is_absent(peer) {
             self.pace_deadline_ns.max(t0)
         } else {
             t0 + self.timeout_ns
-        };
-        let mut backoff = Backoff {
-            polls: 0,
-            same_core: s.shares_core_with(peer),
         };
         loop {
             if let Some(arrival) = link.next_arrival()? {
@@ -168,12 +193,30 @@ impl Lockstep {
         tick: u64,
         peer: Role,
     ) -> Result<ClockInput<T>, ProcessError> {
+        let mut backoff = Backoff::new(s.shares_core_with(peer));
+        // The pace is learnt within one wait only: the ticks before it include the cycle in
+        // which the others waited for this process, and a pace learnt across that stall
+        // would make every later sleep longer (and the stall with it).
+        self.last_arrival = None;
         loop {
-            match self.answer(s, link, tick, peer)? {
+            let answer = self.answer_with(s, link, tick, peer, &mut backoff)?;
+            if let Answer::Message {
+                tick: arrived,
+                message: Some(m),
+                ..
+            } = &answer
+            {
+                self.learn_pace(*arrived, m.header().publish_ns);
+            }
+            match answer {
                 Answer::Message {
                     order: Ordering::Less,
-                    ..
-                } => {}
+                    tick: earlier,
+                    message,
+                } => {
+                    let published = message.map_or(0, |m| m.header().publish_ns);
+                    self.nap_towards(s.epoch_ns, earlier, published, tick);
+                }
                 Answer::Message {
                     order: Ordering::Equal,
                     message,
@@ -189,6 +232,48 @@ impl Lockstep {
         }
     }
 
+    /// Learn the wall time per tick from the publication times of the clock inputs of one
+    /// wait (`published_ns` since the run epoch; 0 for a message withheld by the link).
+    /// Publication times, not arrival times: after a sleep the arrival is the wake-up, and a
+    /// pace learnt from wake-ups would grow with every sleep.
+    fn learn_pace(&mut self, arrived: u64, published_ns: u64) {
+        if published_ns == 0 {
+            return;
+        }
+        if let Some((t0, p0)) = self.last_arrival {
+            if arrived > t0 && published_ns > p0 {
+                let per_tick = (published_ns - p0) as f64 / (arrived - t0) as f64;
+                self.wall_ns_per_tick = if self.wall_ns_per_tick == 0.0 {
+                    per_tick
+                } else {
+                    // one stalled tick moves the pace by at most a factor of 2
+                    let sample = per_tick.min(2.0 * self.wall_ns_per_tick);
+                    0.8 * self.wall_ns_per_tick + 0.2 * sample
+                };
+            }
+        }
+        self.last_arrival = Some((arrived, published_ns));
+    }
+
+    /// A state of tick `earlier`, published at `published_ns`, arrived while this process
+    /// waits for `tick` (a slow loop computes on every 20th): sleep through part of the ticks
+    /// still to come instead of polling through all of them.
+    fn nap_towards(&mut self, epoch_ns: u64, earlier: u64, published_ns: u64, tick: u64) {
+        let ahead = tick.saturating_sub(earlier);
+        // While a peer is absent the cycles are paced; keep the wait short then.
+        if published_ns == 0 || self.absent != 0 || ahead < 3 || self.wall_ns_per_tick == 0.0 {
+            return;
+        }
+        let nap = (SLEEP_SHARE * (ahead - 1) as f64 * self.wall_ns_per_tick) as u64;
+        // short enough to notice a stop request or an absence soon
+        let nap = nap.min(MAX_NAP_NS).min(self.timeout_ns / 4);
+        let wake = epoch_ns + published_ns + nap;
+        // only when a sleep is worth its wake-up
+        if wake >= monotonic_ns() + 20_000 {
+            crate::time::sleep_until(wake, 0);
+        }
+    }
+
     /// A side input at `tick`: every message that gets through is offered to `take` with its
     /// order against the tick (the task's acceptance decides); earlier ones keep the wait going (a peer catching up), the one of
     /// the tick or a later one ends it, as do a withheld one of the tick and an absent peer.
@@ -200,8 +285,9 @@ impl Lockstep {
         peer: Role,
         mut take: impl FnMut(Ordering, &T),
     ) -> Result<(), ProcessError> {
+        let mut backoff = Backoff::new(s.shares_core_with(peer));
         loop {
-            match self.answer(s, link, tick, peer)? {
+            match self.answer_with(s, link, tick, peer, &mut backoff)? {
                 Answer::Message { order, message, .. } => {
                     if let Some(m) = message {
                         take(order, &m);
@@ -235,6 +321,13 @@ struct Backoff {
 }
 
 impl Backoff {
+    fn new(same_core: bool) -> Self {
+        Backoff {
+            polls: 0,
+            same_core,
+        }
+    }
+
     fn snooze(&mut self) {
         self.polls += 1;
         if self.polls > 4096 + SPIN_POLLS {

@@ -40,6 +40,9 @@ pub struct LoggerShell {
     clock: ClockMode,
 }
 
+/// The logger's period in lockstep, µs.
+const LOCKSTEP_DRAIN_US: u64 = 1000;
+
 fn pump<T: Topic + LogRecord>(
     r: &mut Reader<T>,
     log: &mut Option<McapLog>,
@@ -120,6 +123,20 @@ impl Shell for LoggerShell {
 
     fn timing(s: &Scenario) -> LoopTiming {
         s.logger.timing
+    }
+
+    /// In lockstep the plant runs tens of times faster than real time and waits for a
+    /// recording more than `MAX_LEAD` ticks behind: drain every millisecond, not every 10, so
+    /// each drain is short and the plant seldom waits (the logger runs SCHED_IDLE there, so
+    /// its extra wake-ups cost the control loops nothing).
+    fn timing_under(s: &Scenario, clock: ClockMode) -> LoopTiming {
+        let mut t = s.logger.timing;
+        if clock == ClockMode::Lockstep {
+            t.period_us = t.period_us.min(LOCKSTEP_DRAIN_US);
+            t.phase_us = t.phase_us.min(t.period_us - 1);
+            t.deadline_us = t.deadline_us.map(|d| d.min(t.period_us));
+        }
+        t
     }
 
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {

@@ -195,24 +195,6 @@ pub fn selection(req: &CampaignRequest) -> Result<Vec<&'static Entry>, CampaignE
         .collect())
 }
 
-fn progress(done: usize, total: usize, label: &str, tty: bool) {
-    let width = 30;
-    let filled = (done * width).checked_div(total).unwrap_or(width);
-    let bar = format!(
-        "[{}{}] {done:>3}/{total} {label}",
-        "#".repeat(filled),
-        " ".repeat(width - filled)
-    );
-    if tty {
-        crate::note_part!("\r{bar:<100}");
-        if done == total {
-            crate::note!();
-        }
-    } else {
-        crate::note!("{bar}");
-    }
-}
-
 /// Run the campaign; returns the runs and the path of `campaign.json`.
 pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), CampaignError> {
     if req.seeds == 0 {
@@ -228,7 +210,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
     for e in &entries {
         for seed in 1..=req.seeds {
             let label = format!("{} seed {seed}", e.name);
-            progress(runs.len(), total, &label, tty);
+            crate::progress::bar(runs.len(), total, &label, tty);
             let dir = req.out.join(format!("{}-seed{seed}", e.name));
             let mut overrides: Vec<String> = vec![
                 format!("scenario.seed={seed}"),
@@ -294,7 +276,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
             }
         }
     }
-    progress(runs.len(), total, "done", tty);
+    crate::progress::bar(runs.len(), total, "done", tty);
     launcher::set_quiet(false);
     let path = write_summary(req, &runs)?;
     Ok((runs, path))

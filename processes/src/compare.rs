@@ -126,6 +126,48 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
         "\nRMS-error ratio MPC alone / MPC-ISM: {}\n",
         joints(&c["rms_ratio"], 1)
     );
+    if let Some(n) = c["summary"]["seeds"].as_u64() {
+        let _ = writeln!(
+            out,
+            "The rows above are seed 1's. Over seeds 1..{n} (each a new draw of the plant's constants and noise), per joint mean ± std [worst]:\n"
+        );
+        let _ = writeln!(out, "| strategy | e_RMS (rad) | E_c (rad/s²) | E_c,eq (rad/s²) | violations q / q̇ / v, worst |");
+        let _ = writeln!(out, "|---|---|---|---|---|");
+        let cell = |v: &Value, digits: usize| -> String {
+            (0..v["mean"].as_array().map_or(0, Vec::len))
+                .map(|j| {
+                    format!(
+                        "{:.*} ± {:.*} [{:.*}]",
+                        digits,
+                        f(&v["mean"][j]),
+                        digits,
+                        f(&v["std"][j]),
+                        digits,
+                        f(&v["max"][j])
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(" / ")
+        };
+        for (name, key) in [("MPC/ISM", "mpc_ism"), ("MPC alone", "mpc_only")] {
+            let s = &c["summary"][key];
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {} | {} | {} · {} · {} |",
+                cell(&s["rms_error"], 5),
+                cell(&s["control_effort"], 2),
+                cell(&s["control_effort_eq"], 2),
+                joints(&s["violations"]["q"]["max"], 0),
+                joints(&s["violations"]["qd"]["max"], 0),
+                joints(&s["violations"]["v"]["max"], 0)
+            );
+        }
+        let _ = writeln!(
+            out,
+            "| MPC/ISM (paper) | {} | | | |\n",
+            joints(&c["paper"]["mpc_ism"]["rms_error"], 4)
+        );
+    }
     let _ = writeln!(out, "| timing | mean | min | max | std | p99 |");
     let _ = writeln!(out, "|---|---|---|---|---|---|");
     let row = |out: &mut String, name: &str, v: &Value| {
@@ -159,7 +201,10 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
     out
 }
 
-/// Run both strategies and write `DIR/compare.json` and `DIR/compare.md`.
+/// Run both strategies and write `DIR/compare.json` and `DIR/compare.md`. With `seeds`, both
+/// run on every realisation `scenario.seed = 1..=seeds` (in `DIR/seed<k>/`), and compare.json
+/// gains `per_seed` and `summary` (mean, std, min, max over the seeds); the top-level entries
+/// are then seed 1's.
 pub fn run(
     config_dir: &Path,
     bin_dir: &Path,
@@ -167,31 +212,99 @@ pub fn run(
     out: &Path,
     overrides: &[String],
     force: bool,
+    seeds: Option<u64>,
 ) -> Result<Value, String> {
-    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
-    let mut reports = Vec::new();
-    for (file, key) in [("default.toml", "mpc_ism"), ("mpc-only.toml", "mpc_only")] {
-        let req = RunRequest {
-            config: config_dir.join(file),
-            clock: Some(clock),
-            duration_s: None,
-            out: out.join(key),
-            bin_dir: bin_dir.to_path_buf(),
-            overrides: overrides.to_vec(),
-            faults: Vec::new(),
-            force: false,
-        };
-        reports.push(run_to_report(&req, key)?);
+    if seeds == Some(0) {
+        return Err("--seeds must be at least 1".into());
     }
-    let (a, b) = (strategy(&reports[0]), strategy(&reports[1]));
+    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
+    let pair = |dir: &Path, extra: Option<u64>| -> Result<(Value, Value), String> {
+        let mut reports = Vec::new();
+        for (file, key) in [("default.toml", "mpc_ism"), ("mpc-only.toml", "mpc_only")] {
+            let mut o = overrides.to_vec();
+            if let Some(seed) = extra {
+                o.push(format!("scenario.seed={seed}"));
+            }
+            let req = RunRequest {
+                config: config_dir.join(file),
+                clock: Some(clock),
+                duration_s: None,
+                out: dir.join(key),
+                bin_dir: bin_dir.to_path_buf(),
+                overrides: o,
+                faults: Vec::new(),
+                force: false,
+            };
+            reports.push(run_to_report(&req, key)?);
+        }
+        Ok((strategy(&reports[0]), strategy(&reports[1])))
+    };
+    let mut per_seed = Vec::new();
+    let (a, b) = match seeds {
+        None => pair(out, None)?,
+        Some(n) => {
+            for seed in 1..=n {
+                crate::note!("cadence: compare: seed {seed} of {n}");
+                let (a, b) = pair(&out.join(format!("seed{seed}")), Some(seed))?;
+                per_seed.push(json!({"seed": seed, "mpc_ism": a, "mpc_only": b}));
+            }
+            (
+                per_seed[0]["mpc_ism"].clone(),
+                per_seed[0]["mpc_only"].clone(),
+            )
+        }
+    };
     let ratio: Vec<f64> = (0..3)
         .map(|j| f(&b["rms_error"][j]) / f(&a["rms_error"][j]))
         .collect();
-    let c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
+    let mut c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
+    if !per_seed.is_empty() {
+        c["summary"] = json!({
+            "seeds": per_seed.len(),
+            "mpc_ism": summarise(&per_seed, "mpc_ism"),
+            "mpc_only": summarise(&per_seed, "mpc_only"),
+        });
+        c["per_seed"] = Value::Array(per_seed);
+    }
     let md = markdown(&c, clock);
     write_outputs(out, "compare", &c, &md)?;
     crate::out!("{md}");
     Ok(c)
+}
+
+/// Per joint {mean, std, min, max} over the seeds of every per-joint figure of `key`.
+fn summarise(per_seed: &[Value], key: &str) -> Value {
+    let figure = |path: &[&str]| -> Value {
+        let at = |v: &Value| path.iter().fold(v.clone(), |v, k| v[*k].clone());
+        let joints = at(&per_seed[0][key]).as_array().map_or(0, Vec::len);
+        let stats: Vec<[f64; 4]> = (0..joints)
+            .map(|j| {
+                let xs: Vec<f64> = per_seed.iter().map(|s| f(&at(&s[key])[j])).collect();
+                let n = xs.len() as f64;
+                let mean = xs.iter().sum::<f64>() / n;
+                let var = if xs.len() > 1 {
+                    xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+                } else {
+                    0.0
+                };
+                let min = xs.iter().copied().fold(f64::INFINITY, f64::min);
+                let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                [mean, var.sqrt(), min, max]
+            })
+            .collect();
+        let col = |i: usize| stats.iter().map(|s| s[i]).collect::<Vec<f64>>();
+        json!({"mean": col(0), "std": col(1), "min": col(2), "max": col(3)})
+    };
+    json!({
+        "rms_error": figure(&["rms_error"]),
+        "control_effort": figure(&["control_effort"]),
+        "control_effort_eq": figure(&["control_effort_eq"]),
+        "violations": {
+            "q": figure(&["violations", "q"]),
+            "qd": figure(&["violations", "qd"]),
+            "v": figure(&["violations", "v"]),
+        },
+    })
 }
 
 /// Runs `req` end to end and reads its report.json; a failed or interrupted run is an error

@@ -46,7 +46,10 @@ pub mod guard;
 pub mod ipc_bench;
 pub mod launcher;
 pub mod pm;
+pub mod progress;
 pub mod space_robot;
+pub mod sweep;
+pub mod sweep_html;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

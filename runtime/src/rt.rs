@@ -18,10 +18,6 @@ pub struct RtRequest {
     pub cpu_dma_latency: bool,
     /// Set the timer slack to this many ns (`prctl(PR_SET_TIMERSLACK)`).
     pub timer_slack_ns: Option<u64>,
-    /// Run under SCHED_IDLE: any other process of the core that wakes takes the core at once
-    /// (a recording role in lockstep, which must never hold off a control loop). Needs no
-    /// privilege; ignored when `fifo_priority` is set.
-    pub background: bool,
 }
 
 pub use crate::stats::{Grant, RtGrants};
@@ -92,13 +88,6 @@ pub fn apply(req: &RtRequest) -> RtSession {
             grant_from_rc(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
         }
     };
-    let sched_idle = if req.background && req.fifo_priority.is_none() {
-        let param = libc::sched_param { sched_priority: 0 };
-        // SAFETY: pid 0 is the calling thread; SCHED_IDLE takes priority 0.
-        grant_from_rc(unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) })
-    } else {
-        Grant::NotRequested
-    };
     let (cpu_dma_latency, file) = if req.cpu_dma_latency {
         match hold_cpu_dma_latency() {
             Ok(f) => (Grant::Granted, Some(f)),
@@ -116,7 +105,6 @@ pub fn apply(req: &RtRequest) -> RtSession {
     RtSession {
         grants: RtGrants {
             sched_fifo,
-            sched_idle,
             priority: req.fifo_priority,
             mlockall,
             pinned,

@@ -17,34 +17,58 @@ fn scenario(name: &str) -> Scenario {
     .unwrap()
 }
 
+/// `name` with `scenario.seed = seed`, applied as the command line's `--set` is.
+fn seeded(name: &str, seed: u64) -> Scenario {
+    Scenario::load_with(
+        &std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name),
+        &[format!("scenario.seed={seed}")],
+    )
+    .unwrap()
+}
+
 /// The paper's MPC/ISM row of TABLE II (rad).
 const PAPER_MPC_ISM_RMS: [f64; 3] = [0.0070, 0.0102, 0.0152];
 
+/// Realisations of the uncertain plant the paper's row is judged on: a figure of one draw of
+/// a random plant says little (on joint 2 the sign law's e_RMS spans 0.0011–0.0031 rad over
+/// seeds 1..20).
+const SEEDS: u64 = 10;
+
 #[test]
-fn mpc_ism_meets_the_paper_row_and_mpc_alone_is_ten_times_worse() {
-    let ism = simulate(&scenario("default.toml")).unwrap();
-    let alone = simulate(&scenario("mpc-only.toml")).unwrap();
-    for j in 0..3 {
-        let (a, b) = (ism.tracking.rms_error[j], alone.tracking.rms_error[j]);
+fn over_ten_seeds_mpc_ism_meets_the_paper_row_in_mean_and_worst_case_and_mpc_alone_is_ten_times_worse(
+) {
+    let (mut ism_rms, mut alone_rms) = (Vec::new(), Vec::new());
+    for seed in 1..=SEEDS {
+        let ism = simulate(&seeded("default.toml", seed)).unwrap();
+        let alone = simulate(&seeded("mpc-only.toml", seed)).unwrap();
+        let v = &ism.violations;
         assert!(
-            a <= PAPER_MPC_ISM_RMS[j],
-            "joint {j}: MPC/ISM e_RMS {a} > paper {}",
+            v.q.iter().chain(&v.qd).chain(&v.v).all(|n| *n == 0),
+            "seed {seed}: MPC/ISM violated constraints: {v:?}"
+        );
+        let m = ism.mpc.as_ref().unwrap();
+        assert_eq!(m.fallback_plans, 0, "seed {seed}: {m:?}");
+        assert_eq!(m.status["solved"], m.solves, "seed {seed}");
+        assert_eq!(ism.fallback_cycles, 0, "seed {seed}");
+        ism_rms.push(ism.tracking.rms_error.clone());
+        alone_rms.push(alone.tracking.rms_error.clone());
+    }
+    let n = SEEDS as f64;
+    for j in 0..3 {
+        let mean = |runs: &[Vec<f64>]| runs.iter().map(|r| r[j]).sum::<f64>() / n;
+        let worst = ism_rms.iter().map(|r| r[j]).fold(0.0, f64::max);
+        let (a, b) = (mean(&ism_rms), mean(&alone_rms));
+        assert!(
+            a <= PAPER_MPC_ISM_RMS[j] && worst <= PAPER_MPC_ISM_RMS[j],
+            "joint {j}: MPC/ISM e_RMS mean {a}, worst {worst} against the paper's {}",
             PAPER_MPC_ISM_RMS[j]
         );
+        let alone_best = alone_rms.iter().map(|r| r[j]).fold(f64::INFINITY, f64::min);
         assert!(
-            b >= 10.0 * a,
-            "joint {j}: MPC alone {b} is not 10× MPC/ISM {a}"
+            b >= 10.0 * a && alone_best >= 10.0 * worst,
+            "joint {j}: MPC alone (mean {b}, best {alone_best}) is not 10× MPC/ISM (mean {a}, worst {worst})"
         );
     }
-    let v = &ism.violations;
-    assert!(
-        v.q.iter().chain(&v.qd).chain(&v.v).all(|n| *n == 0),
-        "MPC/ISM violated constraints: {v:?}"
-    );
-    let m = ism.mpc.as_ref().unwrap();
-    assert_eq!(m.fallback_plans, 0, "{m:?}");
-    assert_eq!(m.status["solved"], m.solves);
-    assert_eq!(ism.fallback_cycles, 0);
 }
 
 #[test]

@@ -129,6 +129,50 @@ enum Cmd {
         /// A recording (log.mcap or a restarted logger's log.N.mcap).
         file: PathBuf,
     },
+    /// Run a scenario over a grid of config values × seeds 1..N, each run a lockstep run of
+    /// separate processes, several at once; resumable; writes sweep.json, sweep.csv and
+    /// sweep.html (box plots per figure and grid point).
+    Sweep {
+        /// Scenario every run starts from.
+        #[arg(long, default_value = "config/default.toml")]
+        config: PathBuf,
+        /// A swept key and its values in TOML, separated by ';' (TOML arrays hold commas):
+        /// --param 'fast.ism.boundary_layer=[0,0,0];[0.02,0.035,0.085]'. Several make a product.
+        #[arg(long = "param", value_name = "KEY=V1;V2")]
+        params: Vec<String>,
+        /// Seeds per grid point (scenario.seed = 1..N).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Runs at once.
+        #[arg(long, default_value_t = cadence_processes::sweep::DEFAULT_JOBS)]
+        jobs: usize,
+        /// Simulated seconds per run (default: the scenario's own).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Output directory (default: runs/sweep-<time>). The same command with the same
+        /// --out resumes an interrupted sweep; a directory of another sweep is refused.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only part I of N of the sweep (deterministic: run k belongs to shard k mod N + 1).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Clear a --out directory that holds something else first.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Combine the shard directories of one sweep into exactly what one unsharded sweep
+    /// writes (sweep.json, sweep.csv, sweep.html).
+    SweepMerge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the combined sweep goes.
+        #[arg(long)]
+        out: PathBuf,
+        /// Clear a used --out first.
+        #[arg(long)]
+        force: bool,
+    },
     /// Seed 000's experiment: MPC/ISM and MPC alone on the same plant, with the paper's tables.
     Compare {
         /// lockstep (default) or realtime.
@@ -146,6 +190,10 @@ enum Cmd {
         /// Override a config value in both runs: --set dotted.key=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Run both strategies on seeds 1..N (realisations of the uncertain plant) and report
+        /// mean ± std and the worst case.
+        #[arg(long)]
+        seeds: Option<u64>,
     },
     /// Seed 004's parallel manipulator: inverse and forward position, velocity and
     /// acceleration, stiffness, as JSON in SI units.
@@ -305,6 +353,65 @@ fn default_out(name: &str) -> PathBuf {
 }
 
 /// Directory of this binary: the process binaries sit beside it.
+/// `cadence sweep`.
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    config: PathBuf,
+    params: Vec<String>,
+    seeds: u64,
+    jobs: usize,
+    duration: Option<f64>,
+    out: Option<PathBuf>,
+    shard: Option<String>,
+    force: bool,
+) -> ExitCode {
+    use cadence_processes::sweep;
+    let parsed = (|| -> Result<sweep::SweepRequest, sweep::SweepError> {
+        let params = params
+            .iter()
+            .map(|p| p.parse())
+            .collect::<Result<Vec<sweep::Param>, _>>()?;
+        let shard = shard.map(|s| s.parse()).transpose()?;
+        Ok(sweep::SweepRequest {
+            plan: sweep::SweepPlan::new(config, params, seeds, duration, shard)?,
+            jobs,
+            out: out.unwrap_or_else(|| default_out("sweep")),
+            bin_dir: bin_dir(),
+            force,
+        })
+    })();
+    let req = match parsed {
+        Ok(r) => r,
+        Err(e) => {
+            cadence_processes::note!("cadence: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match sweep::run(&req) {
+        Ok(s) => {
+            cadence_processes::note!(
+                "cadence: {} runs of {} grid points; {}/sweep.json, sweep.csv, sweep.html",
+                s.runs.len(),
+                s.points.len(),
+                req.out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e @ sweep::SweepError::Interrupted(..)) => {
+            cadence_processes::note!("\ncadence: {e}");
+            ExitCode::from(130)
+        }
+        Err(e @ (sweep::SweepError::Run(..) | sweep::SweepError::Io(..))) => {
+            cadence_processes::note!("cadence: {e}");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            cadence_processes::note!("cadence: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn bin_dir() -> PathBuf {
     std::env::current_exe()
         .ok()
@@ -447,6 +554,7 @@ fn main() -> ExitCode {
             force,
             config_dir,
             overrides,
+            seeds,
         } => {
             let out = out.unwrap_or_else(|| default_out("compare"));
             let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
@@ -457,6 +565,7 @@ fn main() -> ExitCode {
                 &out,
                 &overrides,
                 force,
+                seeds,
             ) {
                 Ok(_) => {
                     cadence_processes::note!(
@@ -468,6 +577,33 @@ fn main() -> ExitCode {
                 Err(e) => {
                     cadence_processes::note!("cadence: compare failed: {e}");
                     ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Sweep {
+            config,
+            params,
+            seeds,
+            jobs,
+            duration,
+            out,
+            shard,
+            force,
+        } => sweep(config, params, seeds, jobs, duration, out, shard, force),
+        Cmd::SweepMerge { dirs, out, force } => {
+            match cadence_processes::sweep::merge(&dirs, &out, force) {
+                Ok(s) => {
+                    cadence_processes::note!(
+                        "cadence: merged {} runs of {} grid points into {}/sweep.json, sweep.csv, sweep.html",
+                        s.runs.len(),
+                        s.points.len(),
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    cadence_processes::note!("cadence: {e}");
+                    ExitCode::from(2)
                 }
             }
         }

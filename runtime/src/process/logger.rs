@@ -38,6 +38,8 @@ pub struct LoggerShell {
     log: Option<McapLog>,
     about: Vec<(&'static str, String)>,
     clock: ClockMode,
+    /// The previous drain found a state.
+    found_before: bool,
 }
 
 /// The logger's period in lockstep, µs.
@@ -118,6 +120,7 @@ impl Shell for LoggerShell {
                 ),
             ],
             clock: s.args.clock,
+            found_before: false,
         })
     }
 
@@ -177,17 +180,21 @@ impl Shell for LoggerShell {
     }
 
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        if let Some((published, tick)) = self.drain()? {
+        let found = self.drain()?;
+        if let Some((published, tick)) = found {
             cx.metrics
                 .record_input_age(cx.now_rel().saturating_sub(published));
             // The logger's own messages carry the run's simulated time: the newest state's.
             cx.s.sim_tick = cx.s.sim_tick.max(tick);
-            // In lockstep the plant paces itself by the recording's progress
-            // (`recorder_pace`): say how far it is.
-            if self.clock == ClockMode::Lockstep {
-                cx.s.beat(process_state::RUNNING)?;
-            }
         }
+        // In lockstep the plant paces itself by the recording's progress (`recorder_pace`):
+        // say how far it is after every drain that found a state, and after the first one
+        // that found none (the plant's last wait needs a drain after the last messages of
+        // every loop).
+        if self.clock == ClockMode::Lockstep && (found.is_some() || self.found_before) {
+            cx.s.beat(process_state::RUNNING)?;
+        }
+        self.found_before = found.is_some();
         Ok(())
     }
 

@@ -207,9 +207,15 @@ impl Shell for PlantShell {
             self.task.advance(1)?;
         }
         self.publish_state()?;
+        let end = monotonic_ns();
+        if k == cx.s.scenario.ticks() {
+            if let Some(p) = self.pace.as_mut() {
+                p.drain_to(cx.s, ls, k)?;
+            }
+        }
         Ok(Step::Ran {
             cycle: cx.j,
-            compute: Some((start, monotonic_ns())),
+            compute: Some((start, end)),
         })
     }
 

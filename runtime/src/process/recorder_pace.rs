@@ -110,9 +110,48 @@ impl RecorderPace {
         if k <= self.recorded + MAX_LEAD {
             return Ok(());
         }
+        self.wait_for(s, ls, k, k - MAX_LEAD)
+    }
+
+    /// After the plant published its last state, tick `k`: wait until a present logger has
+    /// recorded it, and then for one more of its drains, which begins after the other loops'
+    /// last messages of that tick. The processes' channels close when they exit, and what the
+    /// logger had not read by then would be lost unnoticed (a short run ends before the plant
+    /// is ever far ahead of it).
+    pub fn drain_to(
+        &mut self,
+        s: &mut Session,
+        ls: &mut Lockstep,
+        k: u64,
+    ) -> Result<(), ProcessError> {
+        self.listen()?;
+        if ls.is_absent(Role::Logger) || !self.present() {
+            return Ok(());
+        }
+        if self.recorded < k {
+            self.wait_for(s, ls, k, k)?;
+        }
+        let seen = self.heard_ns;
+        let t0 = monotonic_ns();
+        while self.heard_ns == seen && self.present() && !ls.is_absent(Role::Logger) {
+            std::thread::sleep(std::time::Duration::from_micros(20));
+            self.listen()?;
+        }
+        self.waited_ns += monotonic_ns() - t0;
+        Ok(())
+    }
+
+    /// Wait while the logger has recorded less than `needed`, unless it goes absent.
+    fn wait_for(
+        &mut self,
+        s: &mut Session,
+        ls: &mut Lockstep,
+        k: u64,
+        needed: u64,
+    ) -> Result<(), ProcessError> {
         let t0 = monotonic_ns();
         self.waits += 1;
-        while k > self.recorded + MAX_LEAD {
+        while self.recorded < needed {
             if !self.present() {
                 ls.set_absent(s, Role::Logger, true, k)?;
                 break;

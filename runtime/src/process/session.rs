@@ -169,9 +169,6 @@ impl Session {
                 core: timing.core.filter(|_| self.scenario.lockstep.pin),
                 // the short sleeps of a lockstep wait end on time
                 timer_slack_ns: Some(self.scenario.realtime.timer_slack_ns),
-                // A recording role drains in bursts of milliseconds; the slow loop it shares
-                // a core with must take the core the moment its state arrives.
-                background: matches!(self.role, Role::Logger | Role::Live),
                 ..RtRequest::default()
             },
             ClockMode::Realtime => {
@@ -182,7 +179,6 @@ impl Session {
                     core: timing.core,
                     cpu_dma_latency: rt.cpu_dma_latency,
                     timer_slack_ns: Some(rt.timer_slack_ns),
-                    background: false,
                 }
             }
         };

@@ -82,9 +82,6 @@ impl Grant {
 pub struct RtGrants {
     /// SCHED_FIFO.
     pub sched_fifo: Grant,
-    /// SCHED_IDLE (a recording role in lockstep); absent in reports written before it.
-    #[serde(default = "not_requested")]
-    pub sched_idle: Grant,
     /// Priority asked for, if any.
     #[serde(deserialize_with = "super::present")]
     pub priority: Option<i32>,
@@ -101,17 +98,11 @@ pub struct RtGrants {
     pub timer_slack: Grant,
 }
 
-fn not_requested() -> Grant {
-    Grant::NotRequested
-}
-
 impl RtGrants {
     /// Scheduling policy in effect, as the report names it.
     pub fn policy(&self) -> &'static str {
         if self.sched_fifo.granted() {
             "SCHED_FIFO"
-        } else if self.sched_idle.granted() {
-            "SCHED_IDLE"
         } else {
             "SCHED_OTHER"
         }
@@ -122,7 +113,6 @@ impl RtGrants {
         let mut out = Vec::new();
         for (what, g) in [
             ("SCHED_FIFO", &self.sched_fifo),
-            ("SCHED_IDLE", &self.sched_idle),
             ("mlockall", &self.mlockall),
             ("core pinning", &self.pinned),
             ("/dev/cpu_dma_latency", &self.cpu_dma_latency),
@@ -140,7 +130,6 @@ impl RtGrants {
     pub fn by_name(&self, name: &str) -> Option<&Grant> {
         Some(match name {
             "sched_fifo" => &self.sched_fifo,
-            "sched_idle" => &self.sched_idle,
             "mlockall" => &self.mlockall,
             "cpu_dma_latency" => &self.cpu_dma_latency,
             "pinned" => &self.pinned,

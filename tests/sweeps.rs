@@ -1,0 +1,324 @@
+//! Sweeps as a user runs them: a grid × seeds of lockstep runs, three shards merged into
+//! exactly the whole sweep, an interrupted sweep resumed, a bad value refused before any run.
+//! Every run's processes and shared memory are cleaned up by PID and run id, also when a test
+//! fails.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const GRID: &str = "fast.ism.boundary_layer=[0,0,0];[0.02,0.035,0.085]";
+
+/// `cadence sweep` of the tests' grid (2 points × 3 seeds, 0.4 s runs) into `out`.
+fn sweep_command(out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(LAUNCHER);
+    c.args(["sweep", "--config"])
+        .arg(repo().join("config/default.toml"))
+        .args([
+            "--param",
+            GRID,
+            "--seeds",
+            "3",
+            "--duration",
+            "0.4",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra);
+    c
+}
+
+fn sweep(out: &Path, extra: &[&str]) -> Output {
+    sweep_command(out, extra)
+        .output()
+        .expect("cadence sweep runs")
+}
+
+fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("sweep.json")).expect("sweep.json written");
+    serde_json::from_str(&text).expect("sweep.json is JSON")
+}
+
+/// Guards for every run directory of a sweep directory (their drop stops what is left).
+fn guards(dir: &Path) -> Vec<RunGuard> {
+    std::fs::read_dir(dir.join("runs"))
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| RunGuard::new(&e.path()))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn timing(name: &str) -> bool {
+    name.starts_with("mpc.solve_us") || name.starts_with("deadline_misses")
+}
+
+/// The runs of a summary without their timing figures (those depend on the machine).
+fn deterministic(s: &Value) -> Vec<Value> {
+    s["runs"]
+        .as_array()
+        .expect("runs")
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            if let Some(f) = r["figures"].as_object_mut() {
+                f.retain(|k, _| !timing(k));
+            }
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn three_shards_merged_equal_the_whole_sweep_figure_for_figure() {
+    let _l = shared();
+    let base = out_dir("sweep-shards");
+    let whole = base.join("whole");
+    let out = sweep(&whole, &[]);
+    let _g = guards(&whole);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut shard_dirs: Vec<PathBuf> = Vec::new();
+    let mut _shard_guards = Vec::new();
+    for i in 1..=3 {
+        let d = base.join(format!("shard{i}"));
+        let out = sweep(&d, &["--shard", &format!("{i}/3")]);
+        _shard_guards.push(guards(&d));
+        assert!(
+            out.status.success(),
+            "shard {i}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            summary(&d)["runs"].as_array().unwrap().len(),
+            2,
+            "shard {i} holds 2 of 6"
+        );
+        shard_dirs.push(d);
+    }
+    let merged = base.join("merged");
+    let out = Command::new(LAUNCHER)
+        .arg("sweep-merge")
+        .args(&shard_dirs)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .expect("merge runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (m, w) = (summary(&merged), summary(&whole));
+    assert_eq!(
+        m["plan"], w["plan"],
+        "the merged plan is the whole's (no shard)"
+    );
+    let (mr, wr) = (deterministic(&m), deterministic(&w));
+    assert_eq!(mr.len(), 6);
+    // Lockstep runs are reproduced bit for bit: every figure but the machine's timing agrees.
+    assert_eq!(mr, wr);
+    for (pm, pw) in m["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(w["points"].as_array().unwrap())
+    {
+        assert_eq!(pm["params"], pw["params"]);
+        assert_eq!(pm["runs"], 3);
+        for (name, stats) in pw["figures"].as_object().unwrap() {
+            if !timing(name) {
+                assert_eq!(&pm["figures"][name], stats, "{name}");
+            }
+        }
+    }
+    // The boundary layer shows in the statistics: joint 2's mean RMS error drops.
+    let rms = |p: usize| {
+        w["points"][p]["figures"]["rms_error[1]"]["mean"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        rms(1) < rms(0),
+        "sign law {} vs boundary layer {}",
+        rms(0),
+        rms(1)
+    );
+    let csv = std::fs::read_to_string(merged.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7, "a header and one row per run");
+    let html = std::fs::read_to_string(merged.join("sweep.html")).unwrap();
+    assert!(html.contains("<svg") && !html.contains("<script"));
+    // A missing shard is refused.
+    let out = Command::new(LAUNCHER)
+        .arg("sweep-merge")
+        .args(&shard_dirs[..2])
+        .arg("--out")
+        .arg(base.join("partial"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("4 of the sweep's 6 runs"));
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_where_it_stopped() {
+    let _l = shared();
+    let dir = out_dir("sweep-resume");
+    let mut child = sweep_command(&dir, &["--jobs", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("sweep starts");
+    // Interrupt once the first run has finished.
+    let t0 = Instant::now();
+    let first = dir.join("runs/run00000-point000-seed1/report.json");
+    while !first.exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no first run after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: a signal to our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let (status, err) = wait_child(&mut child, Duration::from_secs(60));
+    let _g = guards(&dir);
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("run the same command again to resume"),
+        "{err}"
+    );
+    assert!(!dir.join("sweep.json").exists());
+    let kept: Vec<PathBuf> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path().join("report.json"))
+        .filter(|p| p.exists())
+        .collect();
+    assert!(
+        !kept.is_empty() && kept.len() < 6,
+        "{} runs done",
+        kept.len()
+    );
+    let stamps: Vec<_> = kept
+        .iter()
+        .map(|p| std::fs::metadata(p).unwrap().modified().unwrap())
+        .collect();
+    // The same command again: only the rest runs.
+    let out = sweep(&dir, &["--jobs", "1"]);
+    let _g2 = guards(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(&format!("{} of 6 runs done", kept.len())),
+        "{err}"
+    );
+    for (p, t) in kept.iter().zip(&stamps) {
+        assert_eq!(
+            std::fs::metadata(p).unwrap().modified().unwrap(),
+            *t,
+            "{} ran again",
+            p.display()
+        );
+    }
+    assert_eq!(summary(&dir)["runs"].as_array().unwrap().len(), 6);
+    for g in &_g2 {
+        assert_all_gone(g);
+    }
+    // Another plan in the same directory is refused, and nothing runs.
+    let out = sweep(&dir, &["--shard", "1/2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds another sweep"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_value_stops_the_sweep_before_any_run_naming_it() {
+    let dir = out_dir("sweep-bad");
+    let cfg = repo().join("config/default.toml");
+    let out = Command::new(LAUNCHER)
+        .args(["sweep", "--config"])
+        .arg(&cfg)
+        .args([
+            "--param",
+            "fast.ism.boundary_layer=[0,0,0];[-1,0,0]",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("grid point 1") && err.contains("boundary_layer"),
+        "{err}"
+    );
+    assert!(!dir.exists(), "nothing was written");
+    for bad in ["nokey", "k=1;;2"] {
+        let out = Command::new(LAUNCHER)
+            .args(["sweep", "--param", bad, "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&out.stderr).contains(bad));
+    }
+}
+
+#[test]
+fn compare_over_seeds_reports_each_seed_and_their_statistics() {
+    let _l = shared();
+    let dir = out_dir("compare-seeds");
+    let out = Command::new(LAUNCHER)
+        .arg("compare")
+        .arg("--config-dir")
+        .arg(repo().join("config"))
+        .args(["--seeds", "2", "--set", "scenario.duration_s=1", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("compare runs");
+    let _g: Vec<RunGuard> = ["seed1", "seed2"]
+        .iter()
+        .flat_map(|s| ["mpc_ism", "mpc_only"].map(|k| RunGuard::new(&dir.join(s).join(k))))
+        .collect();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let per_seed = c["per_seed"].as_array().expect("per_seed");
+    assert_eq!(per_seed.len(), 2);
+    assert_eq!(
+        c["mpc_ism"], per_seed[0]["mpc_ism"],
+        "the top level is seed 1's"
+    );
+    assert_eq!(c["summary"]["seeds"], 2);
+    for key in ["mpc_ism", "mpc_only"] {
+        let s = &c["summary"][key]["rms_error"];
+        for j in 0..3 {
+            let x: Vec<f64> = per_seed
+                .iter()
+                .map(|p| p[key]["rms_error"][j].as_f64().unwrap())
+                .collect();
+            assert_eq!(s["mean"][j].as_f64().unwrap(), (x[0] + x[1]) / 2.0);
+            assert_eq!(s["max"][j].as_f64().unwrap(), x[0].max(x[1]));
+            assert_eq!(s["min"][j].as_f64().unwrap(), x[0].min(x[1]));
+            assert!(x[0] != x[1], "two seeds are two plants");
+        }
+        assert!(c["summary"][key]["violations"]["v"]["max"].is_array());
+    }
+    let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
+    assert!(md.contains("Over seeds 1..2"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -49,7 +49,7 @@ pub mod pm;
 pub mod progress;
 pub mod space_robot;
 pub mod sweep;
-pub mod sweep_html;
+pub mod sweep_outputs;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

@@ -7,7 +7,8 @@
 //!   with the same plan is resumed; another plan is refused.
 //! - `runs/<name>/`: one run directory per run (its report, recording, histograms);
 //!   `logs/<name>.txt`: what its launcher printed.
-//! - `sweep.json`, `sweep.csv`, `sweep.html`: the runs and their statistics.
+//! - `sweep.json`, `sweep.csv`, `sweep.html`: the runs and their statistics
+//!   (`sweep_outputs.rs`).
 //!
 //! A run is done when its `report.json` is there; an interrupted sweep runs only the others.
 
@@ -282,7 +283,7 @@ pub enum SweepError {
     Merge(String),
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> SweepError + '_ {
+pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> SweepError + '_ {
     move |e| SweepError::Io(path.display().to_string(), e.to_string())
 }
 
@@ -619,8 +620,8 @@ fn stop_all(running: &mut Vec<(PlannedRun, Child)>) {
     running.clear();
 }
 
-/// Run the sweep (what is not done yet), then write `sweep.json`, `sweep.csv` and
-/// `sweep.html`. Returns the summary.
+/// Run the sweep (what is not done yet) and return its summary, which
+/// `sweep_outputs::write` turns into `sweep.json`, `sweep.csv` and `sweep.html`.
 pub fn run(req: &SweepRequest) -> Result<SweepSummary, SweepError> {
     if req.plan.seeds == 0 {
         return Err(SweepError::Zero("--seeds"));
@@ -720,13 +721,12 @@ pub fn run(req: &SweepRequest) -> Result<SweepSummary, SweepError> {
     if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(SweepError::Interrupted(done.len(), total));
     }
-    let s = summary(&req.plan, done);
-    write_outputs(&req.out, &s)?;
-    Ok(s)
+    Ok(summary(&req.plan, done))
 }
 
-/// Combine shard directories into `out`: exactly the `sweep.json`, `sweep.csv` and
-/// `sweep.html` one unsharded sweep writes (the run directories stay in the shards).
+/// Combine shard directories into the summary of the whole sweep, for `out` (a new or, with
+/// `force`, cleared directory): written by `sweep_outputs::write`, exactly what one unsharded
+/// sweep writes (the run directories stay in the shards).
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepSummary, SweepError> {
     let mut plan: Option<SweepPlan> = None;
     let mut runs: Vec<RunFigures> = Vec::new();
@@ -772,54 +772,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepSummary, 
         std::fs::remove_dir_all(out).map_err(io(out))?;
     }
     std::fs::create_dir_all(out).map_err(io(out))?;
-    let s = summary(&plan, runs);
-    write_outputs(out, &s)?;
-    Ok(s)
-}
-
-fn write_outputs(out: &Path, s: &SweepSummary) -> Result<(), SweepError> {
-    let json = serde_json::to_string_pretty(s).unwrap_or_default();
-    let path = out.join("sweep.json");
-    std::fs::write(&path, json + "\n").map_err(io(&path))?;
-    let path = out.join("sweep.csv");
-    std::fs::write(&path, csv(s)).map_err(io(&path))?;
-    let path = out.join("sweep.html");
-    std::fs::write(&path, super::sweep_html::page(s)).map_err(io(&path))?;
-    Ok(())
-}
-
-/// One row per run: index, point, seed, the swept values, every figure.
-pub fn csv(s: &SweepSummary) -> String {
-    let keys: Vec<&str> = s.plan.params.iter().map(|p| p.key.as_str()).collect();
-    let names = s.figure_names();
-    let quote = |v: &str| {
-        if v.contains([',', '"', '\n']) {
-            format!("\"{}\"", v.replace('"', "\"\""))
-        } else {
-            v.to_string()
-        }
-    };
-    let mut out = String::from("index,point,seed");
-    for k in keys.iter().chain(names.iter()) {
-        out.push(',');
-        out.push_str(&quote(k));
-    }
-    out.push('\n');
-    for r in &s.runs {
-        out.push_str(&format!("{},{},{}", r.index, r.point, r.seed));
-        for k in &keys {
-            out.push(',');
-            out.push_str(&quote(r.params.get(*k).map_or("", String::as_str)));
-        }
-        for n in &names {
-            out.push(',');
-            if let Some(v) = r.figures.get(*n) {
-                out.push_str(&format!("{v}"));
-            }
-        }
-        out.push('\n');
-    }
-    out
+    Ok(summary(&plan, runs))
 }
 
 #[cfg(test)]
@@ -945,9 +898,6 @@ mod tests {
         }
         let merged = merge(&dirs, &tmp.join("merged"), false).unwrap();
         assert_eq!(merged, whole);
-        let file = |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).unwrap();
-        write_outputs(&tmp, &whole).unwrap();
-        assert_eq!(file(&tmp.join("merged")), file(&tmp));
         // a missing shard is refused
         let e = merge(&dirs[..2], &tmp.join("m2"), false)
             .unwrap_err()

@@ -387,7 +387,10 @@ fn sweep(
             return ExitCode::from(2);
         }
     };
-    match sweep::run(&req) {
+    match sweep::run(&req).and_then(|s| {
+        cadence_processes::sweep_outputs::write(&req.out, &s)?;
+        Ok(s)
+    }) {
         Ok(s) => {
             cadence_processes::note!(
                 "cadence: {} runs of {} grid points; {}/sweep.json, sweep.csv, sweep.html",
@@ -591,7 +594,10 @@ fn main() -> ExitCode {
             force,
         } => sweep(config, params, seeds, jobs, duration, out, shard, force),
         Cmd::SweepMerge { dirs, out, force } => {
-            match cadence_processes::sweep::merge(&dirs, &out, force) {
+            match cadence_processes::sweep::merge(&dirs, &out, force).and_then(|s| {
+                cadence_processes::sweep_outputs::write(&out, &s)?;
+                Ok(s)
+            }) {
                 Ok(s) => {
                     cadence_processes::note!(
                         "cadence: merged {} runs of {} grid points into {}/sweep.json, sweep.csv, sweep.html",

@@ -1,10 +1,12 @@
+//! A sweep's files: `sweep.json` (the summary), `sweep.csv` (one row per run) and
 //! `sweep.html`: one box plot per figure, one box per grid point (whiskers at the smallest and
 //! largest run, the box from the first to the third quartile, a line at the median, a dot at
 //! the mean), inline SVG, no script, nothing fetched: it opens offline.
 
-use crate::sweep::SweepSummary;
+use crate::sweep::{io, SweepError, SweepSummary};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -166,6 +168,52 @@ pub fn page(s: &SweepSummary) -> String {
     }
     html.push_str("</body></html>\n");
     html
+}
+
+/// Write `sweep.json`, `sweep.csv` and `sweep.html` of `s` into `out`.
+pub fn write(out: &Path, s: &SweepSummary) -> Result<(), SweepError> {
+    let json = serde_json::to_string_pretty(s).unwrap_or_default();
+    let path = out.join("sweep.json");
+    std::fs::write(&path, json + "\n").map_err(io(&path))?;
+    let path = out.join("sweep.csv");
+    std::fs::write(&path, csv(s)).map_err(io(&path))?;
+    let path = out.join("sweep.html");
+    std::fs::write(&path, page(s)).map_err(io(&path))?;
+    Ok(())
+}
+
+/// One row per run: index, point, seed, the swept values, every figure.
+pub fn csv(s: &SweepSummary) -> String {
+    let keys: Vec<&str> = s.plan.params.iter().map(|p| p.key.as_str()).collect();
+    let names = s.figure_names();
+    let quote = |v: &str| {
+        if v.contains([',', '"', '\n']) {
+            format!("\"{}\"", v.replace('"', "\"\""))
+        } else {
+            v.to_string()
+        }
+    };
+    let mut out = String::from("index,point,seed");
+    for k in keys.iter().chain(names.iter()) {
+        out.push(',');
+        out.push_str(&quote(k));
+    }
+    out.push('\n');
+    for r in &s.runs {
+        out.push_str(&format!("{},{},{}", r.index, r.point, r.seed));
+        for k in &keys {
+            out.push(',');
+            out.push_str(&quote(r.params.get(*k).map_or("", String::as_str)));
+        }
+        for n in &names {
+            out.push(',');
+            if let Some(v) = r.figures.get(*n) {
+                out.push_str(&format!("{v}"));
+            }
+        }
+        out.push('\n');
+    }
+    out
 }
 
 #[cfg(test)]

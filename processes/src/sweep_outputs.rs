@@ -22,6 +22,19 @@ fn quantile(xs: &[f64], q: f64) -> f64 {
     xs[lo] + (xs[hi] - xs[lo]) * (pos - lo as f64)
 }
 
+/// An axis value: plain where it reads well, else in exponent form.
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-3..1e4).contains(&a) {
+        format!("{v:.5}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 fn label(params: &BTreeMap<String, String>) -> String {
     if params.is_empty() {
         return "(scenario)".into();
@@ -61,8 +74,9 @@ fn box_plot(name: &str, s: &SweepSummary) -> String {
     let (lo, hi) = (lo - 0.05 * span, hi + 0.05 * span);
     let (w_box, gap, left, top, h) = (46.0, 24.0, 90.0, 14.0, 220.0);
     let n = s.points.len().max(1) as f64;
-    let width = left + n * (w_box + gap) + 20.0;
-    let height = top + h + 70.0;
+    // room on the right for the last point's slanted label
+    let width = left + n * (w_box + gap) + 170.0;
+    let height = top + h + 115.0;
     let y = |v: f64| top + h * (1.0 - (v - lo) / (hi - lo));
     let mut svg = String::new();
     let _ = write!(
@@ -71,17 +85,18 @@ fn box_plot(name: &str, s: &SweepSummary) -> String {
          role=\"img\" aria-label=\"{}\"><rect x=\"{left}\" y=\"{top}\" width=\"{:.0}\" \
          height=\"{h}\" fill=\"none\" stroke=\"#999\"/>",
         esc(name),
-        width - left - 20.0
+        width - left - 170.0
     );
     for k in 0..=4 {
         let v = lo + (hi - lo) * f64::from(k) / 4.0;
         let _ = write!(
             svg,
-            "<text x=\"{:.0}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{v:.4e}</text>\
+            "<text x=\"{:.0}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"end\">{}</text>\
              <line x1=\"{left}\" x2=\"{:.0}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>",
             left - 4.0,
             y(v) + 4.0,
-            width - 20.0,
+            tick_label(v),
+            width - 170.0,
             y(v),
             y(v)
         );
@@ -112,8 +127,8 @@ fn box_plot(name: &str, s: &SweepSummary) -> String {
         }
         let _ = write!(
             svg,
-            "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\" \
-             transform=\"rotate(-30 {cx:.1} {:.1})\">{}</text>",
+            "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"start\" \
+             transform=\"rotate(30 {cx:.1} {:.1})\">{}</text>",
             top + h + 14.0,
             top + h + 14.0,
             esc(&label(&p.params))
@@ -219,6 +234,14 @@ pub fn csv(s: &SweepSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_values_read_plainly_where_they_can() {
+        assert_eq!(tick_label(0.00125), "0.00125");
+        assert_eq!(tick_label(20.5), "20.5");
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(1.5e-7), "1.500e-7");
+    }
 
     #[test]
     fn quartiles_interpolate_between_ranks() {

@@ -5,6 +5,7 @@
 
 mod common;
 
+use cadence_processes::sweep::is_timing;
 use common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -54,10 +55,6 @@ fn guards(dir: &Path) -> Vec<RunGuard> {
         .unwrap_or_default()
 }
 
-fn timing(name: &str) -> bool {
-    name.starts_with("mpc.solve_us") || name.starts_with("deadline_misses")
-}
-
 /// The runs of a summary without their timing figures (those depend on the machine).
 fn deterministic(s: &Value) -> Vec<Value> {
     s["runs"]
@@ -67,7 +64,7 @@ fn deterministic(s: &Value) -> Vec<Value> {
         .map(|r| {
             let mut r = r.clone();
             if let Some(f) = r["figures"].as_object_mut() {
-                f.retain(|k, _| !timing(k));
+                f.retain(|k, _| !is_timing(k));
             }
             r
         })
@@ -135,7 +132,7 @@ fn three_shards_merged_equal_the_whole_sweep_figure_for_figure() {
         assert_eq!(pm["params"], pw["params"]);
         assert_eq!(pm["runs"], 3);
         for (name, stats) in pw["figures"].as_object().unwrap() {
-            if !timing(name) {
+            if !is_timing(name) {
                 assert_eq!(&pm["figures"][name], stats, "{name}");
             }
         }

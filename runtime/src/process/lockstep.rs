@@ -51,9 +51,9 @@ pub struct Lockstep {
     /// Peers (bit per role code) whose input stopped arriving.
     absent: u32,
     pace_deadline_ns: u64,
-    /// The clock input's pace: the last arrival (tick, wall ns) and the wall time per tick
-    /// between arrivals (a running mean), so a wait for a tick many ticks ahead can sleep
-    /// through most of them.
+    /// The clock input's pace: the last arrival of this wait (tick, publication ns since the
+    /// epoch) and the wall time per tick between publications (a running mean), so a wait
+    /// for a tick many ticks ahead can sleep through most of them.
     last_arrival: Option<(u64, u64)>,
     wall_ns_per_tick: f64,
 }

@@ -130,8 +130,7 @@ impl Shell for LoggerShell {
 
     /// In lockstep the plant runs tens of times faster than real time and waits for a
     /// recording more than `MAX_LEAD` ticks behind: drain every millisecond, not every 10, so
-    /// each drain is short and the plant seldom waits (the logger runs SCHED_IDLE there, so
-    /// its extra wake-ups cost the control loops nothing).
+    /// each drain is short and the plant seldom waits.
     fn timing_under(s: &Scenario, clock: ClockMode) -> LoopTiming {
         let mut t = s.logger.timing;
         if clock == ClockMode::Lockstep {

@@ -319,3 +319,351 @@ fn compare_over_seeds_reports_each_seed_and_their_statistics() {
     assert!(md.contains("Over seeds 1..2"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `v` without the machine's timing figures (solve and step times), anywhere in it.
+fn without_timing(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| !k.ends_with("_us"))
+                .map(|(k, x)| (k.clone(), without_timing(x)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(without_timing).collect()),
+        x => x.clone(),
+    }
+}
+
+fn json_at(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("JSON")
+}
+
+fn compare_command(out: &Path, extra: &[&str]) -> Output {
+    Command::new(LAUNCHER)
+        .arg("compare")
+        .arg("--config-dir")
+        .arg(repo().join("config"))
+        .args(["--seeds", "2", "--set", "scenario.duration_s=0.6", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .expect("compare runs")
+}
+
+fn compare_guards(dir: &Path) -> Vec<RunGuard> {
+    ["seed1", "seed2"]
+        .iter()
+        .flat_map(|s| ["mpc_ism", "mpc_only"].map(|k| RunGuard::new(&dir.join(s).join(k))))
+        .collect()
+}
+
+#[test]
+fn three_compare_shards_merged_equal_the_whole_comparison() {
+    let _l = shared();
+    let base = out_dir("compare-shards");
+    let whole = base.join("whole");
+    let out = compare_command(&whole, &[]);
+    let _g = compare_guards(&whole);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut shards = Vec::new();
+    let mut guards = Vec::new();
+    for i in 1..=3 {
+        let d = base.join(format!("shard{i}"));
+        let out = compare_command(&d, &["--shard", &format!("{i}/3")]);
+        guards.extend(compare_guards(&d));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!d.join("compare.json").exists(), "a part is not the whole");
+        let part = json_at(&d.join("compare-part.json"));
+        // 2 seeds × 2 strategies = 4 runs: shard 1 holds runs 0 and 3, the others one each.
+        let held: Vec<u64> = part["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["index"].as_u64().unwrap())
+            .collect();
+        assert_eq!(held, [vec![0, 3], vec![1], vec![2]][i - 1]);
+        shards.push(d);
+    }
+    let merge = |dirs: &[PathBuf], out: &Path| {
+        Command::new(LAUNCHER)
+            .arg("compare-merge")
+            .args(dirs)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let merged = base.join("merged");
+    let out = merge(&shards, &merged);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (a, b) = (
+        json_at(&whole.join("compare.json")),
+        json_at(&merged.join("compare.json")),
+    );
+    assert!(a["summary"]["mpc_ism"]["rms_error"]["mean"].is_array());
+    assert_eq!(without_timing(&a), without_timing(&b));
+    // an incomplete set is refused, naming what is missing
+    let out = merge(&shards[..2], &base.join("m2"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("3 of the comparison's 4 runs"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn three_campaign_shards_merged_equal_the_whole_campaign() {
+    let _l = shared();
+    let base = out_dir("campaign-shards");
+    let campaign = |out: &Path, extra: &[&str]| -> Output {
+        let mut c = Command::new(LAUNCHER);
+        c.args(["fault-campaign", "--config"])
+            .arg(repo().join("config/default.toml"))
+            .args([
+                "--only",
+                "freeze",
+                "--seeds",
+                "3",
+                "--duration",
+                "2.5",
+                "--out",
+            ])
+            .arg(out)
+            .args(extra);
+        c.output().expect("fault-campaign runs")
+    };
+    let guards = |dir: &Path| -> Vec<RunGuard> {
+        (1..=3)
+            .map(|s| RunGuard::new(&dir.join(format!("freeze-seed{s}"))))
+            .collect()
+    };
+    let whole = base.join("whole");
+    let out = campaign(&whole, &[]);
+    let _g = guards(&whole);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut shards = Vec::new();
+    let mut held = Vec::new();
+    for i in 1..=3 {
+        let d = base.join(format!("shard{i}"));
+        let out = campaign(&d, &["--shard", &format!("{i}/3")]);
+        held.extend(guards(&d));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let part = json_at(&d.join("campaign.json"));
+        assert_eq!(part["shard"], format!("{i}/3"));
+        assert_eq!(
+            part["runs"][0]["seed"], i as u64,
+            "run k is in shard k mod 3 + 1"
+        );
+        shards.push(d);
+    }
+    let merged = base.join("merged");
+    let out = Command::new(LAUNCHER)
+        .arg("fault-campaign-merge")
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (mut a, mut b) = (
+        json_at(&whole.join("campaign.json")),
+        json_at(&merged.join("campaign.json")),
+    );
+    // The run directories stay with the shards, and the scenario's path is the first shard's.
+    for v in [&mut a, &mut b] {
+        for r in v["runs"].as_array_mut().unwrap() {
+            r.as_object_mut().unwrap().remove("dir");
+        }
+    }
+    assert_eq!(a["total_runs"], 3);
+    assert_eq!(a, b);
+    let (ma, mb) = (
+        std::fs::read_to_string(whole.join("campaign.md")).unwrap(),
+        std::fs::read_to_string(merged.join("campaign.md")).unwrap(),
+    );
+    assert_eq!(ma, mb);
+    // a shard of another campaign is refused
+    let other = base.join("other");
+    let out = Command::new(LAUNCHER)
+        .args(["fault-campaign", "--config"])
+        .arg(repo().join("config/default.toml"))
+        .args([
+            "--only",
+            "freeze",
+            "--seeds",
+            "3",
+            "--duration",
+            "2.0",
+            "--shard",
+            "1/3",
+            "--out",
+        ])
+        .arg(&other)
+        .output()
+        .unwrap();
+    held.extend(guards(&other));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = Command::new(LAUNCHER)
+        .arg("fault-campaign-merge")
+        .arg(&other)
+        .args(&shards[1..])
+        .arg("--out")
+        .arg(base.join("m2"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("another campaign"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(held);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// A script of the repository, with the test binaries.
+fn script(name: &str) -> Command {
+    let mut c = Command::new(repo().join("scripts").join(name));
+    c.env(
+        "CADENCE_BIN_DIR",
+        Path::new(LAUNCHER).parent().expect("bin dir"),
+    );
+    c
+}
+
+#[test]
+fn the_new_scripts_explain_themselves_and_refuse_unknown_arguments() {
+    for (name, args) in [
+        ("chatter", vec![]),
+        ("robustness-maps", vec![]),
+        ("compare", vec!["merge"]),
+        ("fault-campaign", vec!["merge"]),
+    ] {
+        let help = script(name).args(&args).arg("--help").output().unwrap();
+        assert!(help.status.success(), "{name} {args:?} --help");
+        let text = String::from_utf8_lossy(&help.stdout);
+        assert!(text.starts_with("usage:"), "{name}: {text}");
+        let bad = script(name).args(&args).arg("--bogus").output().unwrap();
+        assert_eq!(bad.status.code(), Some(2), "{name} {args:?} --bogus");
+        assert!(String::from_utf8_lossy(&bad.stderr).contains("--bogus"));
+    }
+    let bad = script("chatter").args(["--seed", "x"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--seed 'x'"));
+}
+
+#[test]
+fn chatter_measures_the_sign_law_s_switching_at_the_mpc_s_sampling_instants() {
+    let _l = shared();
+    let dir = out_dir("chatter");
+    let out = script("chatter").arg("--out").arg(&dir).output().unwrap();
+    let _g = [
+        RunGuard::new(&dir.join("sign")),
+        RunGuard::new(&dir.join("boundary_layer")),
+    ];
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c = json_at(&dir.join("chatter.json"));
+    let law = |name: &str, j: usize, key: &str| c["laws"][name][j][key].as_f64().unwrap();
+    for j in 0..3 {
+        // every plan of the 5 s run (ticks 0, 20, ..., 5000) was sampled from a recorded state
+        assert_eq!(c["laws"]["sign"][j]["samples"], 251);
+        for name in ["sign", "boundary_layer"] {
+            assert!(law(name, j, "seen_by_mpc_rms") > law(name, j, "slow_part_rms"));
+        }
+        // the sign law switches at full amplitude; the layer does not
+        assert!(
+            law("sign", j, "chatter_rms") > 3.0 * law("boundary_layer", j, "chatter_rms"),
+            "joint {j}"
+        );
+        assert!(law("sign", j, "e_rms") > 2.0 * law("boundary_layer", j, "e_rms"));
+    }
+    // e_RMS is the report's, from the same recording
+    let report = json_at(&dir.join("sign/report.json"));
+    let r = report["tracking"]["rms_error"][1].as_f64().unwrap();
+    assert!(
+        (law("sign", 1, "e_rms") - r).abs() <= 1e-9 * r.max(1e-12),
+        "{r}"
+    );
+    let svg = std::fs::read_to_string(dir.join("chatter.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.matches("<circle").count() >= 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn robustness_maps_draw_every_map_from_their_sweeps() {
+    let _l = shared();
+    let dir = out_dir("robustness");
+    let out = script("robustness-maps")
+        .args(["--seeds", "1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let _g: Vec<RunGuard> = [
+        "disturbance-mpc-ism",
+        "disturbance-mpc-only",
+        "uncertainty-mpc-ism",
+        "uncertainty-mpc-only",
+        "boundary-layer",
+    ]
+    .iter()
+    .flat_map(|s| guards(&dir.join(s)))
+    .collect();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (map, rows) in [
+        ("disturbance", 9),
+        ("uncertainty", 5),
+        ("boundary-layer", 7),
+        ("boundary-layer-effort", 7),
+    ] {
+        let md = std::fs::read_to_string(dir.join(format!("{map}.md"))).unwrap();
+        assert_eq!(md.lines().count(), 2 + rows, "{map}: {md}");
+        let svg = std::fs::read_to_string(dir.join(format!("{map}.svg"))).unwrap();
+        assert_eq!(svg.matches("joint ").count(), 3, "{map}: a panel per joint");
+    }
+    // the disturbance sweep's largest amplitude is 3·U_max, per joint
+    let s = summary(&dir.join("disturbance-mpc-ism"));
+    assert_eq!(
+        s["points"][8]["params"]["robot.disturbance.eta_amplitude"],
+        "[60,105,255]"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,8 +5,9 @@
 //! the fault's window; the run directory of every run stays for inspection.
 
 use crate::launcher::{self, RunRequest};
+use crate::shard::Shard;
 use cadence::config::ClockMode;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -88,10 +89,27 @@ pub struct CampaignRequest {
     pub duration_s: f64,
     /// Clear a used output directory instead of refusing it.
     pub force: bool,
+    /// This command's part of the runs (`None`: all of them).
+    pub shard: Option<Shard>,
+}
+
+/// What decides a campaign's runs, kept in `campaign.json`: shards merge only when these agree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignPlan {
+    /// Clock of every run.
+    pub clock: ClockMode,
+    /// Seeds per entry.
+    pub seeds: u64,
+    /// Simulated duration of each run, s.
+    pub duration_s: f64,
+    /// Only this kind.
+    pub only: Option<String>,
+    /// FNV-1a of the scenario file's bytes.
+    pub config_digest: String,
 }
 
 /// One run of a campaign.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CampaignRun {
     /// Fault kind.
     pub kind: String,
@@ -107,6 +125,9 @@ pub struct CampaignRun {
     pub fault: Value,
     /// Problems of the run.
     pub problems: Vec<String>,
+    /// Position among all runs of the campaign (entry outermost, then seed): shards keep it.
+    #[serde(default)]
+    pub index: usize,
 }
 
 /// Per-kind summary.
@@ -163,6 +184,12 @@ pub enum CampaignError {
     /// The output directory is used or unusable (nothing was run).
     #[error("--out {0}")]
     OutDir(cadence::layout::RunDirError),
+    /// The scenario file cannot be read.
+    #[error("--config {0}")]
+    Scenario(String),
+    /// `merge` was given shards of different campaigns, or not all of them.
+    #[error("merge: {0}")]
+    Merge(String),
 }
 
 /// `x` with `digits` decimals, or a dash.
@@ -201,14 +228,29 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
         return Err(CampaignError::NoSeeds);
     }
     let entries = selection(req)?;
+    let plan = CampaignPlan {
+        clock: req.clock,
+        seeds: req.seeds,
+        duration_s: req.duration_s,
+        only: req.only.clone(),
+        config_digest: crate::shard::digest_file(&req.config).map_err(CampaignError::Scenario)?,
+    };
     // A campaign directory holds one campaign: its runs are never mixed with an older one's.
     cadence::layout::prepare_run_dir(&req.out, req.force).map_err(CampaignError::OutDir)?;
-    let total = entries.len() * req.seeds as usize;
+    // Entry outermost, then seed: run k of that order belongs to shard k mod N + 1.
+    let mine: Vec<(usize, &Entry, u64)> = entries
+        .iter()
+        .flat_map(|e| (1..=req.seeds).map(move |seed| (*e, seed)))
+        .enumerate()
+        .filter(|(i, _)| crate::shard::holds(req.shard, *i))
+        .map(|(i, (e, seed))| (i, e, seed))
+        .collect();
+    let total = mine.len();
     let tty = std::io::stderr().is_terminal();
     let mut runs = Vec::new();
     launcher::set_quiet(true);
-    for e in &entries {
-        for seed in 1..=req.seeds {
+    for (index, e, seed) in mine {
+        {
             let label = format!("{} seed {seed}", e.name);
             crate::progress::bar(runs.len(), total, &label, tty);
             let dir = req.out.join(format!("{}-seed{seed}", e.name));
@@ -263,6 +305,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                 passed,
                 fault,
                 problems,
+                index,
             });
             if !passed {
                 let r = runs
@@ -278,7 +321,88 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
     }
     crate::progress::bar(runs.len(), total, "done", tty);
     launcher::set_quiet(false);
-    let path = write_summary(req, &runs)?;
+    let path = write_summary(&req.out, &plan, req.shard, &req.config, &runs)?;
+    Ok((runs, path))
+}
+
+/// Every run of a campaign's plan, as (index, entry name, seed), in the fixed order.
+fn all_runs(plan: &CampaignPlan) -> Result<Vec<(usize, &'static str, u64)>, CampaignError> {
+    let req = CampaignRequest {
+        config: PathBuf::new(),
+        clock: plan.clock,
+        seeds: plan.seeds,
+        only: plan.only.clone(),
+        out: PathBuf::new(),
+        bin_dir: PathBuf::new(),
+        duration_s: plan.duration_s,
+        force: false,
+        shard: None,
+    };
+    Ok(selection(&req)?
+        .iter()
+        .flat_map(|e| (1..=plan.seeds).map(move |seed| (e.name, seed)))
+        .enumerate()
+        .map(|(i, (name, seed))| (i, name, seed))
+        .collect())
+}
+
+/// Combine the campaign.json of every shard directory into exactly the campaign.json and
+/// campaign.md one unsharded campaign writes, in `out` (new, or cleared with `force`); the
+/// run directories stay with the shards. Shards of another campaign (other scenario text,
+/// clock, seeds, duration or kind) and an incomplete set are refused.
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    force: bool,
+) -> Result<(Vec<CampaignRun>, PathBuf), CampaignError> {
+    let bad = CampaignError::Merge;
+    let mut plan: Option<(CampaignPlan, PathBuf)> = None;
+    let mut runs: Vec<CampaignRun> = Vec::new();
+    for d in dirs {
+        let path = d.join("campaign.json");
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let v: Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let p: CampaignPlan = serde_json::from_value(v["plan"].clone())
+            .map_err(|e| bad(format!("{}: plan: {e}", path.display())))?;
+        let r: Vec<CampaignRun> = serde_json::from_value(v["runs"].clone())
+            .map_err(|e| bad(format!("{}: runs: {e}", path.display())))?;
+        match &plan {
+            None => {
+                let config = v["config"].as_str().unwrap_or_default().into();
+                plan = Some((p, config));
+            }
+            Some((q, _)) if *q != p => {
+                return Err(bad(format!(
+                    "{} is a part of another campaign (scenario text, clock, seeds, duration or kind differ)",
+                    d.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        runs.extend(r);
+    }
+    let Some((plan, config)) = plan else {
+        return Err(bad("no directories given".into()));
+    };
+    runs.sort_by_key(|r| r.index);
+    runs.dedup_by_key(|r| r.index);
+    let expected = all_runs(&plan)?;
+    let matches = runs.len() == expected.len()
+        && runs
+            .iter()
+            .zip(&expected)
+            .all(|(r, (i, name, seed))| r.index == *i && r.name == *name && r.seed == *seed);
+    if !matches {
+        return Err(bad(format!(
+            "the shards hold {} of the campaign's {} runs",
+            runs.len(),
+            expected.len()
+        )));
+    }
+    crate::shard::prepare_merge_out(out, force).map_err(bad)?;
+    let path = write_summary(out, &plan, None, &config, &runs)?;
     Ok((runs, path))
 }
 
@@ -317,7 +441,13 @@ fn safe_stop_cell(stops: &Value) -> String {
     )
 }
 
-fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf, CampaignError> {
+fn write_summary(
+    out: &Path,
+    plan: &CampaignPlan,
+    shard: Option<Shard>,
+    config: &Path,
+    runs: &[CampaignRun],
+) -> Result<PathBuf, CampaignError> {
     let io =
         |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
     let kinds = summarise(runs);
@@ -325,14 +455,16 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
     let summary = json!({
         "total_runs": runs.len(),
         "total_passed": passed,
-        "clock": req.clock.name(),
-        "seeds": req.seeds,
-        "duration_s": req.duration_s,
-        "config": req.config,
+        "clock": plan.clock.name(),
+        "seeds": plan.seeds,
+        "duration_s": plan.duration_s,
+        "config": config,
+        "plan": plan,
+        "shard": shard.map(|s| s.to_string()),
         "kinds": kinds,
         "runs": runs,
     });
-    let path = req.out.join("campaign.json");
+    let path = out.join("campaign.json");
     cadence::layout::write_file(
         &path,
         serde_json::to_string_pretty(&summary)
@@ -341,13 +473,14 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
     )
     .map_err(|e| io(&path, e))?;
     let mut md = format!(
-        "# Fault campaign\n\n{} runs, {} passed; clock {}, {} seed(s), {} s each, from {}.\n\n| kind | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n",
+        "# Fault campaign{}\n\n{} runs, {} passed; clock {}, {} seed(s), {} s each, from {}.\n\n| kind | runs | passed | worst detection (ms) | worst error (rad) |\n|---|---|---|---|---|\n",
+        shard.map(|s| format!(", shard {s}")).unwrap_or_default(),
         runs.len(),
         passed,
-        req.clock.name(),
-        req.seeds,
-        req.duration_s,
-        req.config.display()
+        plan.clock.name(),
+        plan.seeds,
+        plan.duration_s,
+        config.display()
     );
     for (k, s) in &kinds {
         md.push_str(&s.row(k));
@@ -390,7 +523,7 @@ fn write_summary(req: &CampaignRequest, runs: &[CampaignRun]) -> Result<PathBuf,
             }
         ));
     }
-    let md_path = req.out.join("campaign.md");
+    let md_path = out.join("campaign.md");
     cadence::layout::write_file(&md_path, md.as_bytes()).map_err(|e| io(&md_path, e))?;
     Ok(path)
 }
@@ -431,6 +564,7 @@ mod tests {
             bin_dir: ".".into(),
             duration_s: 3.0,
             force: false,
+            shard: None,
         };
         assert_eq!(selection(&req).unwrap().len(), 5);
         req.only = Some("delay".into());

@@ -2,10 +2,12 @@
 //! and with MPC alone — side by side with the seed's TABLE II and its timing table.
 
 use crate::launcher::{self, RunOutcome, RunRequest};
+use crate::shard::Shard;
 use cadence::config::ClockMode;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The seed's TABLE II and timing table (MATLAB).
 pub fn paper() -> Value {
@@ -201,63 +203,235 @@ pub fn markdown(c: &Value, clock: ClockMode) -> String {
     out
 }
 
+/// What a comparison was asked to do.
+#[derive(Debug, Clone)]
+pub struct CompareRequest {
+    /// Directory with `default.toml` (MPC/ISM) and `mpc-only.toml` (MPC alone).
+    pub config_dir: PathBuf,
+    /// Directory of the binaries.
+    pub bin_dir: PathBuf,
+    /// Clock of both runs.
+    pub clock: ClockMode,
+    /// Output directory.
+    pub out: PathBuf,
+    /// `--set` overrides of both runs.
+    pub overrides: Vec<String>,
+    /// Clear a used output directory instead of refusing it.
+    pub force: bool,
+    /// Run both on seeds 1..=N (`None`: the scenario's own seed, once).
+    pub seeds: Option<u64>,
+    /// This command's part of the runs (`None`: all of them).
+    pub shard: Option<Shard>,
+}
+
+/// The two strategies: the compare.json key and the scenario file of each.
+const STRATEGIES: [(&str, &str); 2] = [("mpc_ism", "default.toml"), ("mpc_only", "mpc-only.toml")];
+
+/// What decides a comparison's runs and their results, kept in a shard's `compare-part.json`:
+/// parts merge only when these agree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComparePlan {
+    /// Clock of every run.
+    pub clock: ClockMode,
+    /// `--set` overrides.
+    pub overrides: Vec<String>,
+    /// Seeds 1..=N, or the scenario's own seed.
+    pub seeds: Option<u64>,
+    /// FNV-1a of `default.toml` and `mpc-only.toml`, in that order.
+    pub config_digests: Vec<String>,
+}
+
+/// One run of a comparison: its place in the fixed order (seed outermost, then MPC/ISM before
+/// MPC alone) and its compare.json entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompareRun {
+    /// Position among all runs of the comparison.
+    pub index: usize,
+    /// `scenario.seed` (`None`: the scenario's own).
+    pub seed: Option<u64>,
+    /// `mpc_ism` or `mpc_only`.
+    pub strategy: String,
+    /// Its compare.json entry ([`strategy`]).
+    pub entry: Value,
+}
+
+/// A shard's output: its plan, its shard and its runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComparePart {
+    /// The comparison it is part of.
+    pub plan: ComparePlan,
+    /// Which part.
+    pub shard: Shard,
+    /// The part's runs.
+    pub runs: Vec<CompareRun>,
+}
+
+/// Every run of a comparison, in the fixed order: (index, seed, strategy key, scenario file).
+fn all_runs(seeds: Option<u64>) -> Vec<(usize, Option<u64>, &'static str, &'static str)> {
+    let seeds: Vec<Option<u64>> = match seeds {
+        None => vec![None],
+        Some(n) => (1..=n).map(Some).collect(),
+    };
+    seeds
+        .into_iter()
+        .flat_map(|seed| STRATEGIES.iter().map(move |(k, f)| (seed, *k, *f)))
+        .enumerate()
+        .map(|(i, (seed, k, f))| (i, seed, k, f))
+        .collect()
+}
+
 /// Run both strategies and write `DIR/compare.json` and `DIR/compare.md`. With `seeds`, both
 /// run on every realisation `scenario.seed = 1..=seeds` (in `DIR/seed<k>/`), and compare.json
 /// gains `per_seed` and `summary` (mean, std, min, max over the seeds); the top-level entries
-/// are then seed 1's.
-pub fn run(
-    config_dir: &Path,
-    bin_dir: &Path,
-    clock: ClockMode,
-    out: &Path,
-    overrides: &[String],
-    force: bool,
-    seeds: Option<u64>,
-) -> Result<Value, String> {
-    if seeds == Some(0) {
+/// are then seed 1's. With a shard, only its runs are made and `DIR/compare-part.json` is
+/// written instead, for [`merge`].
+pub fn run(req: &CompareRequest) -> Result<Value, String> {
+    if req.seeds == Some(0) {
         return Err("--seeds must be at least 1".into());
     }
-    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
-    let pair = |dir: &Path, extra: Option<u64>| -> Result<(Value, Value), String> {
-        let mut reports = Vec::new();
-        for (file, key) in [("default.toml", "mpc_ism"), ("mpc-only.toml", "mpc_only")] {
-            let mut o = overrides.to_vec();
-            if let Some(seed) = extra {
+    let digests = STRATEGIES
+        .iter()
+        .map(|(_, file)| crate::shard::digest_file(&req.config_dir.join(file)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let plan = ComparePlan {
+        clock: req.clock,
+        overrides: req.overrides.clone(),
+        seeds: req.seeds,
+        config_digests: digests,
+    };
+    cadence::layout::prepare_run_dir(&req.out, req.force).map_err(|e| format!("--out {e}"))?;
+    let mut runs = Vec::new();
+    let mine: Vec<_> = all_runs(req.seeds)
+        .into_iter()
+        .filter(|(i, ..)| crate::shard::holds(req.shard, *i))
+        .collect();
+    for (n, (index, seed, key, file)) in mine.iter().enumerate() {
+        let mut o = req.overrides.clone();
+        let dir = match seed {
+            Some(seed) => {
                 o.push(format!("scenario.seed={seed}"));
+                crate::note!(
+                    "cadence: compare: seed {seed}, {key} ({} of {})",
+                    n + 1,
+                    mine.len()
+                );
+                req.out.join(format!("seed{seed}"))
             }
-            let req = RunRequest {
-                config: config_dir.join(file),
-                clock: Some(clock),
-                duration_s: None,
-                out: dir.join(key),
-                bin_dir: bin_dir.to_path_buf(),
-                overrides: o,
-                faults: Vec::new(),
-                force: false,
-            };
-            reports.push(run_to_report(&req, key)?);
+            None => req.out.clone(),
+        };
+        let run_req = RunRequest {
+            config: req.config_dir.join(file),
+            clock: Some(req.clock),
+            duration_s: None,
+            out: dir.join(key),
+            bin_dir: req.bin_dir.clone(),
+            overrides: o,
+            faults: Vec::new(),
+            force: false,
+        };
+        let report = run_to_report(&run_req, key)?;
+        runs.push(CompareRun {
+            index: *index,
+            seed: *seed,
+            strategy: key.to_string(),
+            entry: strategy(&report),
+        });
+    }
+    if let Some(shard) = req.shard {
+        let part = ComparePart { plan, shard, runs };
+        let path = req.out.join("compare-part.json");
+        cadence::layout::write_file(
+            &path,
+            serde_json::to_string_pretty(&part)
+                .unwrap_or_default()
+                .as_bytes(),
+        )
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        crate::note!(
+            "cadence: compare shard {shard}: {} runs in {}; combine the shards with `scripts/compare merge`",
+            part.runs.len(),
+            path.display()
+        );
+        return serde_json::to_value(&part).map_err(|e| e.to_string());
+    }
+    let c = assemble(&plan, &runs)?;
+    let md = markdown(&c, req.clock);
+    write_outputs(&req.out, "compare", &c, &md)?;
+    crate::out!("{md}");
+    Ok(c)
+}
+
+/// Combine the `compare-part.json` of every shard directory into exactly the compare.json
+/// and compare.md one unsharded comparison writes, in `out` (new, or cleared with `force`).
+/// Parts of another comparison (other scenario texts, overrides, seeds or clock) and an
+/// incomplete set are refused.
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Value, String> {
+    let mut plan: Option<ComparePlan> = None;
+    let mut runs: Vec<CompareRun> = Vec::new();
+    for d in dirs {
+        let path = d.join("compare-part.json");
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let part: ComparePart =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        match &plan {
+            None => plan = Some(part.plan),
+            Some(p) if *p != part.plan => {
+                return Err(format!(
+                    "{} is a part of another comparison (scenario texts, overrides, seeds or clock differ)",
+                    d.display()
+                ))
+            }
+            Some(_) => {}
         }
-        Ok((strategy(&reports[0]), strategy(&reports[1])))
+        runs.extend(part.runs);
+    }
+    let Some(plan) = plan else {
+        return Err("no directories given".into());
+    };
+    runs.sort_by_key(|r| r.index);
+    runs.dedup_by_key(|r| r.index);
+    let expected = all_runs(plan.seeds).len();
+    if runs.len() != expected {
+        return Err(format!(
+            "the shards hold {} of the comparison's {expected} runs",
+            runs.len()
+        ));
+    }
+    crate::shard::prepare_merge_out(out, force)?;
+    let c = assemble(&plan, &runs)?;
+    let md = markdown(&c, plan.clock);
+    write_outputs(out, "compare", &c, &md)?;
+    crate::out!("{md}");
+    Ok(c)
+}
+
+/// compare.json from all runs of a comparison, in their fixed order.
+fn assemble(plan: &ComparePlan, runs: &[CompareRun]) -> Result<Value, String> {
+    let entry = |seed: Option<u64>, key: &str| -> Result<Value, String> {
+        runs.iter()
+            .find(|r| r.seed == seed && r.strategy == key)
+            .map(|r| r.entry.clone())
+            .ok_or_else(|| format!("no {key} run for seed {seed:?}"))
     };
     let mut per_seed = Vec::new();
-    let (a, b) = match seeds {
-        None => pair(out, None)?,
+    let (a, b) = match plan.seeds {
+        None => (entry(None, "mpc_ism")?, entry(None, "mpc_only")?),
         Some(n) => {
             for seed in 1..=n {
-                crate::note!("cadence: compare: seed {seed} of {n}");
-                let (a, b) = pair(&out.join(format!("seed{seed}")), Some(seed))?;
-                per_seed.push(json!({"seed": seed, "mpc_ism": a, "mpc_only": b}));
+                per_seed.push(json!({
+                    "seed": seed,
+                    "mpc_ism": entry(Some(seed), "mpc_ism")?,
+                    "mpc_only": entry(Some(seed), "mpc_only")?,
+                }));
             }
-            (
-                per_seed[0]["mpc_ism"].clone(),
-                per_seed[0]["mpc_only"].clone(),
-            )
+            (entry(Some(1), "mpc_ism")?, entry(Some(1), "mpc_only")?)
         }
     };
     let ratio: Vec<f64> = (0..3)
         .map(|j| f(&b["rms_error"][j]) / f(&a["rms_error"][j]))
         .collect();
-    let mut c = json!({"clock": clock.name(), "overrides": overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
+    let mut c = json!({"clock": plan.clock.name(), "overrides": plan.overrides, "paper": paper(), "mpc_ism": a, "mpc_only": b, "rms_ratio": ratio});
     if !per_seed.is_empty() {
         c["summary"] = json!({
             "seeds": per_seed.len(),
@@ -266,9 +440,6 @@ pub fn run(
         });
         c["per_seed"] = Value::Array(per_seed);
     }
-    let md = markdown(&c, clock);
-    write_outputs(out, "compare", &c, &md)?;
-    crate::out!("{md}");
     Ok(c)
 }
 

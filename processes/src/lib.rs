@@ -47,9 +47,11 @@ pub mod ipc_bench;
 pub mod launcher;
 pub mod pm;
 pub mod progress;
+pub mod shard;
 pub mod space_robot;
 pub mod sweep;
 pub mod sweep_outputs;
+pub mod sweep_trend;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

@@ -20,6 +20,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use crate::shard::fnv1a;
+pub use crate::shard::Shard;
+
 /// Runs at once by default (measured on 2 cores: see docs/sweeps.md).
 pub const DEFAULT_JOBS: usize = 2;
 
@@ -51,47 +54,6 @@ impl std::str::FromStr for Param {
             key: key.to_string(),
             values,
         })
-    }
-}
-
-/// One of N deterministic parts of a sweep: run `index` (1-based) of `count`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// 1..=count.
-    pub index: u64,
-    /// Number of shards.
-    pub count: u64,
-}
-
-impl std::str::FromStr for Shard {
-    type Err = SweepError;
-
-    /// `I/N` with 1 ≤ I ≤ N.
-    fn from_str(s: &str) -> Result<Self, SweepError> {
-        let bad = || SweepError::BadShard(s.to_string());
-        let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count): (u64, u64) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
-        if count == 0 || index == 0 || index > count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
-    }
-}
-
-impl std::fmt::Display for Shard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-impl Shard {
-    /// Whether run `index` of the whole sweep belongs to this shard (round robin, so every
-    /// shard gets a share of every grid point).
-    pub fn holds(&self, index: usize) -> bool {
-        index as u64 % self.count == self.index - 1
     }
 }
 
@@ -140,15 +102,6 @@ impl SweepPlan {
             && self.seeds == other.seeds
             && self.duration_s == other.duration_s
     }
-}
-
-fn fnv1a(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
 }
 
 /// A sweep to run.
@@ -237,7 +190,7 @@ pub fn all_runs(plan: &SweepPlan) -> Vec<PlannedRun> {
 pub fn planned_runs(plan: &SweepPlan) -> Vec<PlannedRun> {
     all_runs(plan)
         .into_iter()
-        .filter(|r| plan.shard.is_none_or(|s| s.holds(r.index)))
+        .filter(|r| crate::shard::holds(plan.shard, r.index))
         .collect()
 }
 
@@ -248,8 +201,8 @@ pub enum SweepError {
     #[error("--param '{0}': {1} (expected KEY=V1;V2;..., values in TOML syntax)")]
     BadParam(String, String),
     /// `--shard` is not `I/N`.
-    #[error("--shard '{0}': expected I/N with 1 ≤ I ≤ N")]
-    BadShard(String),
+    #[error(transparent)]
+    BadShard(#[from] crate::shard::ShardParseError),
     /// `--seeds` or `--jobs` is zero.
     #[error("{0} must be at least 1")]
     Zero(&'static str),
@@ -281,6 +234,9 @@ pub enum SweepError {
     /// `merge` was given shards of different sweeps, or not all of them.
     #[error("merge: {0}")]
     Merge(String),
+    /// A trend's series do not fit its x values or hold no such figure.
+    #[error("sweep-trend: {0}")]
+    Trend(String),
 }
 
 pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> SweepError + '_ {
@@ -761,17 +717,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepSummary, 
             runs.len()
         )));
     }
-    let used = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_some());
-    if used && !force {
-        return Err(SweepError::OutDir(
-            out.display().to_string(),
-            "holds files: refused (--force clears it)".into(),
-        ));
-    }
-    if used {
-        std::fs::remove_dir_all(out).map_err(io(out))?;
-    }
-    std::fs::create_dir_all(out).map_err(io(out))?;
+    crate::shard::prepare_merge_out(out, force).map_err(SweepError::Merge)?;
     Ok(summary(&plan, runs))
 }
 

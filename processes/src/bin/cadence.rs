@@ -75,6 +75,23 @@ enum Cmd {
         /// Simulated duration of each run, s.
         #[arg(long, default_value_t = 3.0)]
         duration: f64,
+        /// Run only part I of N of the campaign (run k, entry outermost then seed, belongs to
+        /// shard k mod N + 1); combine the parts with fault-campaign-merge.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<cadence_processes::shard::Shard>,
+    },
+    /// Combine the shard directories of one fault campaign into exactly the campaign.json and
+    /// campaign.md one unsharded campaign writes. Exits non-zero if any expected outcome failed.
+    FaultCampaignMerge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the combined campaign goes.
+        #[arg(long)]
+        out: PathBuf,
+        /// Clear a used --out first.
+        #[arg(long)]
+        force: bool,
     },
     /// Rebuild a run's reports (report.json, report.md, report.html) from its recording alone.
     Report {
@@ -173,6 +190,29 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+    /// A figure against a swept value, several one-parameter sweeps overlaid (a robustness
+    /// map): writes OUT.svg (a panel per joint; mean and the seeds' smallest to largest) and
+    /// OUT.md (mean ± std [max] per point).
+    SweepTrend {
+        /// A curve: LABEL=SWEEP_DIR (its sweep.json), repeatable.
+        #[arg(long = "series", value_name = "LABEL=DIR", required = true)]
+        series: Vec<String>,
+        /// Figure, or a per-joint figure's base name (rms_error → rms_error[0], [1], ...).
+        #[arg(long)]
+        figure: String,
+        /// The x value of each grid point, separated by ';'.
+        #[arg(long = "x", value_name = "X1;X2;...")]
+        x: String,
+        /// x axis label.
+        #[arg(long, default_value = "grid point")]
+        x_label: String,
+        /// y axis label.
+        #[arg(long, default_value = "")]
+        y_label: String,
+        /// Output path without extension (OUT.svg, OUT.md).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Seed 000's experiment: MPC/ISM and MPC alone on the same plant, with the paper's tables.
     Compare {
         /// lockstep (default) or realtime.
@@ -194,6 +234,23 @@ enum Cmd {
         /// mean ± std and the worst case.
         #[arg(long)]
         seeds: Option<u64>,
+        /// Run only part I of N of the runs (run k, seed outermost then MPC/ISM before MPC
+        /// alone, belongs to shard k mod N + 1); writes compare-part.json for compare-merge.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<cadence_processes::shard::Shard>,
+    },
+    /// Combine the shard directories of one comparison into exactly the compare.json and
+    /// compare.md one unsharded comparison writes.
+    CompareMerge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the combined comparison goes.
+        #[arg(long)]
+        out: PathBuf,
+        /// Clear a used --out first.
+        #[arg(long)]
+        force: bool,
     },
     /// Seed 004's parallel manipulator: inverse and forward position, velocity and
     /// acceleration, stiffness, as JSON in SI units.
@@ -353,6 +410,91 @@ fn default_out(name: &str) -> PathBuf {
 }
 
 /// Directory of this binary: the process binaries sit beside it.
+/// `cadence sweep-trend`.
+fn sweep_trend(
+    series: &[String],
+    figure: String,
+    x: &str,
+    x_label: String,
+    y_label: String,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use cadence_processes::sweep_trend::{Series, Trend};
+    let series = series
+        .iter()
+        .map(|s| {
+            let (label, dir) = s
+                .split_once('=')
+                .ok_or_else(|| format!("--series '{s}': expected LABEL=DIR"))?;
+            let path = std::path::Path::new(dir).join("sweep.json");
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let sweep =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok(Series {
+                label: label.to_string(),
+                sweep,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let x = x
+        .split(';')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("--x '{v}': not a finite number"))
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    Trend {
+        series,
+        figure,
+        x,
+        x_label,
+        y_label,
+    }
+    .write(out)
+    .map_err(|e| e.to_string())
+}
+
+/// Prints a campaign's (or a merged campaign's) summary table; exit 1 when a run failed.
+fn campaign_outcome(
+    result: Result<
+        (Vec<cadence_processes::campaign::CampaignRun>, PathBuf),
+        cadence_processes::campaign::CampaignError,
+    >,
+) -> ExitCode {
+    match result {
+        Ok((runs, path)) => {
+            let passed = runs.iter().filter(|r| r.passed).count();
+            cadence_processes::note!(
+                "cadence: {passed}/{} runs passed; {} and campaign.md",
+                runs.len(),
+                path.display()
+            );
+            if let Ok(md) = std::fs::read_to_string(path.with_file_name("campaign.md")) {
+                let table: String = md
+                    .lines()
+                    .skip_while(|l| !l.starts_with("| kind"))
+                    .take_while(|l| l.starts_with('|'))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+                cadence_processes::note_part!("{table}");
+            }
+            if passed == runs.len() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            cadence_processes::note!("cadence: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 /// `cadence sweep`.
 #[allow(clippy::too_many_arguments)]
 fn sweep(
@@ -558,28 +700,67 @@ fn main() -> ExitCode {
             config_dir,
             overrides,
             seeds,
+            shard,
         } => {
-            let out = out.unwrap_or_else(|| default_out("compare"));
-            let clock = clock.unwrap_or(cadence::config::ClockMode::Lockstep);
-            match cadence_processes::compare::run(
-                &config_dir,
-                &bin_dir(),
-                clock,
-                &out,
-                &overrides,
+            let req = cadence_processes::compare::CompareRequest {
+                config_dir,
+                bin_dir: bin_dir(),
+                clock: clock.unwrap_or(cadence::config::ClockMode::Lockstep),
+                out: out.unwrap_or_else(|| default_out("compare")),
+                overrides,
                 force,
                 seeds,
-            ) {
+                shard,
+            };
+            match cadence_processes::compare::run(&req) {
                 Ok(_) => {
-                    cadence_processes::note!(
-                        "cadence: wrote {}/compare.md and compare.json",
-                        out.display()
-                    );
+                    if shard.is_none() {
+                        cadence_processes::note!(
+                            "cadence: wrote {}/compare.md and compare.json",
+                            req.out.display()
+                        );
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
                     cadence_processes::note!("cadence: compare failed: {e}");
                     ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::SweepTrend {
+            series,
+            figure,
+            x,
+            x_label,
+            y_label,
+            out,
+        } => match sweep_trend(&series, figure, &x, x_label, y_label, &out) {
+            Ok(()) => {
+                cadence_processes::note!(
+                    "cadence: wrote {} and {}",
+                    out.with_extension("svg").display(),
+                    out.with_extension("md").display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                cadence_processes::note!("cadence: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::CompareMerge { dirs, out, force } => {
+            match cadence_processes::compare::merge(&dirs, &out, force) {
+                Ok(_) => {
+                    cadence_processes::note!(
+                        "cadence: merged into {}/compare.md and compare.json",
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    cadence_processes::note!("cadence: compare merge: {e}");
+                    ExitCode::from(2)
                 }
             }
         }
@@ -685,6 +866,7 @@ fn main() -> ExitCode {
             force,
             config,
             duration,
+            shard,
         } => {
             let req = cadence_processes::campaign::CampaignRequest {
                 config,
@@ -695,35 +877,12 @@ fn main() -> ExitCode {
                 bin_dir: bin_dir(),
                 duration_s: duration,
                 force,
+                shard,
             };
-            match cadence_processes::campaign::run(&req) {
-                Ok((runs, path)) => {
-                    let passed = runs.iter().filter(|r| r.passed).count();
-                    cadence_processes::note!(
-                        "cadence: {passed}/{} runs passed; {} and campaign.md",
-                        runs.len(),
-                        path.display()
-                    );
-                    if let Ok(md) = std::fs::read_to_string(path.with_file_name("campaign.md")) {
-                        let table: String = md
-                            .lines()
-                            .skip_while(|l| !l.starts_with("| kind"))
-                            .take_while(|l| l.starts_with('|'))
-                            .map(|l| format!("{l}\n"))
-                            .collect();
-                        cadence_processes::note_part!("{table}");
-                    }
-                    if passed == runs.len() {
-                        ExitCode::SUCCESS
-                    } else {
-                        ExitCode::FAILURE
-                    }
-                }
-                Err(e) => {
-                    cadence_processes::note!("cadence: {e}");
-                    ExitCode::from(2)
-                }
-            }
+            campaign_outcome(cadence_processes::campaign::run(&req))
+        }
+        Cmd::FaultCampaignMerge { dirs, out, force } => {
+            campaign_outcome(cadence_processes::campaign::merge(&dirs, &out, force))
         }
         Cmd::Report {
             run_dir,

@@ -515,12 +515,16 @@ impl RobotSection {
                 ));
             }
         }
+        // Beyond twice the published ranges the draws stop being a plant anyone builds (and a
+        // drawn PUMA's inertia may stop being positive definite).
+        const MAX_UNCERTAINTY_SCALE: f64 = 2.0;
         if let Some(u) = &self.uncertainty {
-            if !(u.scale.is_finite() && (0.0..=1.0).contains(&u.scale)) {
+            if !(u.scale.is_finite() && (0.0..=MAX_UNCERTAINTY_SCALE).contains(&u.scale)) {
                 return Err(invalid(
                     "robot.uncertainty.scale",
                     u.scale,
-                    "must be in [0, 1] (a fraction of the published range)",
+                    "must be in [0, 2] (a multiple of the published range: up to 1 draws \
+                     inside it, beyond 1 outside it, for robustness studies)",
                 ));
             }
         }

@@ -8,6 +8,7 @@ use crate::config::{
 };
 use crate::model::parallel::{Geometry, LegPlantParams, ParallelLegs, Pose};
 use crate::model::serial_chain::{DhConvention, JointKind, LinkSpec};
+use crate::model::Manipulator as _;
 use crate::model::{
     DoubleIntegrator, ElasticJoint, ElasticJointParams, Model, Puma560, Puma560Params, SerialChain,
     AKB_UNCERTAINTY,
@@ -95,13 +96,70 @@ pub fn puma560_perturbed(
     scale: f64,
     rng: &mut SplitMix64,
 ) -> Result<Model, ConfigError> {
+    let model = Puma560::new(Puma560Params::default().perturbed(&draw_akb(scale, rng)));
+    // Inside the published ranges M stays positive definite; beyond them (scale > 1) a draw
+    // may not be an arm. M depends on q2 and q3 only: check a 5° grid of both.
+    if let Some((q2, q3)) = indefinite_inertia(&model) {
+        return Err(ConfigError::invalid(
+            "robot.uncertainty.scale",
+            scale,
+            format!(
+                "the drawn PUMA constants make no arm: M is not positive definite at \
+                 q2 = {q2:.3}, q3 = {q3:.3} rad (another scenario.seed or a smaller scale)"
+            ),
+        ));
+    }
+    Ok(Box::new(model))
+}
+
+/// Offsets of the AKB constants, each uniform in ±scale·(its published range).
+fn draw_akb(scale: f64, rng: &mut SplitMix64) -> [f64; AKB_UNCERTAINTY.len()] {
     let mut delta = [0.0; AKB_UNCERTAINTY.len()];
     for (d, u) in delta.iter_mut().zip(AKB_UNCERTAINTY.iter()) {
         *d = scale * u.range * rng.symmetric();
     }
-    Ok(Box::new(Puma560::new(
-        Puma560Params::default().perturbed(&delta),
-    )))
+    delta
+}
+
+/// The first (q2, q3) on a 5° grid where the 3×3 inertia matrix has a non-positive leading
+/// minor (Cholesky breaks down), or `None`.
+fn indefinite_inertia(model: &Puma560) -> Option<(f64, f64)> {
+    let steps = 72;
+    for i in 0..steps {
+        for k in 0..steps {
+            let q2 = i as f64 * std::f64::consts::TAU / steps as f64;
+            let q3 = k as f64 * std::f64::consts::TAU / steps as f64;
+            let mut q = [0.0; crate::dims::MAX_DOF];
+            (q[1], q[2]) = (q2, q3);
+            let mut m = [[0.0; crate::dims::MAX_DOF]; crate::dims::MAX_DOF];
+            model.mass_matrix(&q, &mut m);
+            if !cholesky_3(&m) {
+                return Some((q2, q3));
+            }
+        }
+    }
+    None
+}
+
+/// Whether the leading 3×3 block of `m` has a Cholesky factor (is positive definite).
+fn cholesky_3(m: &crate::model::JointMat) -> bool {
+    let mut l = [[0.0f64; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = m[i][i] - s;
+                // NaN fails too
+                if d.is_nan() || d <= 0.0 {
+                    return false;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (m[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    true
 }
 
 /// `serial_chain`: a chain from a D-H table with inertial data (RNEA/CRBA).
@@ -273,4 +331,42 @@ pub fn parallel_legs_perturbed(
         ));
     }
     Ok(Box::new(ParallelLegs::new(p)))
+}
+
+#[cfg(test)]
+mod perturbation_tests {
+    use super::*;
+
+    #[test]
+    fn a_positive_definite_inertia_passes_and_an_indefinite_one_is_named() {
+        let mut m = [[0.0; crate::dims::MAX_DOF]; crate::dims::MAX_DOF];
+        (m[0][0], m[1][1], m[2][2], m[0][1], m[1][0]) = (2.0, 1.0, 1.0, 0.5, 0.5);
+        assert!(cholesky_3(&m));
+        (m[0][1], m[1][0]) = (1.5, 1.5);
+        assert!(!cholesky_3(&m), "det of the 2x2 block is 2 - 2.25 < 0");
+        assert!(indefinite_inertia(&Puma560::new(Puma560Params::default())).is_none());
+        // Twice the published ranges still draws arms on the seeds the robustness map uses.
+        for seed in 1..=10 {
+            let mut rng = SplitMix64::new(seed, streams::PARAMETERS);
+            let arm = Puma560::new(Puma560Params::default().perturbed(&draw_akb(2.0, &mut rng)));
+            assert!(indefinite_inertia(&arm).is_none(), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn the_uncertainty_scale_goes_to_twice_the_published_ranges_and_no_further() {
+        let config = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/default.toml"
+        ));
+        let load = |v: &str| {
+            crate::config::Scenario::load_with(config, &[format!("robot.uncertainty.scale={v}")])
+        };
+        assert!(load("2").is_ok());
+        let e = load("2.5").unwrap_err().to_string();
+        assert!(
+            e.contains("robot.uncertainty.scale") && e.contains("2.5"),
+            "{e}"
+        );
+    }
 }

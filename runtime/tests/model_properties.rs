@@ -342,39 +342,57 @@ fn the_prrr_arm_feels_gravity_only_on_its_lift() {
 /// (dropped terms and rounded constants). Measured residuals are printed with `--nocapture`.
 #[test]
 fn the_akb_chain_agrees_with_the_closed_form_in_structure() {
+    // M and g of the 3-DOF PUMA depend on q2 and q3 only (joint 1 turns about gravity): a
+    // 61 × 61 grid of both over [−π, π] covers them. The figures of docs/models.md are these.
     let closed = Puma560::default();
     let c = chain("puma560-akb.toml");
-    let mut rng = SplitMix64::new(18, 0);
-    let (mut worst_m, mut worst_g): (f64, f64) = (0.0, 0.0);
-    let mut per_entry = [[0.0f64; 3]; 3];
-    for _ in 0..500 {
-        let (q, _) = random_state(&mut rng, 3);
-        let (mut a, mut b) = (ZERO_MAT, ZERO_MAT);
-        closed.mass_matrix(&q, &mut a);
-        c.mass_matrix(&q, &mut b);
-        let (mut ga, mut gb) = (ZERO_VEC, ZERO_VEC);
-        closed.gravity(&q, &mut ga);
-        c.gravity(&q, &mut gb);
-        for i in 0..3 {
-            for j in 0..3 {
-                worst_m = worst_m.max((a[i][j] - b[i][j]).abs());
-                per_entry[i][j] = per_entry[i][j].max((a[i][j] - b[i][j]).abs());
+    let (mut worst_g, mut per_entry) = (0.0f64, [[0.0f64; 3]; 3]);
+    let (mut m11_closed, mut m11_chain) = ((f64::INFINITY, 0.0f64), (f64::INFINITY, 0.0f64));
+    let steps = 61;
+    for i2 in 0..steps {
+        for i3 in 0..steps {
+            let at = |i: usize| {
+                -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (steps - 1) as f64
+            };
+            let mut q = ZERO_VEC;
+            (q[1], q[2]) = (at(i2), at(i3));
+            let (mut a, mut b) = (ZERO_MAT, ZERO_MAT);
+            closed.mass_matrix(&q, &mut a);
+            c.mass_matrix(&q, &mut b);
+            let (mut ga, mut gb) = (ZERO_VEC, ZERO_VEC);
+            closed.gravity(&q, &mut ga);
+            c.gravity(&q, &mut gb);
+            for i in 0..3 {
+                for j in 0..3 {
+                    per_entry[i][j] = per_entry[i][j].max((a[i][j] - b[i][j]).abs());
+                }
+                worst_g = worst_g.max((ga[i] - gb[i]).abs());
             }
-            worst_g = worst_g.max((ga[i] - gb[i]).abs());
+            m11_closed = (m11_closed.0.min(a[0][0]), m11_closed.1.max(a[0][0]));
+            m11_chain = (m11_chain.0.min(b[0][0]), m11_chain.1.max(b[0][0]));
         }
     }
-    println!("AKB chain vs closed form over 500 random q: max |ΔM_ij| = {worst_m:.4} kg·m², max |Δg_i| = {worst_g:.4} N·m; per entry {per_entry:.4?}");
-    // Measured: g within 0.08 N·m (of ≈ 46), every M entry but m11 within 0.04 kg·m²; m11
-    // within 0.38 (≈ 10 % of m11 ≈ 2.6–4.4): AKB's composite I1 (1.43) and the dropped
-    // I10/I11 terms are not the link table's Izz1 + link 2–3 contributions. See docs/models.md.
-    assert!(per_entry[0][0] < 0.5, "m11 residual {}", per_entry[0][0]);
-    for (i, row) in per_entry.iter().enumerate() {
-        for (j, r) in row.iter().enumerate() {
-            if (i, j) != (0, 0) {
-                assert!(*r < 0.05, "M[{i}][{j}] residual {r}");
-            }
-        }
-    }
+    let off_m11 = (0..9)
+        .filter(|k| *k != 0)
+        .map(|k| per_entry[k / 3][k % 3])
+        .fold(0.0, f64::max);
+    println!(
+        "AKB chain vs closed form on a {steps}x{steps} grid of q2, q3 in [-pi, pi]: \
+         max |dm11| = {:.4} kg m^2, every other M entry within {off_m11:.4} kg m^2, \
+         max |dg_i| = {worst_g:.4} N m; m11 ranges {:.3}..{:.3} (closed form), \
+         {:.3}..{:.3} (chain); per entry {per_entry:.4?}",
+        per_entry[0][0], m11_closed.0, m11_closed.1, m11_chain.0, m11_chain.1
+    );
+    // Measured: Δm11 0.3750, the rest within 0.038 kg·m², g within 0.078 N·m; m11 2.570–4.994
+    // (closed form) and 2.693–5.343 (chain). AKB's composite I1 (1.43) and the dropped I10/I11
+    // terms are not the link table's Izz1 + link 2–3 contributions. See docs/models.md.
+    assert!(
+        (0.37..0.38).contains(&per_entry[0][0]),
+        "m11 residual {}",
+        per_entry[0][0]
+    );
+    assert!(off_m11 < 0.05, "{off_m11}");
     assert!(worst_g < 0.1, "g residual {worst_g}");
-    let _ = worst_m;
+    assert!((2.56..2.58).contains(&m11_closed.0) && (4.98..5.0).contains(&m11_closed.1));
+    assert!((2.68..2.70).contains(&m11_chain.0) && (5.33..5.35).contains(&m11_chain.1));
 }

@@ -296,31 +296,93 @@ enum Cmd {
         #[arg(long, default_value = "config")]
         config_dir: PathBuf,
     },
-    /// Evaluate a scenario's robot model at a state and print JSON: M, C·q̇, g, τ.
+    /// Evaluate a scenario's robot model (or a D-H file's chain) at a state and print JSON:
+    /// M, C·q̇, g, τ.
     Model {
         /// Scenario file.
+        #[arg(long, required_unless_present = "chain", conflicts_with = "chain")]
+        config: Option<PathBuf>,
+        /// A D-H file (config/robots/*.toml) evaluated as it is written: unperturbed, the
+        /// locked joints at 0, no friction.
         #[arg(long)]
-        config: PathBuf,
+        chain: Option<PathBuf>,
+        /// With --chain: a point-mass payload at the tool, kg.
+        #[arg(
+            long,
+            requires = "chain",
+            default_value_t = 0.0,
+            allow_hyphen_values = true
+        )]
+        payload: f64,
         /// Which model: the controller's `nominal` one, or the `plant` as simulated (perturbed,
         /// with payload; friction and disturbances are not part of the rigid-body model).
         #[arg(long, default_value = "nominal", value_parser = ["nominal", "plant"])]
         which: String,
         /// Positions, comma-separated (default zeros).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         q: Vec<f64>,
         /// Velocities, comma-separated (default zeros).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         qd: Vec<f64>,
         /// Accelerations, comma-separated (default zeros).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         qdd: Vec<f64>,
         /// Inverse kinematics instead: tool target x,y,z,phi (lift + planar 3R arms, seed 003).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         ik: Vec<f64>,
         /// Elbow branch for --ik.
         #[arg(long, default_value = "up", value_parser = ["up", "down"])]
         elbow: String,
     },
+}
+
+/// Checks the state's lengths against `n` joints and that every value is finite.
+fn check_state(n: usize, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<(), String> {
+    for (flag, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+        if !v.is_empty() && v.len() != n {
+            return Err(format!(
+                "--{flag} has {} values, the robot has {n} joints",
+                v.len()
+            ));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!("--{flag} contains {x}, which is not finite"));
+        }
+    }
+    Ok(())
+}
+
+/// `cadence model --chain FILE`: the D-H file's chain as written, with a payload at the tool.
+fn chain_command(
+    file: &std::path::Path,
+    payload: f64,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Result<String, String> {
+    use cadence::model::evaluate::evaluate;
+    if !(payload.is_finite() && payload >= 0.0) {
+        return Err(format!(
+            "--payload {payload}: must be a finite mass >= 0 kg"
+        ));
+    }
+    let section = cadence::config::ChainSection::from_file(file, "--chain")
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    for (field, v) in [("gravity", section.gravity), ("tool", section.tool)] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "{}: {field} = {v:?}: must be finite",
+                file.display()
+            ));
+        }
+    }
+    let mut chain = cadence::tasks::builders::chain(&section, "--chain")
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    chain.set_payload(payload);
+    use cadence::model::Manipulator as _;
+    check_state(chain.dof(), q, qd, qdd)?;
+    let e = evaluate(&chain, Some(&chain), q, qd, qdd);
+    serde_json::to_string_pretty(&e).map_err(|e| e.to_string())
 }
 
 fn model_command(
@@ -333,18 +395,7 @@ fn model_command(
     use cadence::model::evaluate::evaluate;
     use cadence::tasks::models;
     let s = cadence::config::Scenario::load(config).map_err(|e| e.to_string())?;
-    let n = s.robot.dof;
-    for (flag, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
-        if !v.is_empty() && v.len() != n {
-            return Err(format!(
-                "--{flag} has {} values, the robot has {n} joints",
-                v.len()
-            ));
-        }
-        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return Err(format!("--{flag} contains {x}, which is not finite"));
-        }
-    }
+    check_state(s.robot.dof, q, qd, qdd)?;
     let model = match which {
         "plant" => models::plant(&s.robot, s.scenario.seed),
         _ => models::nominal(&s),
@@ -643,16 +694,19 @@ fn main() -> ExitCode {
         },
         Cmd::Model {
             config,
+            chain,
+            payload,
             which,
             q,
             qd,
             qdd,
             ik,
             elbow,
-        } => match if ik.is_empty() {
-            model_command(&config, &which, &q, &qd, &qdd)
-        } else {
-            ik_command(&config, &ik, &elbow)
+        } => match match (&config, &chain) {
+            (_, Some(file)) if ik.is_empty() => chain_command(file, payload, &q, &qd, &qdd),
+            (Some(config), None) if ik.is_empty() => model_command(config, &which, &q, &qd, &qdd),
+            (Some(config), None) => ik_command(config, &ik, &elbow),
+            _ => Err("--ik needs --config (a scenario with a lift and planar 3R arm)".into()),
         } {
             Ok(json) => {
                 cadence_processes::out!("{json}");

@@ -15,17 +15,26 @@ pub struct ToolPose {
     pub position: [f64; 3],
 }
 
-/// Forward kinematics: the tool point (`tool` of the chain, in the last link's D-H frame).
+/// Forward kinematics: the tool point (`tool` of the chain, in the last link's D-H frame) and
+/// the orientation of that D-H frame (the last link's, locked links included), in the base.
 pub fn tool_pose(chain: &SerialChain, q: &JointVec) -> ToolPose {
     let n = chain.dof();
     let (r, p) = chain.body_pose(q, n - 1);
     let t = chain.tool_in_last_body();
-    let rm = Matrix3::from_row_slice(&[
-        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-    ]);
+    let m = |r: &[[f64; 3]; 3]| {
+        Matrix3::from_row_slice(&[
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        ])
+    };
+    let rm = m(&r);
     let pos = Vector3::from(p) + rm * Vector3::from(t);
+    let tool = rm * m(&chain.tool_rotation_in_last_body());
     ToolPose {
-        rotation: r,
+        rotation: [
+            [tool[(0, 0)], tool[(0, 1)], tool[(0, 2)]],
+            [tool[(1, 0)], tool[(1, 1)], tool[(1, 2)]],
+            [tool[(2, 0)], tool[(2, 1)], tool[(2, 2)]],
+        ],
         position: pos.into(),
     }
 }

@@ -235,6 +235,9 @@ pub struct SerialChain {
     last_body: Body,
     tool: Vector3<f64>,
     tool_in_body: Vector3<f64>,
+    /// The last link's D-H frame (the tool's frame) in the last moving body's frame: they
+    /// differ by the locked links after it, and in standard D-H by the link's own (a, α).
+    tool_frame: Pose,
     payload: f64,
 }
 
@@ -264,6 +267,7 @@ impl SerialChain {
         };
         let mut links = [blank; MAX_DOF];
         let mut tool_in_body = Vector3::from(tool);
+        let mut tool_frame = Pose::identity();
         let mut n_moving = 0;
         let mut fixed = Pose::identity();
         for (i, s) in specs.iter().enumerate() {
@@ -384,6 +388,7 @@ impl SerialChain {
             if i == specs.len() - 1 {
                 let t = fixed.then(&body_from_dh);
                 tool_in_body = t.p + t.r * Vector3::from(tool);
+                tool_frame = t;
             }
         }
         let n = n_moving;
@@ -394,6 +399,7 @@ impl SerialChain {
             last_body: links[n - 1].body,
             tool: Vector3::from(tool),
             tool_in_body,
+            tool_frame,
             payload: 0.0,
         })
     }
@@ -419,6 +425,17 @@ impl SerialChain {
     /// joint refers to).
     pub fn tool_in_last_body(&self) -> [f64; 3] {
         self.tool_in_body.into()
+    }
+
+    /// Rotation (row-major) of the last link's D-H frame, the tool's frame, in the last moving
+    /// body's frame.
+    pub fn tool_rotation_in_last_body(&self) -> [[f64; 3]; 3] {
+        let r = self.tool_frame.r;
+        [
+            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+        ]
     }
 
     /// Kind of joint `i`.

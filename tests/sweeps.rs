@@ -78,11 +78,7 @@ fn three_shards_merged_equal_the_whole_sweep_figure_for_figure() {
     let whole = base.join("whole");
     let out = sweep(&whole, &[]);
     let _g = guards(&whole);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let mut shard_dirs: Vec<PathBuf> = Vec::new();
     let mut _shard_guards = Vec::new();
     for i in 1..=3 {
@@ -109,11 +105,7 @@ fn three_shards_merged_equal_the_whole_sweep_figure_for_figure() {
         .arg(&merged)
         .output()
         .expect("merge runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let (m, w) = (summary(&merged), summary(&whole));
     assert_eq!(
         m["plan"], w["plan"],
@@ -122,6 +114,17 @@ fn three_shards_merged_equal_the_whole_sweep_figure_for_figure() {
     let (mr, wr) = (deterministic(&m), deterministic(&w));
     assert_eq!(mr.len(), 6);
     // Lockstep runs are reproduced bit for bit: every figure but the machine's timing agrees.
+    for (a, b) in mr.iter().zip(&wr) {
+        for (k, v) in a["figures"].as_object().unwrap() {
+            assert_eq!(
+                Some(v),
+                b["figures"].get(k),
+                "run {} figure {k}: merged {v}, whole {}",
+                a["index"],
+                b["figures"][k]
+            );
+        }
+    }
     assert_eq!(mr, wr);
     for (pm, pw) in m["points"]
         .as_array()
@@ -287,11 +290,7 @@ fn compare_over_seeds_reports_each_seed_and_their_statistics() {
         .iter()
         .flat_map(|s| ["mpc_ism", "mpc_only"].map(|k| RunGuard::new(&dir.join(s).join(k))))
         .collect();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let c: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
     let per_seed = c["per_seed"].as_array().expect("per_seed");
@@ -318,6 +317,15 @@ fn compare_over_seeds_reports_each_seed_and_their_statistics() {
     let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
     assert!(md.contains("Over seeds 1..2"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Fails the test with the command's stderr unless it succeeded.
+fn succeeded(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// `v` without the machine's timing figures (solve and step times), anywhere in it.
@@ -365,22 +373,14 @@ fn three_compare_shards_merged_equal_the_whole_comparison() {
     let whole = base.join("whole");
     let out = compare_command(&whole, &[]);
     let _g = compare_guards(&whole);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let mut shards = Vec::new();
     let mut guards = Vec::new();
     for i in 1..=3 {
         let d = base.join(format!("shard{i}"));
         let out = compare_command(&d, &["--shard", &format!("{i}/3")]);
         guards.extend(compare_guards(&d));
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         assert!(!d.join("compare.json").exists(), "a part is not the whole");
         let part = json_at(&d.join("compare-part.json"));
         // 2 seeds × 2 strategies = 4 runs: shard 1 holds runs 0 and 3, the others one each.
@@ -404,11 +404,7 @@ fn three_compare_shards_merged_equal_the_whole_comparison() {
     };
     let merged = base.join("merged");
     let out = merge(&shards, &merged);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let (a, b) = (
         json_at(&whole.join("compare.json")),
         json_at(&merged.join("compare.json")),
@@ -455,22 +451,14 @@ fn three_campaign_shards_merged_equal_the_whole_campaign() {
     let whole = base.join("whole");
     let out = campaign(&whole, &[]);
     let _g = guards(&whole);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let mut shards = Vec::new();
     let mut held = Vec::new();
     for i in 1..=3 {
         let d = base.join(format!("shard{i}"));
         let out = campaign(&d, &["--shard", &format!("{i}/3")]);
         held.extend(guards(&d));
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         let part = json_at(&d.join("campaign.json"));
         assert_eq!(part["shard"], format!("{i}/3"));
         assert_eq!(
@@ -487,11 +475,7 @@ fn three_campaign_shards_merged_equal_the_whole_campaign() {
         .arg(&merged)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let (mut a, mut b) = (
         json_at(&whole.join("campaign.json")),
         json_at(&merged.join("campaign.json")),
@@ -529,11 +513,7 @@ fn three_campaign_shards_merged_equal_the_whole_campaign() {
         .output()
         .unwrap();
     held.extend(guards(&other));
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let out = Command::new(LAUNCHER)
         .arg("fault-campaign-merge")
         .arg(&other)
@@ -592,11 +572,7 @@ fn chatter_measures_the_sign_law_s_switching_at_the_mpc_s_sampling_instants() {
         RunGuard::new(&dir.join("sign")),
         RunGuard::new(&dir.join("boundary_layer")),
     ];
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let c = json_at(&dir.join("chatter.json"));
     let law = |name: &str, j: usize, key: &str| c["laws"][name][j][key].as_f64().unwrap();
     for j in 0..3 {
@@ -628,8 +604,9 @@ fn chatter_measures_the_sign_law_s_switching_at_the_mpc_s_sampling_instants() {
 fn robustness_maps_draw_every_map_from_their_sweeps() {
     let _l = shared();
     let dir = out_dir("robustness");
+    // One seed, 1 s runs, one at a time: the maps' plumbing, not their figures (35 runs).
     let out = script("robustness-maps")
-        .args(["--seeds", "1", "--out"])
+        .args(["--seeds", "1", "--duration", "1", "--jobs", "1", "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -643,11 +620,7 @@ fn robustness_maps_draw_every_map_from_their_sweeps() {
     .iter()
     .flat_map(|s| guards(&dir.join(s)))
     .collect();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     for (map, rows) in [
         ("disturbance", 9),
         ("uncertainty", 5),

@@ -16,6 +16,20 @@ struct Cli {
     command: Cmd,
 }
 
+/// The arguments of every merge: shard directories in, one directory out.
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shards' output directories.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where the combined output goes (new, or cleared with --force).
+    #[arg(long)]
+    out: PathBuf,
+    /// Clear a used --out first.
+    #[arg(long)]
+    force: bool,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario end to end and write its report.
@@ -82,17 +96,7 @@ enum Cmd {
     },
     /// Combine the shard directories of one fault campaign into exactly the campaign.json and
     /// campaign.md one unsharded campaign writes. Exits non-zero if any expected outcome failed.
-    FaultCampaignMerge {
-        /// The shards' output directories.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Where the combined campaign goes.
-        #[arg(long)]
-        out: PathBuf,
-        /// Clear a used --out first.
-        #[arg(long)]
-        force: bool,
-    },
+    FaultCampaignMerge(MergeArgs),
     /// Rebuild a run's reports (report.json, report.md, report.html) from its recording alone.
     Report {
         /// The run directory (its log.mcap segments are read).
@@ -179,17 +183,7 @@ enum Cmd {
     },
     /// Combine the shard directories of one sweep into exactly what one unsharded sweep
     /// writes (sweep.json, sweep.csv, sweep.html).
-    SweepMerge {
-        /// The shards' output directories.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Where the combined sweep goes.
-        #[arg(long)]
-        out: PathBuf,
-        /// Clear a used --out first.
-        #[arg(long)]
-        force: bool,
-    },
+    SweepMerge(MergeArgs),
     /// A figure against a swept value, several one-parameter sweeps overlaid (a robustness
     /// map): writes OUT.svg (a panel per joint; mean and the seeds' smallest to largest) and
     /// OUT.md (mean ± std [max] per point).
@@ -241,17 +235,7 @@ enum Cmd {
     },
     /// Combine the shard directories of one comparison into exactly the compare.json and
     /// compare.md one unsharded comparison writes.
-    CompareMerge {
-        /// The shards' output directories.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Where the combined comparison goes.
-        #[arg(long)]
-        out: PathBuf,
-        /// Clear a used --out first.
-        #[arg(long)]
-        force: bool,
-    },
+    CompareMerge(MergeArgs),
     /// Seed 004's parallel manipulator: inverse and forward position, velocity and
     /// acceleration, stiffness, as JSON in SI units.
     Pm {
@@ -803,7 +787,7 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Cmd::CompareMerge { dirs, out, force } => {
+        Cmd::CompareMerge(MergeArgs { dirs, out, force }) => {
             match cadence_processes::compare::merge(&dirs, &out, force) {
                 Ok(_) => {
                     cadence_processes::note!(
@@ -828,7 +812,7 @@ fn main() -> ExitCode {
             shard,
             force,
         } => sweep(config, params, seeds, jobs, duration, out, shard, force),
-        Cmd::SweepMerge { dirs, out, force } => {
+        Cmd::SweepMerge(MergeArgs { dirs, out, force }) => {
             match cadence_processes::sweep::merge(&dirs, &out, force).and_then(|s| {
                 cadence_processes::sweep_outputs::write(&out, &s)?;
                 Ok(s)
@@ -935,7 +919,7 @@ fn main() -> ExitCode {
             };
             campaign_outcome(cadence_processes::campaign::run(&req))
         }
-        Cmd::FaultCampaignMerge { dirs, out, force } => {
+        Cmd::FaultCampaignMerge(MergeArgs { dirs, out, force }) => {
             campaign_outcome(cadence_processes::campaign::merge(&dirs, &out, force))
         }
         Cmd::Report {

@@ -597,7 +597,30 @@ fn chatter_measures_the_sign_law_s_switching_at_the_mpc_s_sampling_instants() {
     );
     let svg = std::fs::read_to_string(dir.join("chatter.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<circle").count() >= 10);
+    // Without the disturbance the sign law still switches; the layer leaves no chatter.
+    let calm = out_dir("chatter-calm");
+    let out = script("chatter")
+        .args(["--set", "robot.disturbance.eta_amplitude=[0,0,0]", "--out"])
+        .arg(&calm)
+        .output()
+        .unwrap();
+    let _h = [
+        RunGuard::new(&calm.join("sign")),
+        RunGuard::new(&calm.join("boundary_layer")),
+    ];
+    succeeded(&out);
+    let c = json_at(&calm.join("chatter.json"));
+    for j in 0..3 {
+        let law = |name: &str| c["laws"][name][j]["chatter_rms"].as_f64().unwrap();
+        assert!(law("sign") > 0.005, "joint {j}: {}", law("sign"));
+        assert!(
+            law("boundary_layer") < 1e-3,
+            "joint {j}: {}",
+            law("boundary_layer")
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&calm);
 }
 
 #[test]

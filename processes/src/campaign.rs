@@ -269,6 +269,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                 overrides,
                 faults: vec![e.fault.to_string()],
                 force: false,
+                split: Default::default(),
             };
             let outcome = launcher::run(&run_req);
             let (problems, report) = match outcome {

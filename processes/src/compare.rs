@@ -328,6 +328,7 @@ pub fn run(req: &CompareRequest) -> Result<Value, String> {
             overrides: o,
             faults: Vec::new(),
             force: false,
+            split: Default::default(),
         };
         let report = run_to_report(&run_req, key)?;
         runs.push(CompareRun {

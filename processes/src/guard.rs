@@ -69,9 +69,11 @@ fn run_pids(dir: &Path) -> Vec<(String, i32)> {
     else {
         return Vec::new();
     };
-    ["plant", "fast", "slow", "logger", "live"]
-        .iter()
-        .filter_map(|r| Some((r.to_string(), i32::try_from(p[*r].as_i64()?).ok()?)))
+    cadence::wire::Role::PROCESSES
+        .into_iter()
+        .chain(cadence::wire::Role::OPTIONAL)
+        .map(|r| r.name())
+        .filter_map(|r| Some((r.to_string(), i32::try_from(p[r].as_i64()?).ok()?)))
         .collect()
 }
 
@@ -122,7 +124,18 @@ pub fn stop_run(dir: &Path, run_id: u64) -> Vec<String> {
     while !live(&pids).is_empty() && t0.elapsed() < GRACE * 2 {
         std::thread::sleep(Duration::from_millis(10));
     }
-    let o = channels::clean_run(run_id);
+    // A launcher in a namespace of its own (a split run on one machine) names its shared memory
+    // by the channel id it wrote beside the run id.
+    let channel_id = std::fs::read_to_string(dir.join(layout::PIDS_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|p| {
+            p["channel_id"]
+                .as_str()
+                .and_then(|h| u64::from_str_radix(h, 16).ok())
+        })
+        .unwrap_or(run_id);
+    let o = channels::clean_run(channel_id);
     lines.push(format!(
         "all processes gone after {:.0} ms; shared memory: {} dead node(s) cleaned, {} file(s) removed{}",
         t0.elapsed().as_secs_f64() * 1e3,

@@ -13,7 +13,7 @@ use cadence::time::monotonic_ns;
 use cadence::wire::{
     lifecycle_command, process_state, Dims, Heartbeat, JointState, Lifecycle, Role,
 };
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::os::unix::fs::OpenOptionsExt as _;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -39,6 +39,151 @@ pub struct RunRequest {
     pub faults: Vec<String>,
     /// Clear a run directory that holds files (otherwise such a directory is refused).
     pub force: bool,
+    /// The part of a split run this launcher starts (default: the whole run).
+    pub split: Split,
+}
+
+/// The part of a run one launcher starts: a subset of the roles (`--roles`) and a namespace of
+/// channels (`--namespace`), so one run can span two hosts through their bridges, or two
+/// launchers on one machine that see each other only through Zenoh.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Split {
+    /// The roles started here; `None`: every role the scenario has.
+    pub roles: Option<Vec<Role>>,
+    /// Channels' namespace (`""`: the default).
+    pub namespace: String,
+}
+
+impl Split {
+    /// Parse `--roles plant,fast,logger,bridge`.
+    pub fn parse_roles(text: &str) -> Result<Vec<Role>, String> {
+        let mut roles = Vec::new();
+        for name in text.split(',').map(str::trim) {
+            let role = Role::from_name(name)
+                .filter(|r| *r != Role::Launcher)
+                .ok_or_else(|| {
+                    format!(
+                        "'{name}' is not a role; the roles: plant, fast, slow, logger, bridge, live"
+                    )
+                })?;
+            if roles.contains(&role) {
+                return Err(format!("'{name}' is named twice"));
+            }
+            roles.push(role);
+        }
+        Ok(roles)
+    }
+
+    /// Whether `role` runs under this launcher.
+    pub fn local(&self, role: Role) -> bool {
+        self.roles.as_ref().is_none_or(|r| r.contains(&role))
+    }
+
+    /// The run's processes that run under another launcher.
+    pub fn remote(&self) -> Vec<Role> {
+        Role::PROCESSES
+            .into_iter()
+            .filter(|r| !self.local(*r))
+            .collect()
+    }
+
+    /// A launcher without the plant follows: it learns the run id from the other side and its
+    /// processes start on the other side's start command.
+    pub fn follower(&self) -> bool {
+        !self.local(Role::Plant)
+    }
+
+    /// The rules of a split: checked before anything starts.
+    pub fn check(&self, s: &Scenario) -> Result<(), LaunchError> {
+        let bad = |why: String| LaunchError::Override {
+            flag: "roles",
+            value: self
+                .roles
+                .as_ref()
+                .map(|r| r.iter().map(|r| r.name()).collect::<Vec<_>>().join(","))
+                .unwrap_or_default(),
+            why,
+        };
+        if self
+            .namespace
+            .chars()
+            .any(|c| !(c.is_ascii_alphanumeric() || c == '-' || c == '_'))
+        {
+            return Err(LaunchError::Override {
+                flag: "namespace",
+                value: self.namespace.clone(),
+                why: "letters, digits, '-' and '_' only".into(),
+            });
+        }
+        if self.roles.is_none() {
+            return Ok(());
+        }
+        if self.local(Role::Plant) != self.local(Role::Fast) {
+            return Err(bad(
+                "plant and fast run on one host: the 1 kHz loop never crosses a network".into(),
+            ));
+        }
+        for (role, on) in [
+            (Role::Bridge, s.bridge.enabled()),
+            (Role::Live, s.live.enabled()),
+        ] {
+            if self.local(role) && !on {
+                return Err(bad(format!(
+                    "{role} is named but the scenario has none ([{role}] is off)"
+                )));
+            }
+        }
+        if self.remote().is_empty() {
+            return Ok(());
+        }
+        if !self.local(Role::Bridge) {
+            return Err(bad(format!(
+                "{} run elsewhere: a split run needs the bridge here",
+                self.remote()
+                    .iter()
+                    .map(|r| r.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        let needs = |c: &str, why: &str| -> Result<(), LaunchError> {
+            match s.bridge.import.iter().any(|i| i == c) {
+                true => Ok(()),
+                false => Err(bad(format!("bridge.import must hold '{c}': {why}"))),
+            }
+        };
+        if self.follower() {
+            needs(
+                "lifecycle",
+                "the start and the stop come from the plant's host",
+            )?;
+            if s.bridge.connect.is_empty() {
+                return Err(bad(
+                    "bridge.connect is empty: this side learns the run id from the other side's bridge"
+                        .into(),
+                ));
+            }
+        } else {
+            needs(
+                "heartbeat",
+                "the start barrier waits for the other side's processes",
+            )?;
+        }
+        for name in &s.bridge.import {
+            let writer = match name.as_str() {
+                "state" => Some(Role::Plant),
+                "telemetry" => Some(Role::Fast),
+                "plan" => Some(Role::Slow),
+                _ => None,
+            };
+            if let Some(w) = writer.filter(|w| self.local(*w)) {
+                return Err(bad(format!(
+                    "bridge.import holds '{name}', but its writer {w} runs here"
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// How a run ended.
@@ -79,6 +224,9 @@ pub enum LaunchError {
     /// iceoryx2.
     #[error(transparent)]
     Channel(#[from] channels::ChannelError),
+    /// A follower could not learn the run from the other side's bridge.
+    #[error("split run: {0}")]
+    Join(String),
     /// A binary is missing.
     #[error("cannot start {role} from {path}: {reason}")]
     Spawn {
@@ -147,6 +295,7 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     // table a plug-in needs, or parameters it rejects stop the run before anything starts.
     cadence::tasks::check(&s)?;
     cadence::config::rules::check_machine(&s, online_cpus())?;
+    req.split.check(&s)?;
     Ok((s, clock))
 }
 
@@ -270,6 +419,9 @@ fn spawn(
     if let Some(epoch) = join_epoch_ns {
         cmd.arg("--join-epoch-ns").arg(epoch.to_string());
     }
+    if !req.split.namespace.is_empty() {
+        cmd.arg("--namespace").arg(&req.split.namespace);
+    }
     cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
     die_with_launcher(&mut cmd, libc::SIGTERM);
     cmd.spawn().map_err(|e| LaunchError::Spawn {
@@ -328,6 +480,59 @@ pub fn clean_stale_runs() -> Vec<String> {
     lines
 }
 
+/// How long a follower waits for the other side's run.
+const JOIN_TIMEOUT_NS: u64 = 60_000_000_000;
+
+/// A follower's run id: that of the first heartbeat the other side's bridge publishes (its
+/// processes beat at the start barrier; its `[bridge] export` holds `heartbeat`), read over a
+/// Zenoh session of the launcher's own that only connects, so `listen` stays the bridge's.
+fn learn_run_id(s: &Scenario) -> Result<u64, LaunchError> {
+    let mut section = s.bridge.clone();
+    section.listen.clear();
+    let prefix = section.prefix_for(&s.scenario.name);
+    let join = |e: cadence::bridge::BridgeError| LaunchError::Join(e.to_string());
+    let link = cadence::bridge::ZenohLink::open(&section, &prefix).map_err(join)?;
+    let mut beats = link.importer::<Heartbeat>().map_err(join)?;
+    say!(
+        "cadence: waiting for the other side's run on {prefix}/heartbeat via {}",
+        section.connect.join(", ")
+    );
+    let t0 = monotonic_ns();
+    loop {
+        if stop_signalled() {
+            return Err(LaunchError::Join(
+                "interrupted while waiting for the other side".into(),
+            ));
+        }
+        while let Some(m) = beats.try_next().map_err(join)? {
+            match m {
+                Ok(hb) if hb.header.schema == cadence::wire::SCHEMA_VERSION => {
+                    say!(
+                        "cadence: joining run {:016x} of the other side",
+                        hb.header.run_id
+                    );
+                    return Ok(hb.header.run_id);
+                }
+                Ok(hb) => say!(
+                    "cadence: a heartbeat of schema {} (this side speaks {}): ignored",
+                    hb.header.schema,
+                    cadence::wire::SCHEMA_VERSION
+                ),
+                Err(why) => say!("cadence: a message on {prefix}/heartbeat ignored: {why}"),
+            }
+        }
+        if monotonic_ns() - t0 > JOIN_TIMEOUT_NS {
+            return Err(LaunchError::Join(format!(
+                "no heartbeat on {prefix}/heartbeat within {} s: is the other side running, \
+                 with `heartbeat` in its bridge.export, reachable at {}?",
+                JOIN_TIMEOUT_NS / 1_000_000_000,
+                section.connect.join(", ")
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
 /// Run a scenario end to end. Returns the outcome and the report path.
 pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let (mut scenario, clock) = resolve(req)?;
@@ -364,7 +569,14 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         say!("cadence: {line}");
     }
 
-    let run_id = new_run_id();
+    let split = &req.split;
+    // A follower (the side without the plant) joins the run of the other side: its id comes
+    // over the bridge, from the other side's heartbeats at the start barrier.
+    let run_id = match split.follower() {
+        true => learn_run_id(&scenario)?,
+        false => new_run_id(),
+    };
+    let channel_id = channels::channel_id(run_id, &split.namespace);
     // First the guard, which outlives a killed launcher and then stops the run's processes
     // (a paused one included) and removes its shared memory.
     let guard = Guard::start(&req.bin_dir, &dir, run_id).map_err(|e| LaunchError::Spawn {
@@ -373,20 +585,32 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         reason: e.to_string(),
     })?;
     let guard_pid = guard.pid();
-    let endpoint = Endpoint::create(Role::Launcher, run_id)?;
+    let endpoint = Endpoint::create_in(Role::Launcher, run_id, &split.namespace)?;
     // iceoryx2 made the run's management segment open to every user; close it before any
     // other process of the run opens it.
-    channels::seal_run_files(run_id);
+    channels::seal_run_files(channel_id);
     let mut lifecycle = endpoint.writer::<Lifecycle>()?;
     let dims = Dims::new(scenario.robot.dof, scenario.robot.inputs());
     let mut heartbeats = endpoint.reader::<Heartbeat>(ReaderDepth::Log, dims)?;
+    // A follower's start comes from the other side, through its bridge.
+    let mut starts = match split.follower() {
+        true => Some(endpoint.reader::<Lifecycle>(ReaderDepth::Log, dims)?),
+        false => None,
+    };
+    let remote = split.remote();
 
     let mut procs: Vec<Proc> = Vec::new();
     let mut problems: Vec<String> = Vec::new();
-    let optional = Role::OPTIONAL
+    let optional = Role::OPTIONAL.into_iter().filter(|r| match r {
+        Role::Live => scenario.live.enabled(),
+        Role::Bridge => scenario.bridge.enabled(),
+        _ => false,
+    });
+    for role in Role::PROCESSES
         .into_iter()
-        .filter(|r| *r == Role::Live && scenario.live.enabled());
-    for role in Role::PROCESSES.into_iter().chain(optional) {
+        .chain(optional)
+        .filter(|r| split.local(*r))
+    {
         match spawn(role, req, &dir, run_id, clock, None) {
             Ok(child) => procs.push(Proc {
                 role,
@@ -404,7 +628,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
     // What a supervisor (or a test) needs to clean up after us even if we die: every pid and
     // the run id that names the shared memory.
-    if let Err(e) = write_pids(&dir, run_id, clock, guard_pid, &procs, &[]) {
+    if let Err(e) = write_pids(&dir, run_id, channel_id, clock, guard_pid, &procs, &[]) {
         problems.push(e);
     }
     say!(
@@ -432,14 +656,36 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 
     // Start barrier: every process READY (heartbeat from its pid) before the epoch is set.
     let t0 = monotonic_ns();
-    let mut ready: BTreeMap<Role, bool> = BTreeMap::new();
-    while ready.len() < procs.len() && problems.is_empty() && !interrupted {
+    // (role, on the other side): both sides have a bridge.
+    let mut ready: BTreeSet<(Role, bool)> = BTreeSet::new();
+    // The other side's processes count through their heartbeats, which its bridge carries
+    // here (any pid: they are not ours); a follower waits for the other side's start instead.
+    let mut follower_epoch = None;
+    // The other side's bridge too: it says READY once it subscribes to what this side sends.
+    let remote_ready: Vec<Role> = match remote.is_empty() {
+        true => Vec::new(),
+        false => remote.iter().copied().chain([Role::Bridge]).collect(),
+    };
+    let expected = procs.len() + remote_ready.len();
+    let barrier_done = |ready: &BTreeSet<(Role, bool)>, epoch: Option<u64>| match split.follower() {
+        true => epoch.is_some(),
+        false => ready.len() >= expected,
+    };
+    while !barrier_done(&ready, follower_epoch) && problems.is_empty() && !interrupted {
         while let Ok(Some(hb)) = heartbeats.next_valid() {
             if let Some(role) = Role::from_code(hb.header.source) {
-                if procs.iter().any(|p| p.role == role && p.pid() == hb.pid)
-                    && hb.state >= process_state::READY
-                {
-                    ready.insert(role, true);
+                let ours = procs.iter().any(|p| p.role == role && p.pid() == hb.pid);
+                let theirs =
+                    !procs.iter().any(|p| p.pid() == hb.pid) && remote_ready.contains(&role);
+                if (ours || theirs) && hb.state >= process_state::READY {
+                    ready.insert((role, theirs));
+                }
+            }
+        }
+        if let Some(r) = starts.as_mut() {
+            while let Ok(Some(cmd)) = r.next_valid() {
+                if cmd.command == lifecycle_command::START {
+                    follower_epoch = Some(cmd.epoch_ns);
                 }
             }
         }
@@ -458,11 +704,19 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             interrupted = true;
         }
         if monotonic_ns() - t0 > 30_000_000_000 {
-            let missing: Vec<&str> = procs
+            let mut missing: Vec<String> = procs
                 .iter()
-                .filter(|p| !ready.contains_key(&p.role))
-                .map(|p| p.role.name())
+                .map(|p| (p.role, false))
+                .chain(remote_ready.iter().map(|r| (*r, true)))
+                .filter(|k| !ready.contains(k))
+                .map(|(r, theirs)| match theirs {
+                    true => format!("{r} (the other side's)"),
+                    false => r.name().to_string(),
+                })
                 .collect();
+            if split.follower() {
+                missing = vec!["the other side's start".to_string()];
+            }
             problems.push(format!("not ready within 30 s: {}", missing.join(", ")));
         }
         std::thread::sleep(Duration::from_millis(1));
@@ -473,21 +727,66 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     let mut applied: Vec<Applied> = Vec::new();
     let mut control_wall_s = None;
     if problems.is_empty() && !interrupted {
-        // The epoch lies a little ahead so every process is asleep waiting for it.
-        let epoch = monotonic_ns() + 50_000_000;
+        // The epoch lies a little ahead so every process is asleep waiting for it. A
+        // follower's processes have the other side's start already.
+        let epoch = follower_epoch.unwrap_or_else(|| monotonic_ns() + 50_000_000);
         started_ns = epoch;
         lifecycle.set_epoch(epoch);
-        if let Err(e) = lifecycle.publish(Lifecycle {
-            command: lifecycle_command::START,
-            epoch_ns: epoch,
-            ..Default::default()
-        }) {
-            problems.push(format!("launcher: cannot start the run: {e}"));
+        if !split.follower() {
+            if let Err(e) = lifecycle.publish(Lifecycle {
+                command: lifecycle_command::START,
+                epoch_ns: epoch,
+                ..Default::default()
+            }) {
+                problems.push(format!("launcher: cannot start the run: {e}"));
+            }
+        }
+        // The other side's processes start on this start once it has crossed: said again
+        // every 10 ms until each of them says RUNNING (a process takes the first start it
+        // reads; they all carry the one epoch).
+        if !split.follower() && !remote.is_empty() && problems.is_empty() {
+            let mut running: BTreeSet<Role> = BTreeSet::new();
+            let t_start = monotonic_ns();
+            let mut last_said = t_start;
+            while running.len() < remote.len() && problems.is_empty() {
+                while let Ok(Some(hb)) = heartbeats.next_valid() {
+                    let role = Role::from_code(hb.header.source);
+                    let theirs = !procs.iter().any(|p| p.pid() == hb.pid);
+                    if let Some(r) = role.filter(|r| theirs && remote.contains(r)) {
+                        if hb.state >= process_state::RUNNING {
+                            running.insert(r);
+                        }
+                    }
+                }
+                let now = monotonic_ns();
+                if now - t_start > 10_000_000_000 {
+                    problems.push(format!(
+                        "the other side's {} did not start within 10 s of the start",
+                        remote
+                            .iter()
+                            .filter(|r| !running.contains(r))
+                            .map(|r| r.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ));
+                } else if now - last_said > 10_000_000 && running.len() < remote.len() {
+                    last_said = now;
+                    if let Err(e) = lifecycle.publish(Lifecycle {
+                        command: lifecycle_command::START,
+                        epoch_ns: epoch,
+                        ..Default::default()
+                    }) {
+                        problems.push(format!("launcher: cannot start the run: {e}"));
+                    }
+                }
+                std::thread::sleep(Duration::from_micros(200));
+            }
         }
         let mut ctx = Supervision {
             req,
             dir: &dir,
             run_id,
+            channel_id,
             clock,
             guard_pid,
             epoch,
@@ -559,10 +858,11 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
     }
 
     drop(heartbeats);
+    drop(starts);
     drop(lifecycle);
     drop(endpoint);
-    let cleaned = channels::clean_run(run_id);
-    let left = channels::resource_files(Some(run_id));
+    let cleaned = channels::clean_run(channel_id);
+    let left = channels::resource_files(Some(channel_id));
     if !left.is_empty() {
         problems.push(format!(
             "shared memory left behind: {}",
@@ -590,6 +890,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         complete,
         problems: problems.clone(),
         applied_faults: serde_json::to_value(&applied).unwrap_or_default(),
+        remote_roles: remote.clone(),
     };
     if interrupted {
         // The report says why it is incomplete.
@@ -659,12 +960,13 @@ fn write_record(dir: &Path, record: &RunRecord) -> Result<(), String> {
 /// The roles that run until the launcher says stop (the logger, the live view), not to the
 /// end of the simulated run.
 fn runs_until_stop(role: Role) -> bool {
-    matches!(role, Role::Logger | Role::Live)
+    matches!(role, Role::Logger | Role::Live | Role::Bridge)
 }
 
 fn write_pids(
     dir: &Path,
     run_id: u64,
+    channel_id: u64,
     clock: ClockMode,
     guard_pid: u32,
     procs: &[Proc],
@@ -674,6 +976,9 @@ fn write_pids(
     // the run id that names the shared memory.
     let mut pids = serde_json::Map::new();
     pids.insert("run_id".into(), format!("{run_id:016x}").into());
+    if channel_id != run_id {
+        pids.insert("channel_id".into(), format!("{channel_id:016x}").into());
+    }
     pids.insert("clock".into(), clock.name().into());
     pids.insert("launcher".into(), std::process::id().into());
     pids.insert("guard".into(), guard_pid.into());
@@ -696,6 +1001,7 @@ struct Supervision<'a> {
     req: &'a RunRequest,
     dir: &'a Path,
     run_id: u64,
+    channel_id: u64,
     clock: ClockMode,
     guard_pid: u32,
     epoch: u64,
@@ -801,6 +1107,7 @@ impl Supervision<'_> {
         write_pids(
             self.dir,
             self.run_id,
+            self.channel_id,
             self.clock,
             self.guard_pid,
             procs,
@@ -908,6 +1215,7 @@ fn supervise(
                         complete: problems.is_empty(),
                         problems: problems.clone(),
                         applied_faults: serde_json::to_value(&ctx.applied).unwrap_or_default(),
+                        remote_roles: ctx.req.split.remote(),
                     },
                 ) {
                     problems.push(e);

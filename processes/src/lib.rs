@@ -76,6 +76,9 @@ pub struct ProcessCli {
     /// Restarted process: join the running run with this epoch (CLOCK_MONOTONIC ns).
     #[arg(long)]
     pub join_epoch_ns: Option<u64>,
+    /// The launcher's namespace of channels (a split run on one machine).
+    #[arg(long, default_value = "")]
+    pub namespace: String,
 }
 
 /// Parse a hexadecimal run id.
@@ -113,6 +116,7 @@ pub fn process_main<S: cadence::process::driver::Shell>() -> std::process::ExitC
         run_id: cli.run_id,
         clock: cli.clock,
         join_epoch_ns: cli.join_epoch_ns,
+        namespace: cli.namespace,
     };
     match cadence::process::run_as::<S>(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -235,6 +235,7 @@ pub fn run_both(
             overrides,
             faults: Vec::new(),
             force: false,
+            split: Default::default(),
         };
         let r = crate::compare::run_to_report(&req, key)?;
         let s = &r["seed001"];

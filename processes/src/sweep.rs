@@ -499,6 +499,7 @@ fn validate(req: &SweepRequest) -> Result<(), SweepError> {
             overrides: run.overrides(),
             faults: Vec::new(),
             force: false,
+            split: Default::default(),
         };
         if let Err(error) = crate::launcher::resolve(&r) {
             return Err(SweepError::BadPoint {

@@ -17,6 +17,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod ad;
+pub mod bridge;
 pub mod channels;
 pub mod config;
 pub mod control;

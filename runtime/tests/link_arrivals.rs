@@ -38,6 +38,7 @@ fn session(role: Role, fault: &str, run_id: u64, dir: &std::path::Path) -> Sessi
         run_id,
         clock: ClockMode::Lockstep,
         join_epoch_ns: None,
+        namespace: String::new(),
     };
     let mut session = Session::open(role, &args).unwrap();
     // The plan is set here, after validation: a late state is no fault a scenario may plan (a

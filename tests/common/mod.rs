@@ -71,6 +71,14 @@ impl RunGuard {
         u64::from_str_radix(self.pids()?["run_id"].as_str()?, 16).ok()
     }
 
+    /// The id that names the run's shared memory: the run id, or the channel id a launcher in
+    /// a namespace of its own wrote beside it.
+    pub fn channel_id(&self) -> Option<u64> {
+        let p = self.pids()?;
+        let hex = p["channel_id"].as_str().or(p["run_id"].as_str())?;
+        u64::from_str_radix(hex, 16).ok()
+    }
+
     /// SIGKILL the process of `role` of this run.
     pub fn kill(&self, role: &str) {
         let pid = self
@@ -85,7 +93,7 @@ impl RunGuard {
 
     pub fn process_pids(&self) -> Vec<(String, i32)> {
         let Some(p) = self.pids() else { return vec![] };
-        ["plant", "fast", "slow", "logger", "live"]
+        ["plant", "fast", "slow", "logger", "live", "bridge"]
             .iter()
             .filter_map(|r| Some((r.to_string(), p[*r].as_i64()? as i32)))
             .collect()
@@ -118,7 +126,7 @@ impl Drop for RunGuard {
                 unsafe { libc::kill(pid, libc::SIGKILL) };
             }
         }
-        if let Some(id) = self.run_id() {
+        if let Some(id) = self.channel_id() {
             std::thread::sleep(Duration::from_millis(50));
             clean_run(id);
         }
@@ -171,16 +179,24 @@ pub fn run_scenario(
 
 pub fn assert_all_gone(guard: &RunGuard) {
     let pids = guard.process_pids();
-    let live = guard.pids().is_some_and(|p| p["live"].is_number());
-    assert_eq!(
-        pids.len(),
-        4 + live as usize,
-        "pids.json lists the four processes (and the live view when asked)"
-    );
+    let p = guard.pids().unwrap_or_default();
+    let optional = ["live", "bridge"]
+        .iter()
+        .filter(|r| p[**r].is_number())
+        .count();
+    // One side of a split run (in a namespace of its own) lists only its own processes.
+    if p["channel_id"].is_null() {
+        assert_eq!(
+            pids.len(),
+            4 + optional,
+            "pids.json lists the four processes (and the live view and bridge when asked)"
+        );
+    }
+    assert!(!pids.is_empty(), "pids.json lists the processes");
     for (role, pid) in pids {
         assert!(!alive(pid), "{role} (pid {pid}) is still alive");
     }
-    let id = guard.run_id().expect("run id in pids.json");
+    let id = guard.channel_id().expect("run id in pids.json");
     let left = resource_files(Some(id));
     assert!(left.is_empty(), "shared memory left behind: {left:?}");
 }

@@ -63,6 +63,15 @@ enum Cmd {
         /// Address the live view binds to (default 127.0.0.1: this machine only).
         #[arg(long, value_name = "ADDR")]
         live_bind: Option<String>,
+        /// Start only these roles, comma-separated (plant, fast, slow, logger, bridge, live): one
+        /// side of a split run; the others run under a launcher on another host, joined through
+        /// the bridges (plant and fast always together). Default: every role.
+        #[arg(long, value_name = "LIST")]
+        roles: Option<String>,
+        /// Name the run's channels in a namespace of their own, so two launchers on one machine
+        /// see each other only through their bridges.
+        #[arg(long, value_name = "NAME", default_value = "")]
+        namespace: String,
     },
     /// Run the fault catalogue on a scenario, several seeds each; writes campaign.json and
     /// campaign.md. Exits non-zero if any expected outcome failed.
@@ -1007,8 +1016,24 @@ fn main() -> ExitCode {
             faults,
             live,
             live_bind,
+            roles,
+            namespace,
         } => {
             let bin_dir = bin_dir();
+            let roles = match roles
+                .as_deref()
+                .map(launcher::Split::parse_roles)
+                .transpose()
+            {
+                Ok(r) => r,
+                Err(why) => {
+                    cadence_processes::note!(
+                        "cadence: --roles {}: {why}",
+                        roles.unwrap_or_default()
+                    );
+                    return ExitCode::from(2);
+                }
+            };
             // The live view is config like the rest: checked, resolved into config.toml.
             if let Some(port) = live {
                 overrides.push(format!("live.port={port}"));
@@ -1029,6 +1054,7 @@ fn main() -> ExitCode {
                 overrides,
                 faults,
                 force,
+                split: launcher::Split { roles, namespace },
             };
             match launcher::run(&req) {
                 Ok((RunOutcome::Completed, path)) => {

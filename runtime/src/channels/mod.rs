@@ -172,6 +172,28 @@ pub enum ChannelError {
     },
 }
 
+/// The id that names a run's services and files in one namespace: the run id itself in the
+/// default namespace (`""`), otherwise the run id mixed with the namespace's FNV-1a hash, so two
+/// launchers of one split run on one machine (`--namespace`) cannot see each other's services
+/// except through their bridges, while their messages carry the same run id.
+///
+/// ```
+/// use cadence::channels::channel_id;
+/// assert_eq!(channel_id(0x1234, ""), 0x1234);
+/// assert_ne!(channel_id(0x1234, "a"), channel_id(0x1234, "b"));
+/// ```
+pub fn channel_id(run_id: u64, namespace: &str) -> u64 {
+    if namespace.is_empty() {
+        return run_id;
+    }
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in namespace.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    run_id ^ h
+}
+
 /// File-name prefix of every iceoryx2 resource of a run.
 pub fn run_prefix(run_id: u64) -> String {
     format!("cadence_{run_id:016x}_")
@@ -204,14 +226,22 @@ pub struct Endpoint {
     node: Node<Ipc>,
     role: Role,
     run_id: u64,
+    channel_id: u64,
 }
 
 impl Endpoint {
     /// Create the process's node in the run's namespace. Signal handling stays with the caller:
     /// iceoryx2 installs no handlers.
     pub fn create(role: Role, run_id: u64) -> Result<Self, ChannelError> {
+        Self::create_in(role, run_id, "")
+    }
+
+    /// [`Endpoint::create`] in `namespace`: the services are named by
+    /// [`channel_id`]`(run_id, namespace)`, the messages carry `run_id`.
+    pub fn create_in(role: Role, run_id: u64, namespace: &str) -> Result<Self, ChannelError> {
         ensure_ipc_root()?;
-        let config = iceoryx_config(run_id);
+        let channel_id = channel_id(run_id, namespace);
+        let config = iceoryx_config(channel_id);
         let name = NodeName::new(role.name()).map_err(|e| ChannelError::Node {
             role,
             reason: format!("{e:?}"),
@@ -225,7 +255,12 @@ impl Endpoint {
                 role,
                 reason: format!("{e:?}"),
             })?;
-        Ok(Endpoint { node, role, run_id })
+        Ok(Endpoint {
+            node,
+            role,
+            run_id,
+            channel_id,
+        })
     }
 
     /// Role of this endpoint.
@@ -239,7 +274,7 @@ impl Endpoint {
     }
 
     fn service<T: Topic>(&self) -> Result<PubSubFactory<Ipc, T, ()>, ChannelError> {
-        let name = format!("cadence/{:016x}/{}", self.run_id, T::NAME);
+        let name = format!("cadence/{:016x}/{}", self.channel_id, T::NAME);
         let name = ServiceName::new(&name).map_err(|e| ChannelError::Service {
             channel: T::NAME,
             reason: format!("{e:?}"),
@@ -328,6 +363,11 @@ impl Endpoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bridge_config_names_the_channels_as_the_channels_do() {
+        assert_eq!(crate::config::BRIDGE_CHANNELS, CHANNELS);
+    }
 
     /// Removes what a test's run left in the system, even when the test fails.
     struct Cleanup(u64);

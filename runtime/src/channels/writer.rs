@@ -166,6 +166,19 @@ impl<T: Topic> Writer<T> {
         }
     }
 
+    /// Publish a message another host's process wrote, as it came: its header (writer role,
+    /// pid, sequence, publication time) unchanged, so the readers here validate and order it
+    /// as they would the writer's own. The Zenoh bridge's way in; nothing else uses it.
+    pub fn forward(&mut self, msg: &T) -> Result<(), ChannelError> {
+        let mut loan = self.loan()?;
+        *loan = *msg;
+        loan.sample.send().map_err(|reason| ChannelError::Send {
+            channel: T::NAME,
+            reason,
+        })?;
+        Ok(())
+    }
+
     /// Publish a message built on the stack (for small control messages: heartbeats, loop
     /// statistics, fault events, lifecycle): one copy into the loaned sample.
     pub fn publish(&mut self, msg: T) -> Result<Header, ChannelError> {

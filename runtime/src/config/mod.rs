@@ -18,6 +18,7 @@
 //! assert!(err.to_string().contains("plant.period_us"));
 //! ```
 
+mod bridge;
 mod error;
 mod fast;
 mod faults;
@@ -30,6 +31,7 @@ pub mod rules;
 mod slow;
 mod timing;
 
+pub use bridge::*;
 pub use error::{check_optional_vec, check_vec, ConfigError};
 pub use fast::*;
 pub use faults::*;
@@ -97,6 +99,9 @@ pub struct Scenario {
     /// The live view (off by default).
     #[serde(default)]
     pub live: LiveSection,
+    /// The Zenoh bridge to other hosts (off by default).
+    #[serde(default)]
+    pub bridge: BridgeSection,
     /// Operating constraints the controllers keep and the report counts violations of.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub constraints: Option<ConstraintsSection>,
@@ -161,6 +166,7 @@ impl Scenario {
             Role::Slow => self.slow.timing.core,
             Role::Logger => self.logger.timing.core,
             Role::Live => self.live.timing.core,
+            Role::Bridge => self.bridge.timing.core,
             _ => None,
         }
     }
@@ -258,6 +264,7 @@ impl Scenario {
         self.slow.validate(n)?;
         self.logger.timing.validate("logger")?;
         self.live.validate()?;
+        self.bridge.validate()?;
         if let Some(c) = &self.constraints {
             c.validate(n)?;
         }

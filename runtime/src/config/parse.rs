@@ -83,9 +83,9 @@ fn quoted(msg: &str) -> Option<&str> {
 }
 
 /// The sections whose loop timing the file holds at their top level (see [`nest_timing`]).
-pub const LOOP_SECTIONS: [&str; 5] = ["plant", "fast", "slow", "logger", "live"];
+pub const LOOP_SECTIONS: [&str; 6] = ["plant", "fast", "slow", "logger", "live", "bridge"];
 /// The loop sections whose timing has a default when the file gives none of its keys.
-const TIMING_DEFAULTS: [&str; 1] = ["live"];
+const TIMING_DEFAULTS: [&str; 2] = ["live", "bridge"];
 /// The keys of a loop's timing.
 const TIMING_KEYS: [&str; 5] = ["period_us", "phase_us", "deadline_us", "core", "priority"];
 

@@ -50,10 +50,12 @@ pub fn check_machine(s: &Scenario, cpus: usize) -> Result<(), ConfigError> {
         ("logger", &s.logger.timing),
         // The live view's core matters only where it runs.
         ("live", &s.live.timing),
+        ("bridge", &s.bridge.timing),
     ]
     .into_iter()
-    .filter(|(section, _)| *section != "live" || s.live.enabled())
-    {
+    .filter(|(section, _)| {
+        (*section != "live" || s.live.enabled()) && (*section != "bridge" || s.bridge.enabled())
+    }) {
         if let Some(c) = timing.core.filter(|c| *c >= cpus) {
             return Err(invalid(
                 format!("{section}.core"),

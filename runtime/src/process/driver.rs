@@ -101,6 +101,11 @@ pub trait Shell: Sized {
     fn finish(&self, h: &mut Histograms) -> (Self::Results, BTreeMap<String, u64>);
     /// The process's own files, just before they are written (the logger attaches them).
     fn before_write(&mut self, _s: &Session, _files: &[(String, Vec<u8>)]) {}
+    /// Called about every millisecond while the process waits at the start barrier (the
+    /// bridge carries the barrier's messages between hosts); `false` holds back its READY.
+    fn waiting(&mut self, _s: &mut Session) -> Result<bool, ProcessError> {
+        Ok(true)
+    }
 }
 
 /// Run `S` in the session to the end of the run (or its stop), then write its statistics.
@@ -168,7 +173,7 @@ fn cycles<S: Shell>(
     timing: &LoopTiming,
     metrics: &mut LoopMetrics,
 ) -> Result<(), ProcessError> {
-    let epoch = s.wait_for_start()?;
+    let epoch = s.wait_for_start_while(|s| shell.waiting(s))?;
     shell.start(epoch)?;
     let per_cycle = S::ticks_per_cycle(&s.scenario);
     let last = s.scenario.ticks() / per_cycle;

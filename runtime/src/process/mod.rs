@@ -11,6 +11,7 @@
 //! tick waits (with a timeout) for the inputs stamped with that tick ([`lockstep`]), following
 //! the rule of [`crate::sim`], so the result is bit-identical to the in-process run.
 
+pub mod bridge;
 pub mod driver;
 pub mod fast;
 mod launched_faults;
@@ -61,6 +62,9 @@ pub enum ProcessError {
     /// The plant's state diverged.
     #[error("plant: {0}")]
     Diverged(#[from] crate::tasks::Diverged),
+    /// The Zenoh bridge failed (an endpoint taken, a declaration refused).
+    #[error("bridge: {0}")]
+    Bridge(#[from] crate::bridge::BridgeError),
     /// The live view's server failed (its port taken, its address not this machine's).
     #[error("live: {reason}")]
     Live {

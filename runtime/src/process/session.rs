@@ -25,6 +25,9 @@ pub struct ProcessArgs {
     pub clock: ClockMode,
     /// A restarted process joining a running run: the run's epoch (no start barrier).
     pub join_epoch_ns: Option<u64>,
+    /// The launcher's namespace of channels (`""`: the default; see
+    /// [`crate::channels::channel_id`]).
+    pub namespace: String,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -105,7 +108,7 @@ impl Session {
     /// Load the scenario and open the channels to the launcher.
     pub fn open(role: Role, args: &ProcessArgs) -> Result<Self, ProcessError> {
         let scenario = Scenario::load(&args.config)?;
-        let endpoint = Endpoint::create(role, args.run_id)?;
+        let endpoint = Endpoint::create_in(role, args.run_id, &args.namespace)?;
         let heartbeat = endpoint.writer::<Heartbeat>()?;
         let faults = endpoint.writer::<FaultEvent>()?;
         let loop_stats = endpoint.writer::<LoopStats>()?;
@@ -218,6 +221,15 @@ impl Session {
     /// Announce readiness and wait for the launcher's start command; returns the run epoch. A
     /// restarted process joins at once with the epoch it was given.
     pub fn wait_for_start(&mut self) -> Result<u64, ProcessError> {
+        self.wait_for_start_while(|_| Ok(true))
+    }
+
+    /// [`Session::wait_for_start`], calling `idle` about every millisecond while it waits; READY
+    /// is announced only while `idle` says the process is ready.
+    pub fn wait_for_start_while(
+        &mut self,
+        mut idle: impl FnMut(&mut Session) -> Result<bool, ProcessError>,
+    ) -> Result<u64, ProcessError> {
         if let Some(epoch) = self.args.join_epoch_ns {
             self.set_epoch(epoch);
             // On the wall clock the run's simulated time is the time since the epoch; in
@@ -233,12 +245,13 @@ impl Session {
         }
         let t0 = monotonic_ns();
         let mut last_beat = 0;
+        let mut ready = idle(self)?;
         loop {
             if stop_signalled() {
                 return Err(ProcessError::Stopped { role: self.role });
             }
             let now = monotonic_ns();
-            if now - last_beat > 10_000_000 {
+            if ready && now - last_beat > 10_000_000 {
                 self.beat(process_state::READY)?;
                 last_beat = now;
             }
@@ -265,6 +278,7 @@ impl Session {
                     waited_ms: (now - t0) / 1_000_000,
                 });
             }
+            ready = idle(self)?;
             std::thread::sleep(std::time::Duration::from_millis(1));
         }
     }

@@ -159,7 +159,7 @@ fn message(description: &str, props: Vec<(&str, Value)>) -> Value {
             ("schema", integer("wire layout version of the writer")),
             (
                 "source",
-                integer("role code of the writer: 1 plant, 2 fast, 3 slow, 4 logger, 5 launcher, 6 live"),
+                integer("role code of the writer: 1 plant, 2 fast, 3 slow, 4 logger, 5 launcher, 6 live, 7 bridge"),
             ),
             (
                 "source_name",
@@ -494,6 +494,37 @@ impl LogRecord for Heartbeat {
     }
 }
 
+impl LogRecord for Lifecycle {
+    const SCHEMA_NAME: &'static str = "cadence.Lifecycle";
+    fn to_json(&self) -> Value {
+        let name = match self.command {
+            lifecycle_command::START => "start",
+            lifecycle_command::STOP => "stop",
+            _ => "unknown",
+        };
+        record(
+            &self.header,
+            json!({"command": self.command, "command_name": name, "epoch_ns": self.epoch_ns}),
+        )
+    }
+    fn schema() -> Value {
+        message(
+            "The launcher's command to every process",
+            vec![
+                ("command", integer("1 start, 2 stop")),
+                (
+                    "command_name",
+                    described(json!({"type": "string"}), "command, named: start or stop"),
+                ),
+                (
+                    "epoch_ns",
+                    integer("the run epoch on CLOCK_MONOTONIC, ns (start only)"),
+                ),
+            ],
+        )
+    }
+}
+
 /// The name of a fault event's code: the reject kind for a reject, on or off for a state
 /// that is entered and left, the plan index for an injected fault.
 fn fault_code_name(kind: u32, code: u32) -> String {
@@ -557,7 +588,7 @@ impl LogRecord for FaultEvent {
                 ),
                 (
                     "peer",
-                    integer("role code of the peer involved (0 none): 1 plant, 2 fast, 3 slow, 4 logger, 5 launcher, 6 live"),
+                    integer("role code of the peer involved (0 none): 1 plant, 2 fast, 3 slow, 4 logger, 5 launcher, 6 live, 7 bridge"),
                 ),
                 ("peer_name", name_of(&peers, "peer, named")),
                 (

@@ -19,5 +19,7 @@ pub const FAULT_KIND_NAMES: [&str; 6] = [
     "peer_absent",
 ];
 
-/// Names of the [`Role`](crate::wire::Role) codes 1..=6 (a header's `source`).
-pub(super) const SOURCE_NAMES: [&str; 6] = ["plant", "fast", "slow", "logger", "launcher", "live"];
+/// Names of the [`Role`](crate::wire::Role) codes 1..=7 (a header's `source`).
+pub(super) const SOURCE_NAMES: [&str; 7] = [
+    "plant", "fast", "slow", "logger", "launcher", "live", "bridge",
+];

@@ -90,6 +90,10 @@ pub struct RunRecord {
     pub problems: Vec<String>,
     /// Fault-plan actions the launcher carried out (JSON list).
     pub applied_faults: Value,
+    /// The run's processes another launcher started (a split run): their statistics are in
+    /// that side's run directory.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub remote_roles: Vec<Role>,
 }
 
 /// A report could not be written.
@@ -181,7 +185,7 @@ fn stats_problems(stats: &RunStats, record: &RunRecord) -> Vec<String> {
     };
     let mut out = stats.problems.clone();
     for role in &stats.missing {
-        if !killed_for_good(*role) {
+        if !killed_for_good(*role) && !record.remote_roles.contains(role) {
             out.push(format!(
                 "{role} left no statistics ({} missing): it ended without writing them, so the report lacks its results",
                 layout::stats_name(role.name())
@@ -299,6 +303,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             Role::Fast => s.fast.timing,
             Role::Slow => s.slow.timing,
             Role::Live => s.live.timing,
+            Role::Bridge => s.bridge.timing,
             _ => s.logger.timing,
         };
         let l = &st["loop"];
@@ -413,6 +418,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "slow": value(slow.map(|p| json!(p))),
         "logger": value(stats.logger.as_ref().map(|p| json!(p.results))),
         "live": value(stats.live.as_ref().map(|p| json!(p.results))),
+        "bridge": value(stats.bridge.as_ref().map(|p| json!(p.results))),
         "recording": recording_size(dir, s.scenario.duration_s),
         "processes": processes,
         "faults": faults,

@@ -233,5 +233,6 @@ fn unrecorded_run(from: &Path, scenario: &Scenario, segs: &[std::path::PathBuf])
              rebuilt from what was recorded up to then"
         )],
         applied_faults: serde_json::Value::Array(Vec::new()),
+        remote_roles: Vec::new(),
     }
 }

@@ -4,7 +4,7 @@
 //! killed it for good.
 
 use crate::layout;
-use crate::stats::{FastStats, LiveStats, LoggerStats, PlantStats, SlowStats};
+use crate::stats::{BridgeStats, FastStats, LiveStats, LoggerStats, PlantStats, SlowStats};
 use crate::wire::Role;
 use serde::de::DeserializeOwned;
 use std::path::Path;
@@ -22,6 +22,8 @@ pub struct RunStats {
     pub logger: Option<LoggerStats>,
     /// `stats/live.json`, of a run with a live view.
     pub live: Option<LiveStats>,
+    /// `stats/bridge.json`, of a run with a bridge.
+    pub bridge: Option<BridgeStats>,
     /// Files that did not parse, and processes whose file is missing.
     pub problems: Vec<String>,
     /// Roles whose file is missing.
@@ -50,6 +52,7 @@ impl RunStats {
             slow: read(dir, Role::Slow, &mut problems),
             logger: read(dir, Role::Logger, &mut problems),
             live: read(dir, Role::Live, &mut problems),
+            bridge: read(dir, Role::Bridge, &mut problems),
             problems: Vec::new(),
             missing: Vec::new(),
         };
@@ -76,6 +79,7 @@ impl RunStats {
             Role::Slow => self.slow.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Logger => self.logger.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Live => self.live.as_ref().map(|s| serde_json::to_value(s).ok())?,
+            Role::Bridge => self.bridge.as_ref().map(|s| serde_json::to_value(s).ok())?,
             Role::Launcher => None,
         }
     }
@@ -161,6 +165,7 @@ mod tests {
             complete: true,
             problems: vec![],
             applied_faults: serde_json::json!([{"index": 0, "action": "kill", "pid": 42}]),
+            remote_roles: Vec::new(),
         };
         let problems = super::super::stats_problems(&stats, &record);
         assert_eq!(problems.len(), 1, "{problems:?}");

@@ -10,6 +10,7 @@
 //! assert!(err.to_string().contains("missing field"));
 //! ```
 
+mod bridge;
 mod fast;
 mod live;
 mod logger;
@@ -17,6 +18,7 @@ mod plant;
 mod slow;
 mod timing;
 
+pub use bridge::{BridgeResults, ImportedChannel};
 pub use fast::{FastResults, TrackingSummary, Violations};
 pub use live::LiveResults;
 pub use logger::{ChannelCount, LoggerResults};
@@ -131,3 +133,5 @@ pub type SlowStats = ProcessStats<SlowResults>;
 pub type LoggerStats = ProcessStats<LoggerResults>;
 /// `stats/live.json`.
 pub type LiveStats = ProcessStats<LiveResults>;
+/// `stats/bridge.json`.
+pub type BridgeStats = ProcessStats<BridgeResults>;

@@ -50,22 +50,27 @@ pub enum Role {
     /// The live view: serves the run to Foxglove over WebSocket (optional, off the control
     /// path like the logger).
     Live = 6,
+    /// The Zenoh bridge: carries named channels to and from other hosts (optional, off the
+    /// control path like the logger).
+    Bridge = 7,
 }
 
 impl Role {
     /// Every role, in launch order.
-    pub const ALL: [Role; 6] = [
+    pub const ALL: [Role; 7] = [
         Role::Plant,
         Role::Fast,
         Role::Slow,
         Role::Logger,
         Role::Launcher,
         Role::Live,
+        Role::Bridge,
     ];
     /// The four processes of every run (not the launcher).
     pub const PROCESSES: [Role; 4] = [Role::Plant, Role::Fast, Role::Slow, Role::Logger];
-    /// The processes a run starts only when its config asks (`[live] port`).
-    pub const OPTIONAL: [Role; 1] = [Role::Live];
+    /// The processes a run starts only when its config asks (`[live] port`, a `[bridge]`
+    /// channel).
+    pub const OPTIONAL: [Role; 2] = [Role::Live, Role::Bridge];
 
     /// Wire code.
     pub fn code(self) -> u32 {
@@ -86,6 +91,7 @@ impl Role {
             Role::Logger => "logger",
             Role::Launcher => "launcher",
             Role::Live => "live",
+            Role::Bridge => "bridge",
         }
     }
 

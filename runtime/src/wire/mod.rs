@@ -8,6 +8,7 @@
 //! Receivers never trust a payload: [`validate`] checks schema, run id, dof, finiteness and
 //! sequence order and returns a typed [`Reject`].
 
+pub mod bytes;
 mod messages;
 pub mod validate;
 

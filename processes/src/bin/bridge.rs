@@ -1,0 +1,4 @@
+//! The Zenoh bridge process: see `cadence::process::bridge`.
+fn main() -> std::process::ExitCode {
+    cadence_processes::process_main::<cadence::process::bridge::BridgeShell>()
+}

@@ -1,0 +1,530 @@
+//! The bridge process: carries the channels `[bridge] export` names from this host's
+//! iceoryx2 services to Zenoh, and those `import` names from Zenoh into this host's services,
+//! each message validated first as a local reader would (a corrupted or mismatched remote
+//! message is rejected, counted and reported, never delivered). Off the control path like the
+//! logger: deep queues of its own on the way out, on the wall clock in both clocks until the
+//! launcher's stop, and it forwards the start barrier's messages while it waits for the start.
+//!
+//! It never sends back what it brought in: a message whose writer (role and pid) arrived
+//! through the bridge is not exported again, so heartbeats, loop statistics and fault events
+//! can go both ways without a loop. The state goes out at the slow loop's rate (every
+//! `slow_ratio`-th tick, the ones the MPC plans from): the 1 kHz stream plant → fast loop stays
+//! on its host.
+
+use super::driver::{Cycle, Shell, Step};
+use super::lockstep::Lockstep;
+use super::outputs::{rejects_by_name, Histograms};
+use super::{ProcessError, Session};
+use crate::bridge::{Exporter, ImportReject, Importer, ZenohLink};
+use crate::channels::{Reader, ReaderDepth, Topic, Writer};
+use crate::config::{LoopTiming, Scenario};
+use crate::metrics::LatencyHistogram;
+use crate::recording::LogRecord;
+use crate::stats::{BridgeResults, ImportedChannel};
+use crate::time::monotonic_ns;
+use crate::wire::bytes::WireBytes;
+use crate::wire::validate::{Expect, SeqTracker};
+use crate::wire::*;
+use std::cell::RefCell;
+use std::collections::{BTreeMap, BTreeSet};
+use std::rc::Rc;
+
+/// Writers (role code, pid) whose messages came in through the bridge.
+type RemoteWriters = Rc<RefCell<BTreeSet<(u32, u32)>>>;
+
+/// One direction of one channel.
+trait Pump {
+    /// The channel's name.
+    fn name(&self) -> &'static str;
+    /// Move everything waiting; `epoch` is the run epoch once known (0 before the start).
+    fn pump(&mut self, s: &mut Session, epoch: u64) -> Result<(), ProcessError>;
+    /// Messages sent (export) or delivered (import).
+    fn count(&self) -> u64;
+    /// Samples its own queue lost (export).
+    fn lost(&self) -> u64 {
+        0
+    }
+    /// What an import saw, for the results.
+    fn imported(&self) -> Option<ImportedChannel> {
+        None
+    }
+    /// The age histogram of an import.
+    fn age(&self) -> Option<&LatencyHistogram> {
+        None
+    }
+    /// Set the run epoch on the writer of an import.
+    fn set_epoch(&mut self, _epoch: u64) {}
+    /// Whether the other side listens, where it must before the start (an export of a control
+    /// channel).
+    fn matched(&self) -> bool {
+        true
+    }
+}
+
+/// The channels whose first message must not be lost: the start and the control exchange.
+const MUST_MATCH: [&str; 3] = ["lifecycle", "state", "plan"];
+
+struct Export<T: Topic + WireBytes + LogRecord> {
+    reader: Reader<T>,
+    out: Exporter<T>,
+    every: u64,
+    remote: RemoteWriters,
+}
+
+impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
+    fn name(&self) -> &'static str {
+        T::NAME
+    }
+
+    fn pump(&mut self, _s: &mut Session, _epoch: u64) -> Result<(), ProcessError> {
+        while let Some(m) = self.reader.next_valid()? {
+            let h = m.header();
+            if self.remote.borrow().contains(&(h.source, h.pid)) || h.tick % self.every != 0 {
+                continue;
+            }
+            self.out.send(&m)?;
+        }
+        Ok(())
+    }
+
+    fn count(&self) -> u64 {
+        self.out.sent()
+    }
+
+    fn lost(&self) -> u64 {
+        self.reader.gaps()
+    }
+
+    fn matched(&self) -> bool {
+        !MUST_MATCH.contains(&T::NAME) || self.out.matched()
+    }
+}
+
+struct Import<T: Topic + WireBytes> {
+    input: Importer<T>,
+    out: Writer<T>,
+    expect: Expect,
+    seq: SeqTracker,
+    rejects: RejectCounters,
+    framing: BTreeMap<String, u64>,
+    delivered: u64,
+    age: LatencyHistogram,
+    remote: RemoteWriters,
+    peer: Option<Role>,
+}
+
+impl<T: Topic + WireBytes> Pump for Import<T> {
+    fn name(&self) -> &'static str {
+        T::NAME
+    }
+
+    fn pump(&mut self, s: &mut Session, epoch: u64) -> Result<(), ProcessError> {
+        while let Some(m) = self.input.try_next()? {
+            let msg = match m {
+                Ok(msg) => msg,
+                Err(why) => {
+                    let kind = match why {
+                        ImportReject::Encoding { .. } => "encoding",
+                        ImportReject::Bytes(_) => "length",
+                    };
+                    *self.framing.entry(kind.into()).or_default() += 1;
+                    // Reported as a schema reject: the message is not of this channel's type.
+                    let reject = Reject::Schema {
+                        found: 0,
+                        expected: SCHEMA_VERSION,
+                    };
+                    self.rejects.count(&reject);
+                    tracing::warn!(
+                        channel = T::NAME,
+                        "bridge: rejected a remote message: {why}"
+                    );
+                    s.report_rejects(T::NAME, Some((1, reject)), self.peer)?;
+                    continue;
+                }
+            };
+            let verdict = msg
+                .validate(&self.expect)
+                .and_then(|_| self.seq.accept(msg.header()));
+            if let Err(reject) = verdict {
+                self.rejects.count(&reject);
+                s.report_rejects(T::NAME, Some((1, reject)), self.peer)?;
+                continue;
+            }
+            let h = *msg.header();
+            self.remote.borrow_mut().insert((h.source, h.pid));
+            self.out.forward(&msg)?;
+            self.delivered += 1;
+            if epoch != 0 && h.publish_ns != 0 {
+                let now = monotonic_ns().saturating_sub(epoch);
+                self.age.record(now.saturating_sub(h.publish_ns));
+            }
+        }
+        Ok(())
+    }
+
+    fn count(&self) -> u64 {
+        self.delivered
+    }
+
+    fn imported(&self) -> Option<ImportedChannel> {
+        let mut rejected = rejects_by_name(&[&self.rejects]);
+        // The framing rejects are named for what they were, not as schema rejects.
+        let framing: u64 = self.framing.values().sum();
+        if let Some(n) = rejected.get_mut("schema") {
+            *n -= framing.min(*n);
+            if *n == 0 {
+                rejected.remove("schema");
+            }
+        }
+        rejected.extend(self.framing.clone());
+        Some(ImportedChannel {
+            received: self.input.received(),
+            delivered: self.delivered,
+            rejected,
+            age_us: self.age.summary_us(),
+        })
+    }
+
+    fn age(&self) -> Option<&LatencyHistogram> {
+        Some(&self.age)
+    }
+
+    fn set_epoch(&mut self, epoch: u64) {
+        self.out.set_epoch(epoch);
+    }
+}
+
+/// The bridge's wiring.
+pub struct BridgeShell {
+    link: ZenohLink,
+    exports: Vec<Box<dyn Pump>>,
+    imports: Vec<Box<dyn Pump>>,
+    epoch: u64,
+    was_connected: bool,
+    link_losses: u64,
+    announced_ready: bool,
+    results: BridgeResults,
+}
+
+fn export<T: Topic + WireBytes + LogRecord>(
+    s: &Session,
+    link: &ZenohLink,
+    every: u64,
+    remote: &RemoteWriters,
+) -> Result<Box<dyn Pump>, ProcessError> {
+    Ok(Box::new(Export::<T> {
+        reader: s.reader(ReaderDepth::Log)?,
+        out: link.exporter::<T>(s.scenario.bridge.json)?,
+        every,
+        remote: remote.clone(),
+    }))
+}
+
+fn import<T: Topic + WireBytes>(
+    s: &Session,
+    link: &ZenohLink,
+    remote: &RemoteWriters,
+) -> Result<Box<dyn Pump>, ProcessError> {
+    Ok(Box::new(Import::<T> {
+        input: link.importer::<T>()?,
+        out: s.writer::<T>()?,
+        expect: Expect {
+            run_id: s.args.run_id,
+            source: T::WRITER,
+            dims: s.dims(),
+        },
+        seq: SeqTracker::default(),
+        rejects: RejectCounters::default(),
+        framing: BTreeMap::new(),
+        delivered: 0,
+        age: LatencyHistogram::new(),
+        remote: remote.clone(),
+        peer: T::WRITER,
+    }))
+}
+
+impl BridgeShell {
+    fn pump_all(&mut self, s: &mut Session) -> Result<(), ProcessError> {
+        for p in self.imports.iter_mut() {
+            p.pump(s, self.epoch)?;
+        }
+        for p in self.exports.iter_mut() {
+            p.pump(s, self.epoch)?;
+        }
+        let connected = self.link.connected();
+        if self.was_connected && !connected {
+            self.link_losses += 1;
+            tracing::warn!("bridge: the link to the other side is down");
+        } else if !self.was_connected && connected {
+            tracing::info!("bridge: the link to the other side is up");
+        }
+        self.was_connected = connected;
+        Ok(())
+    }
+}
+
+impl Shell for BridgeShell {
+    const ROLE: Role = Role::Bridge;
+    const UNTIL_STOP: bool = true;
+    type Results = BridgeResults;
+
+    fn open(s: &Session) -> Result<Self, ProcessError> {
+        let b = &s.scenario.bridge;
+        let prefix = b.prefix_for(&s.scenario.scenario.name);
+        let link = ZenohLink::open(b, &prefix)?;
+        let remote: RemoteWriters = Rc::default();
+        let ratio = s.scenario.slow_ratio().max(1);
+        let mut exports = Vec::new();
+        for name in &b.export {
+            exports.push(match name.as_str() {
+                "state" => export::<JointState>(s, &link, ratio, &remote)?,
+                "command" => export::<JointCommand>(s, &link, 1, &remote)?,
+                "telemetry" => export::<Telemetry>(s, &link, 1, &remote)?,
+                "plan" => export::<Plan>(s, &link, 1, &remote)?,
+                "loop_stats" => export::<LoopStats>(s, &link, 1, &remote)?,
+                "heartbeat" => export::<Heartbeat>(s, &link, 1, &remote)?,
+                "fault" => export::<FaultEvent>(s, &link, 1, &remote)?,
+                "lifecycle" => export::<Lifecycle>(s, &link, 1, &remote)?,
+                // The config refused any other name before the run started.
+                _ => continue,
+            });
+        }
+        let mut imports = Vec::new();
+        for name in &b.import {
+            imports.push(match name.as_str() {
+                "state" => import::<JointState>(s, &link, &remote)?,
+                "telemetry" => import::<Telemetry>(s, &link, &remote)?,
+                "plan" => import::<Plan>(s, &link, &remote)?,
+                "loop_stats" => import::<LoopStats>(s, &link, &remote)?,
+                "heartbeat" => import::<Heartbeat>(s, &link, &remote)?,
+                "fault" => import::<FaultEvent>(s, &link, &remote)?,
+                "lifecycle" => import::<Lifecycle>(s, &link, &remote)?,
+                // `command` is never imported (the config says why); no other name passes.
+                _ => continue,
+            });
+        }
+        tracing::info!(
+            "bridge: {} on {:?} → {:?}, prefix {prefix}, export {:?}, import {:?}",
+            b.mode.name(),
+            b.listen,
+            b.connect,
+            b.export,
+            b.import
+        );
+        let results = BridgeResults {
+            prefix,
+            mode: b.mode.name().into(),
+            listen: b.listen.clone(),
+            connect: b.connect.clone(),
+            ..Default::default()
+        };
+        Ok(BridgeShell {
+            link,
+            exports,
+            imports,
+            epoch: 0,
+            was_connected: false,
+            link_losses: 0,
+            announced_ready: false,
+            results,
+        })
+    }
+
+    fn timing(s: &Scenario) -> LoopTiming {
+        s.bridge.timing
+    }
+
+    fn waiting(&mut self, s: &mut Session) -> Result<bool, ProcessError> {
+        // The barrier's messages (heartbeats, the start) cross before the run starts. Ready
+        // (heartbeats say so) only once the other side subscribes to each control channel
+        // exported here: Zenoh delivers a put only to the subscribers it knows of, so a start
+        // or a first state sent before then would reach nobody.
+        // A bridge that only exports (to dashboards) waits for nobody.
+        self.pump_all(s)?;
+        let ready = self.imports.is_empty() || self.exports.iter().all(|p| p.matched());
+        if ready && !self.announced_ready {
+            tracing::info!("bridge: the other side subscribes to every control channel exported");
+            self.announced_ready = true;
+        }
+        Ok(ready)
+    }
+
+    fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
+        self.epoch = epoch;
+        for p in self.imports.iter_mut() {
+            p.set_epoch(epoch);
+        }
+        Ok(())
+    }
+
+    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.pump_all(cx.s)
+    }
+
+    fn realtime_end(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.pump_all(cx.s)
+    }
+
+    fn lockstep_cycle(
+        &mut self,
+        _cx: &mut Cycle<'_>,
+        _ls: &mut Lockstep,
+    ) -> Result<Step, ProcessError> {
+        unreachable!("the bridge runs on the wall clock in both clocks (UNTIL_STOP)")
+    }
+
+    fn rejects_total(&self) -> u64 {
+        self.imports
+            .iter()
+            .filter_map(|p| p.imported())
+            .map(|i| i.rejected.values().sum::<u64>())
+            .sum()
+    }
+
+    fn report_rejects(&mut self, _s: &mut Session) -> Result<(), ProcessError> {
+        // Each reject is reported as it happens, in `Import::pump`.
+        Ok(())
+    }
+
+    fn finish(&self, h: &mut Histograms) -> (BridgeResults, BTreeMap<String, u64>) {
+        let mut r = self.results.clone();
+        r.exported = self
+            .exports
+            .iter()
+            .map(|p| (p.name().to_string(), p.count()))
+            .collect();
+        r.lost = self.exports.iter().map(|p| p.lost()).sum();
+        let mut rejects = BTreeMap::new();
+        for p in &self.imports {
+            if let Some(i) = p.imported() {
+                for (k, n) in &i.rejected {
+                    *rejects.entry(k.clone()).or_default() += n;
+                }
+                r.imported.insert(p.name().to_string(), i);
+            }
+            if let Some(age) = p.age() {
+                h.add(&format!("age_{}", p.name()), age);
+            }
+        }
+        r.link_losses = self.link_losses;
+        (r, rejects)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::channels::Endpoint;
+    use crate::config::{BridgeSection, ClockMode};
+    use crate::process::ProcessArgs;
+
+    fn free_port() -> u16 {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map(|a| a.port())
+            .unwrap()
+    }
+
+    #[test]
+    fn a_remote_message_that_fails_validation_is_counted_and_never_delivered() {
+        let dir =
+            std::env::temp_dir().join(format!("cadence-bridge-import-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/default.toml");
+        let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+        let config = dir.join("config.toml");
+        std::fs::write(&config, scenario.to_toml()).unwrap();
+        let run_id = 0xb1d6_e000_0000_0000 | std::process::id() as u64;
+        let args = ProcessArgs {
+            config,
+            out: dir.clone(),
+            run_id,
+            clock: ClockMode::Lockstep,
+            join_epoch_ns: None,
+            namespace: "import-test".into(),
+        };
+        let mut s = Session::open(Role::Bridge, &args).unwrap();
+        let port = free_port();
+        let here = BridgeSection {
+            listen: vec![format!("tcp/127.0.0.1:{port}")],
+            import: vec!["state".into()],
+            ..Default::default()
+        };
+        let there = BridgeSection {
+            connect: vec![format!("tcp/127.0.0.1:{port}")],
+            export: vec!["state".into()],
+            ..Default::default()
+        };
+        let prefix = format!("cadence/import-test-{}", std::process::id());
+        let link = ZenohLink::open(&here, &prefix).unwrap();
+        let remote_link = ZenohLink::open(&there, &prefix).unwrap();
+        let remote = RemoteWriters::default();
+        let mut pump = import::<JointState>(&s, &link, &remote).unwrap();
+        let local = Endpoint::create_in(Role::Fast, run_id, "import-test").unwrap();
+        let mut reader = local
+            .reader::<JointState>(ReaderDepth::Log, s.dims())
+            .unwrap();
+        let mut out = remote_link.exporter::<JointState>(false).unwrap();
+        let t0 = std::time::Instant::now();
+        while !out.matched() {
+            assert!(
+                t0.elapsed().as_secs() < 10,
+                "the two sessions never matched"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let state = |seq: u64, run: u64| {
+            let mut header = Header::new(Role::Plant, run);
+            header.pid = 4242;
+            header.seq = seq;
+            header.tick = seq * 20;
+            JointState {
+                header,
+                dof: 3,
+                inputs: 3,
+                ..Default::default()
+            }
+        };
+        let good = state(1, run_id);
+        let mut nan = state(2, run_id);
+        nan.q[1] = f64::NAN;
+        let other_run = state(3, run_id ^ 1);
+        let stale = state(1, run_id);
+        let good2 = state(4, run_id);
+        for m in [&good, &nan, &other_run, &stale, &good2] {
+            out.send(m).unwrap();
+        }
+        let t0 = std::time::Instant::now();
+        while pump.imported().unwrap().received < 5 {
+            assert!(t0.elapsed().as_secs() < 10, "not every message arrived");
+            pump.pump(&mut s, 0).unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        let seen = pump.imported().unwrap();
+        assert_eq!(seen.delivered, 2, "{seen:?}");
+        assert_eq!(
+            seen.rejected,
+            BTreeMap::from([
+                ("non_finite".to_string(), 1),
+                ("run_id".to_string(), 1),
+                ("stale_seq".to_string(), 1)
+            ])
+        );
+        let mut delivered = Vec::new();
+        while let Some(m) = reader.next_valid().unwrap() {
+            delivered.push(m.header.seq);
+        }
+        assert_eq!(
+            delivered,
+            vec![1, 4],
+            "only the valid ones reach this host's readers"
+        );
+        assert!(remote.borrow().contains(&(Role::Plant.code(), 4242)));
+        drop(reader);
+        drop(local);
+        drop(s);
+        crate::channels::clean_run(crate::channels::channel_id(run_id, "import-test"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -491,7 +491,8 @@ fn learn_run_id(s: &Scenario) -> Result<u64, LaunchError> {
     section.listen.clear();
     let prefix = section.prefix_for(&s.scenario.name);
     let join = |e: cadence::bridge::BridgeError| LaunchError::Join(e.to_string());
-    let link = cadence::bridge::ZenohLink::open(&section, &prefix).map_err(join)?;
+    let settings = cadence::process::bridge::link_settings(&section);
+    let link = cadence::bridge::ZenohLink::open(&settings, &prefix).map_err(join)?;
     let mut beats = link.importer::<Heartbeat>().map_err(join)?;
     say!(
         "cadence: waiting for the other side's run on {prefix}/heartbeat via {}",

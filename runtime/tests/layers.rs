@@ -21,6 +21,7 @@ const PARTS: &[(&str, &str)] = &[
     ("rt", "platform"),
     ("recording", "platform"),
     ("live", "platform"),
+    ("bridge", "platform"),
     ("config", "config"),
     ("ad", "math"),
     ("model", "math"),
@@ -63,6 +64,7 @@ const CRATES: &[(&str, &[&str])] = &[
     ("clarabel", &["control"]),
     ("mcap", &["recording"]),
     ("foxglove", &["live"]),
+    ("zenoh", &["bridge"]),
     ("hdrhistogram", &["metrics"]),
 ];
 

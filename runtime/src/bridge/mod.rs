@@ -11,16 +11,14 @@
 //! unless `[bridge] scouting` turns them on, and a peer listens only where it is told.
 //!
 //! ```no_run
-//! use cadence::bridge::{ZenohLink, encoding_of};
-//! use cadence::config::BridgeSection;
+//! use cadence::bridge::{encoding_of, LinkSettings, ZenohLink};
 //! use cadence::wire::JointState;
 //! # fn main() -> Result<(), cadence::bridge::BridgeError> {
-//! let section = BridgeSection {
+//! let settings = LinkSettings {
 //!     listen: vec!["tcp/127.0.0.1:7447".into()],
-//!     export: vec!["state".into()],
 //!     ..Default::default()
 //! };
-//! let link = ZenohLink::open(&section, "cadence/demo")?;
+//! let link = ZenohLink::open(&settings, "cadence/demo")?;
 //! let mut out = link.exporter::<JointState>(false)?;
 //! out.send(&JointState::default())?;
 //! assert!(encoding_of::<JointState>().ends_with("cadence.JointState.v2@5"));
@@ -28,7 +26,6 @@
 //! ```
 
 use crate::channels::Topic;
-use crate::config::BridgeSection;
 use crate::recording::LogRecord;
 use crate::wire::bytes::{from_bytes, BytesError, WireBytes};
 use crate::wire::SCHEMA_VERSION;
@@ -120,7 +117,20 @@ pub fn key_of(prefix: &str, name: &str, json: bool) -> String {
     }
 }
 
-/// A Zenoh session configured from `[bridge]`, with the run's key prefix.
+/// How a session joins Zenoh (the shell fills it from `[bridge]`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LinkSettings {
+    /// A client (connects to a router or a peer) rather than a peer.
+    pub client: bool,
+    /// Endpoints to listen on, `tcp/ADDR:PORT`.
+    pub listen: Vec<String>,
+    /// Endpoints to connect to, `tcp/ADDR:PORT`.
+    pub connect: Vec<String>,
+    /// Multicast scouting and gossip.
+    pub scouting: bool,
+}
+
+/// A Zenoh session with the run's key prefix.
 pub struct ZenohLink {
     session: zenoh::Session,
     prefix: String,
@@ -141,12 +151,13 @@ fn json_list(items: &[String]) -> String {
 }
 
 impl ZenohLink {
-    /// Open a session as `[bridge]` says: its mode, only its endpoints, scouting and gossip
+    /// Open a session as `settings` say: its mode, only its endpoints, scouting and gossip
     /// off unless asked; the connection retried every 100 ms to 1 s in the background, so the
     /// two sides start in any order.
-    pub fn open(section: &BridgeSection, prefix: &str) -> Result<Self, BridgeError> {
+    pub fn open(section: &LinkSettings, prefix: &str) -> Result<Self, BridgeError> {
         let mut c = zenoh::Config::default();
-        set(&mut c, "mode", format!("\"{}\"", section.mode.name()))?;
+        let mode = if section.client { "client" } else { "peer" };
+        set(&mut c, "mode", format!("\"{mode}\""))?;
         set(&mut c, "listen/endpoints", json_list(&section.listen))?;
         set(&mut c, "connect/endpoints", json_list(&section.connect))?;
         let scout = section.scouting.to_string();
@@ -370,15 +381,12 @@ mod tests {
     #[test]
     fn two_sessions_on_loopback_carry_a_state_byte_for_byte_and_refuse_another_type() {
         let port = free_port();
-        let a = BridgeSection {
+        let a = LinkSettings {
             listen: vec![format!("tcp/127.0.0.1:{port}")],
-            export: vec!["state".into()],
             ..Default::default()
         };
-        let b = BridgeSection {
-            listen: vec![],
+        let b = LinkSettings {
             connect: vec![format!("tcp/127.0.0.1:{port}")],
-            import: vec!["state".into()],
             ..Default::default()
         };
         let la = ZenohLink::open(&a, "cadence/test-link").unwrap();

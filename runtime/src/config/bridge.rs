@@ -7,7 +7,7 @@ use super::error::{invalid, ConfigError};
 use super::timing::LoopTiming;
 use serde::{Deserialize, Serialize};
 
-/// The channels of a run, as [`crate::channels::CHANNELS`] names them (config is plain data
+/// The channels of a run, as `channels::CHANNELS` names them (config is plain data
 /// and does not depend on the channels; a test keeps the two lists equal).
 pub const BRIDGE_CHANNELS: [&str; 8] = [
     "state",

@@ -15,9 +15,9 @@ use super::driver::{Cycle, Shell, Step};
 use super::lockstep::Lockstep;
 use super::outputs::{rejects_by_name, Histograms};
 use super::{ProcessError, Session};
-use crate::bridge::{Exporter, ImportReject, Importer, ZenohLink};
+use crate::bridge::{Exporter, ImportReject, Importer, LinkSettings, ZenohLink};
 use crate::channels::{Reader, ReaderDepth, Topic, Writer};
-use crate::config::{LoopTiming, Scenario};
+use crate::config::{BridgeMode, BridgeSection, LoopTiming, Scenario};
 use crate::metrics::LatencyHistogram;
 use crate::recording::LogRecord;
 use crate::stats::{BridgeResults, ImportedChannel};
@@ -194,6 +194,16 @@ impl<T: Topic + WireBytes> Pump for Import<T> {
     }
 }
 
+/// The Zenoh session's settings of a `[bridge]` section.
+pub fn link_settings(b: &BridgeSection) -> LinkSettings {
+    LinkSettings {
+        client: b.mode == BridgeMode::Client,
+        listen: b.listen.clone(),
+        connect: b.connect.clone(),
+        scouting: b.scouting,
+    }
+}
+
 /// The bridge's wiring.
 pub struct BridgeShell {
     link: ZenohLink,
@@ -271,7 +281,7 @@ impl Shell for BridgeShell {
     fn open(s: &Session) -> Result<Self, ProcessError> {
         let b = &s.scenario.bridge;
         let prefix = b.prefix_for(&s.scenario.scenario.name);
-        let link = ZenohLink::open(b, &prefix)?;
+        let link = ZenohLink::open(&link_settings(b), &prefix)?;
         let remote: RemoteWriters = Rc::default();
         let ratio = s.scenario.slow_ratio().max(1);
         let mut exports = Vec::new();
@@ -415,7 +425,7 @@ impl Shell for BridgeShell {
 mod tests {
     use super::*;
     use crate::channels::Endpoint;
-    use crate::config::{BridgeSection, ClockMode};
+    use crate::config::ClockMode;
     use crate::process::ProcessArgs;
 
     fn free_port() -> u16 {
@@ -446,14 +456,12 @@ mod tests {
         };
         let mut s = Session::open(Role::Bridge, &args).unwrap();
         let port = free_port();
-        let here = BridgeSection {
+        let here = LinkSettings {
             listen: vec![format!("tcp/127.0.0.1:{port}")],
-            import: vec!["state".into()],
             ..Default::default()
         };
-        let there = BridgeSection {
+        let there = LinkSettings {
             connect: vec![format!("tcp/127.0.0.1:{port}")],
-            export: vec!["state".into()],
             ..Default::default()
         };
         let prefix = format!("cadence/import-test-{}", std::process::id());

@@ -71,6 +71,9 @@ fn mpc_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String> {
         "mpc-host",
         "--set",
         "bridge.listen=[]",
+        // Time for the state to cross before the MPC plans from it (docs/distributed.md).
+        "--set",
+        "slow.phase_us=3000",
         "--set",
         &format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
         "--set",

@@ -99,7 +99,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 30] = [
+const BENCHES: [&str; 31] = [
     "ipc_one_way",
     "ipc_one_way_same_core",
     "ipc_one_way_copy",
@@ -130,6 +130,7 @@ const BENCHES: [&str; 30] = [
     "cost_growth",
     "lockstep_realtime_factor",
     "lockstep_factor_by_duration",
+    "zenoh_one_way",
 ];
 
 /// The states of the default scenario's closed loop (lockstep rule, in-process), every tick.
@@ -774,6 +775,103 @@ fn cadence_exe() -> Result<PathBuf, String> {
 /// Simulated seconds per wall second of `runs` lockstep runs of the default scenario (MPC/ISM,
 /// every process separate) lasting `duration_s`: wall time is `report.json` → `wall_s`, from
 /// the start barrier to the last tick. Not µs: a ratio.
+/// A state-sized message (the state) and a plan through two bridges on loopback: a realtime
+/// split run of seed 000, the ages from each receiving bridge's histogram (the message's
+/// publication on one side to its publication on the other).
+fn zenoh_one_way(dir: &std::path::Path, duration_s: f64) -> Result<Value, String> {
+    let exe = cadence_exe()?;
+    unpin();
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| format!("no free port: {e}"))?;
+    let base = std::env::temp_dir().join(format!("cadence-bench-zenoh-{}", std::process::id()));
+    let (pa, pb) = (base.join("plant-side"), base.join("mpc-side"));
+    let _ = std::fs::remove_dir_all(&base);
+    let side = |out: &std::path::Path, roles: &str, ns: &str, sets: [String; 5]| {
+        let mut c = std::process::Command::new(&exe);
+        c.args(["run", "--clock", "realtime", "--duration"])
+            .arg(duration_s.to_string())
+            .arg("--config")
+            .arg(dir.join("default.toml"))
+            .arg("--out")
+            .arg(out)
+            .args(["--roles", roles, "--namespace", ns])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        for s in sets {
+            c.arg("--set").arg(s);
+        }
+        c.spawn()
+            .map_err(|e| format!("cannot start {}: {e}", exe.display()))
+    };
+    let mut a = side(
+        &pa,
+        "plant,fast,logger,bridge",
+        "bench-plant",
+        [
+            format!("bridge.listen=[\"tcp/127.0.0.1:{port}\"]"),
+            "bridge.connect=[]".into(),
+            "slow.phase_us=500".into(),
+            r#"bridge.export=["state", "heartbeat", "lifecycle"]"#.into(),
+            r#"bridge.import=["plan", "heartbeat"]"#.into(),
+        ],
+    )?;
+    let mut b = match side(
+        &pb,
+        "slow,bridge",
+        "bench-mpc",
+        [
+            "bridge.listen=[]".into(),
+            format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
+            // Time for the state to cross before the MPC plans from it.
+            "slow.phase_us=3000".into(),
+            r#"bridge.export=["plan", "heartbeat"]"#.into(),
+            r#"bridge.import=["state", "lifecycle", "heartbeat"]"#.into(),
+        ],
+    ) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = a.kill();
+            let _ = a.wait();
+            return Err(e);
+        }
+    };
+    let sa = a.wait().map_err(|e| e.to_string())?;
+    let sb = b.wait().map_err(|e| e.to_string())?;
+    core_affinity::set_for_current(core_affinity::CoreId { id: 0 });
+    if !(sa.success() && sb.success()) {
+        return Err(format!(
+            "the split run failed (plant side {sa}, MPC side {sb}); see {}",
+            base.display()
+        ));
+    }
+    let read = |d: &std::path::Path| -> Result<Value, String> {
+        std::fs::read_to_string(d.join("report.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .ok_or_else(|| format!("no report.json in {}", d.display()))
+    };
+    let (ra, rb) = (read(&pa)?, read(&pb)?);
+    let pick = |v: &Value| json!({"p50": v["p50"], "p99": v["p99"], "max": v["max"], "mean": v["mean"], "samples": v["count"]});
+    let state = pick(&rb["bridge"]["imported"]["state"]["age_us"]);
+    let plan = pick(&ra["bridge"]["imported"]["plan"]["age_us"]);
+    cadence_processes::note!(
+        "  zenoh_one_way: state through two bridges p50 {} µs, p99 {} µs, max {} µs; plan p50 {} µs, p99 {} µs, max {} µs",
+        state["p50"], state["p99"], state["max"], plan["p50"], plan["p99"], plan["max"]
+    );
+    let _ = std::fs::remove_dir_all(&base);
+    Ok(json!({
+        "unit": "µs, publication on one side to publication on the other, through both bridges",
+        "state": state,
+        "plan": plan,
+        "plan_age_at_fast_us": pick(&ra["fast"]["plan_age_us"]),
+        "plans_adopted": ra["fast"]["plans_adopted"],
+        "rms_error": ra["tracking"]["rms_error"],
+        "duration_s": duration_s,
+    }))
+}
+
 fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Result<Value, String> {
     let exe = cadence_exe()?;
     // The machine's speed at this moment, beside the factor (a shared VM's speed varies from
@@ -1165,6 +1263,7 @@ fn main() -> ExitCode {
             "cost_growth" => cost_growth(&cli.config_dir, cli.samples),
             "lockstep_realtime_factor" => lockstep_factor(&cli.config_dir, 5.0, 5),
             "lockstep_factor_by_duration" => lockstep_by_duration(&cli.config_dir),
+            "zenoh_one_way" => zenoh_one_way(&cli.config_dir, 5.0),
             _ => Err(format!("no runner for {name}")),
         };
         let peer = match name {
@@ -1176,7 +1275,9 @@ fn main() -> ExitCode {
             }
             _ => Value::Null,
         };
-        let placement = if name.starts_with("lockstep_") {
+        let placement = if name == "zenoh_one_way" {
+            json!("a realtime split run of seed 000 on this machine: the plant side (plant, fast, logger, bridge) and the MPC side (slow, bridge) as two launchers in namespaces of their own, their bridges on tcp/127.0.0.1; each process on its loop's core, the bridges on core 1; the runs' grants are in their report.json → machine")
+        } else if name.starts_with("lockstep_") {
             json!("a whole lockstep run: each process pinned to its loop's core (lockstep.pin), SCHED_OTHER; the run's grants are in its report.json → machine")
         } else {
             json!("this process on core 0, SCHED_OTHER")
@@ -1200,6 +1301,7 @@ fn main() -> ExitCode {
                         | "cost_growth"
                         | "lockstep_realtime_factor"
                         | "lockstep_factor_by_duration"
+                        | "zenoh_one_way"
                 ) =>
             {
                 results.insert(name.into(), v);

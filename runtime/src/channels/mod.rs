@@ -364,11 +364,6 @@ impl Endpoint {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_bridge_config_names_the_channels_as_the_channels_do() {
-        assert_eq!(crate::config::BRIDGE_CHANNELS, CHANNELS);
-    }
-
     /// Removes what a test's run left in the system, even when the test fails.
     struct Cleanup(u64);
     impl Drop for Cleanup {

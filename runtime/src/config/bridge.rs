@@ -49,7 +49,7 @@ impl BridgeMode {
 #[serde(deny_unknown_fields)]
 pub struct BridgeSection {
     /// Timing and placement (the file has its keys at the section's top level): how often the
-    /// bridge polls its queues and Zenoh's (default every 250 µs, on core 1, beside the slow
+    /// bridge polls its queues and Zenoh's (default every 100 µs at SCHED_FIFO 60, on core 1, beside the slow
     /// loop: never on the 1 kHz core).
     #[serde(default = "default_bridge_timing")]
     pub timing: LoopTiming,
@@ -87,12 +87,14 @@ fn default_mode() -> BridgeMode {
 }
 
 fn default_bridge_timing() -> LoopTiming {
+    // Every 100 µs at SCHED_FIFO 60 (below the slow loop's 70, above the logger): each hop
+    // waits at most one period; measured in docs/distributed.md.
     LoopTiming {
-        period_us: 250,
+        period_us: 100,
         phase_us: 0,
         deadline_us: None,
         core: Some(1),
-        priority: None,
+        priority: Some(60),
     }
 }
 

@@ -436,6 +436,11 @@ mod tests {
     }
 
     #[test]
+    fn the_bridge_config_names_the_channels_as_the_channels_do() {
+        assert_eq!(crate::config::BRIDGE_CHANNELS, crate::channels::CHANNELS);
+    }
+
+    #[test]
     fn a_remote_message_that_fails_validation_is_counted_and_never_delivered() {
         let dir =
             std::env::temp_dir().join(format!("cadence-bridge-import-{}", std::process::id()));
@@ -494,23 +499,37 @@ mod tests {
                 ..Default::default()
             }
         };
-        let good = state(1, run_id);
-        let mut nan = state(2, run_id);
+        // The first puts after the sessions match may still reach nobody: probe with valid
+        // states until one is delivered, then let the stragglers in.
+        let mut seq = 0;
+        while pump.count() == 0 {
+            assert!(t0.elapsed().as_secs() < 10, "no probe arrived");
+            seq += 1;
+            out.send(&state(seq, run_id)).unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            pump.pump(&mut s, 0).unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        pump.pump(&mut s, 0).unwrap();
+        while reader.next_valid().unwrap().is_some() {}
+        let before = pump.imported().unwrap();
+        assert!(before.rejected.is_empty(), "{before:?}");
+        let mut nan = state(seq + 1, run_id);
         nan.q[1] = f64::NAN;
-        let other_run = state(3, run_id ^ 1);
-        let stale = state(1, run_id);
-        let good2 = state(4, run_id);
-        for m in [&good, &nan, &other_run, &stale, &good2] {
+        let other_run = state(seq + 2, run_id ^ 1);
+        let stale = state(0, run_id);
+        let good = state(seq + 3, run_id);
+        for m in [&nan, &other_run, &stale, &good] {
             out.send(m).unwrap();
         }
         let t0 = std::time::Instant::now();
-        while pump.imported().unwrap().received < 5 {
+        while pump.imported().unwrap().received < before.received + 4 {
             assert!(t0.elapsed().as_secs() < 10, "not every message arrived");
             pump.pump(&mut s, 0).unwrap();
             std::thread::sleep(std::time::Duration::from_millis(2));
         }
         let seen = pump.imported().unwrap();
-        assert_eq!(seen.delivered, 2, "{seen:?}");
+        assert_eq!(seen.delivered, before.delivered + 1, "{seen:?}");
         assert_eq!(
             seen.rejected,
             BTreeMap::from([
@@ -525,8 +544,8 @@ mod tests {
         }
         assert_eq!(
             delivered,
-            vec![1, 4],
-            "only the valid ones reach this host's readers"
+            vec![seq + 3],
+            "only the valid one reaches this host's readers"
         );
         assert!(remote.borrow().contains(&(Role::Plant.code(), 4242)));
         drop(reader);

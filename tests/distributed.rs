@@ -15,20 +15,20 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free port")
-}
-
 fn seed000() -> String {
     repo().join("config/default.toml").display().to_string()
 }
 
-/// The plant's side of a split run of seed 000: its bridge listens on `port`.
-fn plant_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String> {
-    [
+/// One side of a split run of seed 000: `roles` in `namespace`, with these config overrides.
+fn side(
+    dir: &Path,
+    clock: &str,
+    duration: &str,
+    roles: &str,
+    namespace: &str,
+    sets: &[String],
+) -> Vec<String> {
+    let mut args: Vec<String> = [
         "run",
         "--config",
         &seed000(),
@@ -39,50 +39,46 @@ fn plant_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String>
         "--out",
         dir.to_str().unwrap(),
         "--roles",
-        "plant,fast,logger,bridge",
+        roles,
         "--namespace",
-        "plant-host",
-        "--set",
-        &format!("bridge.listen=[\"tcp/127.0.0.1:{port}\"]"),
-        "--set",
-        "bridge.export=[\"state\", \"heartbeat\", \"lifecycle\"]",
-        "--set",
-        "bridge.import=[\"plan\", \"heartbeat\"]",
+        namespace,
     ]
     .map(String::from)
-    .to_vec()
+    .to_vec();
+    for s in sets {
+        args.extend(["--set".to_string(), s.clone()]);
+    }
+    args
+}
+
+/// The plant's side: its bridge listens on `port`.
+fn plant_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String> {
+    let sets = [
+        format!("bridge.listen=[\"tcp/127.0.0.1:{port}\"]"),
+        r#"bridge.export=["state", "heartbeat", "lifecycle"]"#.into(),
+        r#"bridge.import=["plan", "heartbeat"]"#.into(),
+    ];
+    side(
+        dir,
+        clock,
+        duration,
+        "plant,fast,logger,bridge",
+        "plant-host",
+        &sets,
+    )
 }
 
 /// The MPC's side: its bridge connects to the plant side's.
 fn mpc_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String> {
-    [
-        "run",
-        "--config",
-        &seed000(),
-        "--clock",
-        clock,
-        "--duration",
-        duration,
-        "--out",
-        dir.to_str().unwrap(),
-        "--roles",
-        "slow,bridge",
-        "--namespace",
-        "mpc-host",
-        "--set",
-        "bridge.listen=[]",
+    let sets = [
+        "bridge.listen=[]".into(),
         // Time for the state to cross before the MPC plans from it (docs/distributed.md).
-        "--set",
-        "slow.phase_us=3000",
-        "--set",
-        &format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
-        "--set",
-        "bridge.export=[\"plan\", \"heartbeat\"]",
-        "--set",
-        "bridge.import=[\"state\", \"lifecycle\", \"heartbeat\"]",
-    ]
-    .map(String::from)
-    .to_vec()
+        "slow.phase_us=3000".into(),
+        format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
+        r#"bridge.export=["plan", "heartbeat"]"#.into(),
+        r#"bridge.import=["state", "lifecycle", "heartbeat"]"#.into(),
+    ];
+    side(dir, clock, duration, "slow,bridge", "mpc-host", &sets)
 }
 
 fn spawn(args: &[String]) -> std::process::Child {

@@ -322,13 +322,6 @@ fn csv_export_writes_where_asked_with_units_in_the_headers() {
 }
 
 /// A free TCP port on the loopback interface (the OS picks it; the listener is closed again).
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free port")
-}
-
 #[test]
 fn the_live_view_serves_the_run_to_a_websocket_client() {
     let _lock = shared();

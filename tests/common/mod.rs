@@ -294,3 +294,11 @@ pub fn outside_reader(script: &str, files: &[&Path]) -> Option<Value> {
         Err(e) => panic!("CADENCE_REQUIRE_READERS is set but python3 cannot run: {e}"),
     }
 }
+
+/// A TCP port on 127.0.0.1 that nothing listens on now.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port")
+}

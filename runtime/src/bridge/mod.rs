@@ -352,17 +352,19 @@ impl<T: Topic + WireBytes> Importer<T> {
     }
 }
 
+/// A TCP port on 127.0.0.1 that nothing listens on now (for the tests of the link).
+#[cfg(test)]
+pub(crate) fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::wire::{Heartbeat, JointState};
-
-    fn free_port() -> u16 {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .map(|a| a.port())
-            .unwrap()
-    }
 
     fn recv<T: Topic + WireBytes>(
         imp: &mut Importer<T>,

@@ -424,16 +424,10 @@ impl Shell for BridgeShell {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bridge::free_port;
     use crate::channels::Endpoint;
     use crate::config::ClockMode;
     use crate::process::ProcessArgs;
-
-    fn free_port() -> u16 {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .map(|a| a.port())
-            .unwrap()
-    }
 
     #[test]
     fn the_bridge_config_names_the_channels_as_the_channels_do() {

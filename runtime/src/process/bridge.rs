@@ -128,12 +128,11 @@ impl<T: Topic + WireBytes> Pump for Import<T> {
                         ImportReject::Bytes(_) => "length",
                     };
                     *self.framing.entry(kind.into()).or_default() += 1;
-                    // Reported as a schema reject: the message is not of this channel's type.
+                    // Reported (not counted) as a schema reject: not of this channel's type.
                     let reject = Reject::Schema {
                         found: 0,
                         expected: SCHEMA_VERSION,
                     };
-                    self.rejects.count(&reject);
                     tracing::warn!(
                         channel = T::NAME,
                         "bridge: rejected a remote message: {why}"
@@ -167,15 +166,8 @@ impl<T: Topic + WireBytes> Pump for Import<T> {
     }
 
     fn imported(&self) -> Option<ImportedChannel> {
+        // Validation rejects by kind, and the framing ones (encoding, length) by their own name.
         let mut rejected = rejects_by_name(&[&self.rejects]);
-        // The framing rejects are named for what they were, not as schema rejects.
-        let framing: u64 = self.framing.values().sum();
-        if let Some(n) = rejected.get_mut("schema") {
-            *n -= framing.min(*n);
-            if *n == 0 {
-                rejected.remove("schema");
-            }
-        }
         rejected.extend(self.framing.clone());
         Some(ImportedChannel {
             received: self.input.received(),

@@ -68,16 +68,15 @@ fn plant_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String>
     )
 }
 
-/// The MPC's side: its bridge connects to the plant side's.
-fn mpc_side(dir: &Path, clock: &str, duration: &str, port: u16) -> Vec<String> {
-    let sets = [
+/// The MPC's side: its bridge connects to the plant side's; `extra` overrides beside.
+fn mpc_side(dir: &Path, clock: &str, duration: &str, port: u16, extra: &[String]) -> Vec<String> {
+    let mut sets = vec![
         "bridge.listen=[]".into(),
-        // Time for the state to cross before the MPC plans from it (docs/distributed.md).
-        "slow.phase_us=3000".into(),
         format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
         r#"bridge.export=["plan", "heartbeat"]"#.into(),
         r#"bridge.import=["state", "lifecycle", "heartbeat"]"#.into(),
     ];
+    sets.extend_from_slice(extra);
     side(dir, clock, duration, "slow,bridge", "mpc-host", &sets)
 }
 
@@ -86,11 +85,12 @@ fn spawn(args: &[String]) -> std::process::Child {
     spawn_launcher(&refs)
 }
 
-/// Start both sides, wait for both; their reports.
+/// Start both sides (the MPC's with `mpc_extra` overrides), wait for both; their reports.
 fn split_run(
     name: &str,
     clock: &str,
     duration: &str,
+    mpc_extra: &[String],
     during: impl FnOnce(&RunGuard, &RunGuard),
 ) -> (Value, Value) {
     let port = free_port();
@@ -98,7 +98,7 @@ fn split_run(
     let mut a = RunGuard::new(&da);
     let mut b = RunGuard::new(&db);
     a.launcher = Some(spawn(&plant_side(&da, clock, duration, port)));
-    b.launcher = Some(spawn(&mpc_side(&db, clock, duration, port)));
+    b.launcher = Some(spawn(&mpc_side(&db, clock, duration, port, mpc_extra)));
     during(&a, &b);
     let (sa, ea) = wait_launcher(&mut a, Duration::from_secs(120));
     let (sb, eb) = wait_launcher(&mut b, Duration::from_secs(120));
@@ -128,7 +128,7 @@ fn bits(v: &Value) -> Vec<u64> {
 #[test]
 fn a_lockstep_run_with_the_mpc_on_another_host_equals_the_one_host_run_bit_for_bit() {
     let _lock = shared();
-    let (a, b) = split_run("split-lockstep", "lockstep", "2", |_, _| {});
+    let (a, b) = split_run("split-lockstep", "lockstep", "2", &[], |_, _| {});
     let one = out_dir("split-lockstep-one");
     let guard = RunGuard::new(&one);
     let out = run(&[
@@ -180,9 +180,24 @@ fn a_lockstep_run_with_the_mpc_on_another_host_equals_the_one_host_run_bit_for_b
 }
 
 #[test]
-fn a_realtime_run_with_the_mpc_on_another_host_tracks_and_measures_the_link() {
+fn a_realtime_run_with_the_mpc_on_a_host_whose_clock_is_30_s_off_plans_from_every_state() {
     let _lock = shared();
-    let (a, b) = split_run("split-realtime", "realtime", "3", |_, _| {});
+    // The MPC's host takes its wall clock to be 30 s ahead: the epoch through the wall clock
+    // would start its processes 30 s late. Its bridge sees the two readings disagree and takes
+    // the start's lead; its slow loop follows the states as they arrive.
+    let offset = ["bridge.clock_offset_us=30000000".to_string()];
+    let (a, b) = split_run("split-realtime", "realtime", "3", &offset, |_, _| {});
+    let dir = std::env::temp_dir().join(format!(
+        "cadence-test-split-realtime-b-{}",
+        std::process::id()
+    ));
+    let log = std::fs::read_to_string(dir.join("logs/bridge.log")).unwrap_or_default();
+    assert!(
+        log.contains("s off the other side's"),
+        "no clock warning in:\n{log}"
+    );
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+    assert!(config.contains("release = \"arrival\""), "{config}");
     let plan_age = &a["bridge"]["imported"]["plan"]["age_us"];
     let state_age = &b["bridge"]["imported"]["state"]["age_us"];
     eprintln!(
@@ -200,7 +215,14 @@ fn a_realtime_run_with_the_mpc_on_another_host_tracks_and_measures_the_link() {
     assert!(state_age["count"].as_u64().unwrap() > 100, "{state_age}");
     // The fast loop used the remote plans (a few may miss their cycle on this shared VM).
     let adopted = a["fast"]["plans_adopted"].as_u64().unwrap();
-    assert!(adopted > 100, "plans adopted: {adopted}");
+    assert!(adopted > 140, "plans adopted of 151: {adopted}");
+    // Every planning tick's state found the slow loop, released by its arrival.
+    let without = b["slow"]["cycles_without_state"].as_u64().unwrap();
+    assert!(without <= 3, "cycles without state: {without}");
+    assert_eq!(
+        b["loops"]["slow"]["cycles"].as_u64().unwrap() + without,
+        151
+    );
     for e in a["tracking"]["rms_error"].as_array().unwrap() {
         assert!(e.as_f64().unwrap().is_finite());
     }
@@ -209,7 +231,7 @@ fn a_realtime_run_with_the_mpc_on_another_host_tracks_and_measures_the_link() {
 #[test]
 fn a_paused_remote_bridge_sends_the_fast_loop_to_its_fallback_and_it_recovers() {
     let _lock = shared();
-    let (a, _b) = split_run("split-pause", "realtime", "4", |a, b| {
+    let (a, _b) = split_run("split-pause", "realtime", "4", &[], |a, b| {
         // Once the run goes, stop the MPC side's bridge for 0.5 s: the link is cut both ways.
         let t0 = Instant::now();
         while a.pids().is_none() || b.pids().and_then(|p| p["bridge"].as_i64()).is_none() {

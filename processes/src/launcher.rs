@@ -5,7 +5,7 @@
 use crate::fault_driver::{schedule, Action, Applied, Scheduled};
 use crate::guard::Guard;
 use cadence::channels::{self, Endpoint, ReaderDepth};
-use cadence::config::{ClockMode, Scenario};
+use cadence::config::{ClockMode, Scenario, SlowRelease};
 use cadence::layout;
 use cadence::process::{install_signal_handlers, stop_signalled};
 use cadence::report::{self, ProcessExit, RunInfo, RunRecord};
@@ -296,6 +296,14 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     cadence::tasks::check(&s)?;
     cadence::config::rules::check_machine(&s, online_cpus())?;
     req.split.check(&s)?;
+    // A side without the plant runs on another host's epoch, re-expressed on its own clock
+    // through the wall clock: its slow loop follows the states as they arrive instead.
+    if s.slow.release == SlowRelease::Auto {
+        s.slow.release = match req.split.follower() && clock == ClockMode::Realtime {
+            true => SlowRelease::Arrival,
+            false => SlowRelease::Clock,
+        };
+    }
     Ok((s, clock))
 }
 
@@ -732,11 +740,14 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         // follower's processes have the other side's start already.
         let epoch = follower_epoch.unwrap_or_else(|| monotonic_ns() + 50_000_000);
         started_ns = epoch;
+        let epoch_wall_ns = cadence::time::wall_clock_of(epoch);
         lifecycle.set_epoch(epoch);
         if !split.follower() {
             if let Err(e) = lifecycle.publish(Lifecycle {
                 command: lifecycle_command::START,
                 epoch_ns: epoch,
+                epoch_wall_ns,
+                lead_ns: epoch as i64 - monotonic_ns() as i64,
                 ..Default::default()
             }) {
                 problems.push(format!("launcher: cannot start the run: {e}"));
@@ -775,6 +786,8 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
                     if let Err(e) = lifecycle.publish(Lifecycle {
                         command: lifecycle_command::START,
                         epoch_ns: epoch,
+                        epoch_wall_ns,
+                        lead_ns: epoch as i64 - monotonic_ns() as i64,
                         ..Default::default()
                     }) {
                         problems.push(format!("launcher: cannot start the run: {e}"));

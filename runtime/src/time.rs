@@ -40,6 +40,15 @@ pub fn wall_clock_of(mono_ns: u64) -> u64 {
     (wall as i128 - (mono as i128 - mono_ns as i128)).max(0) as u64
 }
 
+/// The CLOCK_MONOTONIC time of the wall-clock instant `wall_ns` (ns since the Unix epoch), on
+/// this host: the inverse of [`wall_clock_of`], for an instant another host named on its wall
+/// clock.
+pub fn monotonic_of(wall_ns: u64) -> u64 {
+    let now_mono = monotonic_ns();
+    let now_wall = wall_clock_of(now_mono);
+    (now_mono as i128 + (wall_ns as i128 - now_wall as i128)).max(0) as u64
+}
+
 /// Sleep until the absolute CLOCK_MONOTONIC time `t_ns` with `clock_nanosleep(TIMER_ABSTIME)`,
 /// waking `spin_ns` early and busy-waiting the rest (a short spin trades CPU for a wake-up that
 /// does not depend on the idle state of the core). Returns the time of waking.

@@ -788,7 +788,7 @@ fn zenoh_one_way(dir: &std::path::Path, duration_s: f64) -> Result<Value, String
     let base = std::env::temp_dir().join(format!("cadence-bench-zenoh-{}", std::process::id()));
     let (pa, pb) = (base.join("plant-side"), base.join("mpc-side"));
     let _ = std::fs::remove_dir_all(&base);
-    let side = |out: &std::path::Path, roles: &str, ns: &str, sets: [String; 5]| {
+    let side = |out: &std::path::Path, roles: &str, ns: &str, sets: &[String]| {
         let mut c = std::process::Command::new(&exe);
         c.args(["run", "--clock", "realtime", "--duration"])
             .arg(duration_s.to_string())
@@ -809,10 +809,9 @@ fn zenoh_one_way(dir: &std::path::Path, duration_s: f64) -> Result<Value, String
         &pa,
         "plant,fast,logger,bridge",
         "bench-plant",
-        [
+        &[
             format!("bridge.listen=[\"tcp/127.0.0.1:{port}\"]"),
             "bridge.connect=[]".into(),
-            "slow.phase_us=500".into(),
             r#"bridge.export=["state", "heartbeat", "lifecycle"]"#.into(),
             r#"bridge.import=["plan", "heartbeat"]"#.into(),
         ],
@@ -821,11 +820,9 @@ fn zenoh_one_way(dir: &std::path::Path, duration_s: f64) -> Result<Value, String
         &pb,
         "slow,bridge",
         "bench-mpc",
-        [
+        &[
             "bridge.listen=[]".into(),
             format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"),
-            // Time for the state to cross before the MPC plans from it.
-            "slow.phase_us=3000".into(),
             r#"bridge.export=["plan", "heartbeat"]"#.into(),
             r#"bridge.import=["state", "lifecycle", "heartbeat"]"#.into(),
         ],

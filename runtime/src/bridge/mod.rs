@@ -21,7 +21,7 @@
 //! let link = ZenohLink::open(&settings, "cadence/demo")?;
 //! let mut out = link.exporter::<JointState>(false)?;
 //! out.send(&JointState::default())?;
-//! assert!(encoding_of::<JointState>().ends_with("cadence.JointState.v2@5"));
+//! assert!(encoding_of::<JointState>().ends_with("cadence.JointState.v2@6"));
 //! # Ok(()) }
 //! ```
 

@@ -80,7 +80,16 @@ pub struct BridgeSection {
     /// given).
     #[serde(default)]
     pub scouting: bool,
+    /// How far this host's wall clock is off the other side's, µs (0: the hosts keep their
+    /// wall clocks in step, with NTP or PTP). The run epoch that comes in with the start is
+    /// re-expressed on this host's clock through the wall clock, shifted by this much: a test
+    /// sets it to stand for a host whose clock disagrees. Within ±1 h.
+    #[serde(default)]
+    pub clock_offset_us: i64,
 }
+
+/// The largest `clock_offset_us` taken: an hour.
+pub const MAX_CLOCK_OFFSET_US: i64 = 3_600_000_000;
 
 fn default_mode() -> BridgeMode {
     BridgeMode::Peer
@@ -88,10 +97,11 @@ fn default_mode() -> BridgeMode {
 
 fn default_bridge_timing() -> LoopTiming {
     // Every 100 µs at SCHED_FIFO 60 (below the slow loop's 70, above the logger): each hop
-    // waits at most one period; measured in docs/distributed.md.
+    // waits at most one period; measured in docs/distributed.md. 50 µs into the period, so
+    // that the poll after a tick comes after the plant's publication of it, not just before.
     LoopTiming {
         period_us: 100,
-        phase_us: 0,
+        phase_us: 50,
         deadline_us: None,
         core: Some(1),
         priority: Some(60),
@@ -110,6 +120,7 @@ impl Default for BridgeSection {
             import: Vec::new(),
             json: false,
             scouting: false,
+            clock_offset_us: 0,
         }
     }
 }
@@ -180,6 +191,13 @@ impl BridgeSection {
     /// Check the section on its own (the roles a host runs are the launcher's to check).
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.timing.validate("bridge")?;
+        if self.clock_offset_us.abs() > MAX_CLOCK_OFFSET_US {
+            return Err(invalid(
+                "bridge.clock_offset_us",
+                self.clock_offset_us,
+                "must be within ±3600000000 (an hour)",
+            ));
+        }
         for (field, list) in [
             ("bridge.listen", &self.listen),
             ("bridge.connect", &self.connect),
@@ -289,6 +307,17 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(field_of(s.validate().unwrap_err()), "bridge.listen");
+    }
+
+    #[test]
+    fn a_clock_offset_beyond_an_hour_is_refused() {
+        let mut s = section(&["state"], &[]);
+        s.clock_offset_us = -MAX_CLOCK_OFFSET_US;
+        assert!(s.validate().is_ok());
+        s.clock_offset_us = MAX_CLOCK_OFFSET_US + 1;
+        let e = s.validate().unwrap_err();
+        assert!(e.to_string().contains("3600000001"), "{e}");
+        assert_eq!(field_of(e), "bridge.clock_offset_us");
     }
 
     #[test]

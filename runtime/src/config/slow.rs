@@ -26,6 +26,32 @@ pub enum ReferenceKind {
     Maneuver,
 }
 
+/// What releases a realtime cycle of the slow loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SlowRelease {
+    /// The launcher decides: `arrival` on the side of a split run without the plant (its
+    /// host's clock has its own origin), `clock` everywhere else.
+    #[default]
+    Auto,
+    /// The loop's own clock: `phase_us` after every `period_us` from the run epoch.
+    Clock,
+    /// The arrival of the state of a planning tick (every `period_us` of plant ticks): the
+    /// loop polls every `arrival_poll_us` and plans at once, whatever the clocks say.
+    Arrival,
+}
+
+impl SlowRelease {
+    /// The name the file uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            SlowRelease::Auto => "auto",
+            SlowRelease::Clock => "clock",
+            SlowRelease::Arrival => "arrival",
+        }
+    }
+}
+
 /// `[slow.platform]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -219,10 +245,21 @@ pub struct SlowSection {
     /// Platform pose reference settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform: Option<PlatformMove>,
+    /// What releases a realtime cycle: `auto` (default), `clock` or `arrival` (lockstep
+    /// cycles are always released by the plant's ticks).
+    #[serde(default)]
+    pub release: SlowRelease,
+    /// How often a loop released by arrival looks for the state, µs (default 100).
+    #[serde(default = "default_arrival_poll_us")]
+    pub arrival_poll_us: u64,
 }
 
 fn default_plan_steps() -> usize {
     MAX_PLAN_STEPS
+}
+
+fn default_arrival_poll_us() -> u64 {
+    100
 }
 
 impl SlowSection {
@@ -239,6 +276,13 @@ impl SlowSection {
     /// Check the section for `n` coordinates.
     pub fn validate(&self, n: usize) -> Result<(), ConfigError> {
         self.timing.validate("slow")?;
+        if !(10..=self.timing.period_us.max(10)).contains(&self.arrival_poll_us) {
+            return Err(invalid(
+                "slow.arrival_poll_us",
+                self.arrival_poll_us,
+                format!("must be in 10..={} (slow.period_us)", self.timing.period_us),
+            ));
+        }
         if self.planner.trim().is_empty() {
             return Err(invalid(
                 "slow.planner",

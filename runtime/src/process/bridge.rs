@@ -32,6 +32,57 @@ use std::rc::Rc;
 /// Writers (role code, pid) whose messages came in through the bridge.
 type RemoteWriters = Rc<RefCell<BTreeSet<(u32, u32)>>>;
 
+/// A message that names instants of its writer's host clock: on another host they are
+/// re-expressed on this host's clock before delivery.
+trait HostTime {
+    /// Move the instants onto this host's clock; this host's wall clock is taken to be
+    /// `offset_ns` ahead of the writer's.
+    fn to_this_host(&mut self, _offset_ns: i64) {}
+}
+
+impl HostTime for JointState {}
+impl HostTime for JointCommand {}
+impl HostTime for Telemetry {}
+impl HostTime for Plan {}
+impl HostTime for LoopStats {}
+impl HostTime for Heartbeat {}
+impl HostTime for FaultEvent {}
+
+impl HostTime for Lifecycle {
+    /// The epoch is an absolute CLOCK_MONOTONIC time of the writer's host, whose origin is its
+    /// own (its boot). Through the wall clock it is exact on hosts kept in step; when that
+    /// reading is further than [`CLOCKS_APART_NS`] from the one the message's own lead gives
+    /// (now plus the lead, off by the link's latency), the wall clocks are not in step and
+    /// the lead is taken.
+    fn to_this_host(&mut self, offset_ns: i64) {
+        if self.epoch_wall_ns == 0 {
+            return;
+        }
+        let now = crate::time::monotonic_ns();
+        let by_lead = (now as i128 + self.lead_ns as i128).max(0) as u64;
+        let wall = (self.epoch_wall_ns as i128 + offset_ns as i128).max(0) as u64;
+        let by_wall = crate::time::monotonic_of(wall);
+        self.epoch_ns = match by_wall.abs_diff(by_lead) > CLOCKS_APART_NS {
+            true => {
+                tracing::warn!(
+                    "bridge: this host's wall clock is {:.3} s off the other side's: the run's \
+                     epoch is taken from the start's arrival (within the link's latency), and \
+                     ages across the link are not measured right",
+                    (by_wall as f64 - by_lead as f64) * 1e-9
+                );
+                by_lead
+            }
+            false => by_wall,
+        };
+        self.epoch_wall_ns = crate::time::wall_clock_of(self.epoch_ns);
+    }
+}
+
+/// Beyond this, two readings of the epoch on this host's clock say its wall clock is not in
+/// step with the other side's: 100 ms, beyond a LAN's latency (under 2 ms through both
+/// bridges here, docs/distributed.md) and NTP's error (milliseconds).
+const CLOCKS_APART_NS: u64 = 100_000_000;
+
 /// One direction of one channel.
 trait Pump {
     /// The channel's name.
@@ -44,11 +95,17 @@ trait Pump {
     fn lost(&self) -> u64 {
         0
     }
-    /// What an import saw, for the results.
+    /// What an import saw, for the results (at the end: it builds maps and percentiles).
     fn imported(&self) -> Option<ImportedChannel> {
         None
     }
-    /// The age histogram of an import.
+    /// Messages an import rejected so far (every second, for the loop's statistics: a count,
+    /// nothing built).
+    fn rejected(&self) -> u64 {
+        0
+    }
+    /// The age histogram of an import, or of an export when it goes out (its wait on this
+    /// host).
     fn age(&self) -> Option<&LatencyHistogram> {
         None
     }
@@ -61,6 +118,9 @@ trait Pump {
     }
 }
 
+/// The names of the rejects before validation, in `Import::framing`'s order.
+const FRAMING: [&str; 2] = ["encoding", "length"];
+
 /// The channels whose first message must not be lost: the start and the control exchange.
 const MUST_MATCH: [&str; 3] = ["lifecycle", "state", "plan"];
 
@@ -69,6 +129,7 @@ struct Export<T: Topic + WireBytes + LogRecord> {
     out: Exporter<T>,
     every: u64,
     remote: RemoteWriters,
+    wait: LatencyHistogram,
 }
 
 impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
@@ -76,15 +137,24 @@ impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
         T::NAME
     }
 
-    fn pump(&mut self, _s: &mut Session, _epoch: u64) -> Result<(), ProcessError> {
+    fn pump(&mut self, _s: &mut Session, epoch: u64) -> Result<(), ProcessError> {
         while let Some(m) = self.reader.next_valid()? {
             let h = m.header();
             if self.remote.borrow().contains(&(h.source, h.pid)) || h.tick % self.every != 0 {
                 continue;
             }
+            let publish_ns = h.publish_ns;
             self.out.send(&m)?;
+            if epoch != 0 && publish_ns != 0 {
+                let now = monotonic_ns().saturating_sub(epoch);
+                self.wait.record(now.saturating_sub(publish_ns));
+            }
         }
         Ok(())
+    }
+
+    fn age(&self) -> Option<&LatencyHistogram> {
+        Some(&self.wait)
     }
 
     fn count(&self) -> u64 {
@@ -100,34 +170,36 @@ impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
     }
 }
 
-struct Import<T: Topic + WireBytes> {
+struct Import<T: Topic + WireBytes + HostTime> {
     input: Importer<T>,
     out: Writer<T>,
     expect: Expect,
     seq: SeqTracker,
     rejects: RejectCounters,
-    framing: BTreeMap<String, u64>,
+    /// Rejected before validation: [encoding, length].
+    framing: [u64; 2],
     delivered: u64,
     age: LatencyHistogram,
     remote: RemoteWriters,
     peer: Option<Role>,
+    clock_offset_ns: i64,
 }
 
-impl<T: Topic + WireBytes> Pump for Import<T> {
+impl<T: Topic + WireBytes + HostTime> Pump for Import<T> {
     fn name(&self) -> &'static str {
         T::NAME
     }
 
     fn pump(&mut self, s: &mut Session, epoch: u64) -> Result<(), ProcessError> {
         while let Some(m) = self.input.try_next()? {
-            let msg = match m {
+            let mut msg = match m {
                 Ok(msg) => msg,
                 Err(why) => {
                     let kind = match why {
-                        ImportReject::Encoding { .. } => "encoding",
-                        ImportReject::Bytes(_) => "length",
+                        ImportReject::Encoding { .. } => 0,
+                        ImportReject::Bytes(_) => 1,
                     };
-                    *self.framing.entry(kind.into()).or_default() += 1;
+                    self.framing[kind] += 1;
                     // Reported (not counted) as a schema reject: not of this channel's type.
                     let reject = Reject::Schema {
                         found: 0,
@@ -151,6 +223,7 @@ impl<T: Topic + WireBytes> Pump for Import<T> {
             }
             let h = *msg.header();
             self.remote.borrow_mut().insert((h.source, h.pid));
+            msg.to_this_host(self.clock_offset_ns);
             self.out.forward(&msg)?;
             self.delivered += 1;
             if epoch != 0 && h.publish_ns != 0 {
@@ -168,13 +241,21 @@ impl<T: Topic + WireBytes> Pump for Import<T> {
     fn imported(&self) -> Option<ImportedChannel> {
         // Validation rejects by kind, and the framing ones (encoding, length) by their own name.
         let mut rejected = rejects_by_name(&[&self.rejects]);
-        rejected.extend(self.framing.clone());
+        for (name, n) in FRAMING.iter().zip(self.framing) {
+            if n > 0 {
+                rejected.insert(name.to_string(), n);
+            }
+        }
         Some(ImportedChannel {
             received: self.input.received(),
             delivered: self.delivered,
             rejected,
             age_us: self.age.summary_us(),
         })
+    }
+
+    fn rejected(&self) -> u64 {
+        self.rejects.total() + self.framing.iter().sum::<u64>()
     }
 
     fn age(&self) -> Option<&LatencyHistogram> {
@@ -219,10 +300,11 @@ fn export<T: Topic + WireBytes + LogRecord>(
         out: link.exporter::<T>(s.scenario.bridge.json)?,
         every,
         remote: remote.clone(),
+        wait: LatencyHistogram::new(),
     }))
 }
 
-fn import<T: Topic + WireBytes>(
+fn import<T: Topic + WireBytes + HostTime>(
     s: &Session,
     link: &ZenohLink,
     remote: &RemoteWriters,
@@ -237,11 +319,12 @@ fn import<T: Topic + WireBytes>(
         },
         seq: SeqTracker::default(),
         rejects: RejectCounters::default(),
-        framing: BTreeMap::new(),
+        framing: [0; 2],
         delivered: 0,
         age: LatencyHistogram::new(),
         remote: remote.clone(),
         peer: T::WRITER,
+        clock_offset_ns: s.scenario.bridge.clock_offset_us * 1000,
     }))
 }
 
@@ -268,6 +351,9 @@ impl BridgeShell {
 impl Shell for BridgeShell {
     const ROLE: Role = Role::Bridge;
     const UNTIL_STOP: bool = true;
+    // Zenoh's threads, started when the session opens, carry the messages between the socket
+    // and this loop: at the normal policy they wait behind everything else on the core.
+    const REALTIME_BEFORE_OPEN: bool = true;
     type Results = BridgeResults;
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
@@ -376,11 +462,7 @@ impl Shell for BridgeShell {
     }
 
     fn rejects_total(&self) -> u64 {
-        self.imports
-            .iter()
-            .filter_map(|p| p.imported())
-            .map(|i| i.rejected.values().sum::<u64>())
-            .sum()
+        self.imports.iter().map(|p| p.rejected()).sum()
     }
 
     fn report_rejects(&mut self, _s: &mut Session) -> Result<(), ProcessError> {
@@ -396,6 +478,13 @@ impl Shell for BridgeShell {
             .map(|p| (p.name().to_string(), p.count()))
             .collect();
         r.lost = self.exports.iter().map(|p| p.lost()).sum();
+        for p in &self.exports {
+            if let Some(wait) = p.age() {
+                r.export_wait_us
+                    .insert(p.name().to_string(), wait.summary_us());
+                h.add(&format!("export_wait_{}", p.name()), wait);
+            }
+        }
         let mut rejects = BTreeMap::new();
         for p in &self.imports {
             if let Some(i) = p.imported() {
@@ -420,6 +509,51 @@ mod tests {
     use crate::channels::Endpoint;
     use crate::config::ClockMode;
     use crate::process::ProcessArgs;
+
+    #[test]
+    fn the_epoch_crosses_hosts_through_the_wall_clock_or_else_through_its_lead() {
+        let lead = 50_000_000;
+        let epoch = monotonic_ns() + lead as u64;
+        let start = Lifecycle {
+            command: lifecycle_command::START,
+            epoch_ns: epoch,
+            epoch_wall_ns: crate::time::wall_clock_of(epoch),
+            lead_ns: lead,
+            ..Default::default()
+        };
+        // One clock: the same instant, to the reading of two clocks.
+        let mut m = start;
+        m.to_this_host(0);
+        assert!(
+            m.epoch_ns.abs_diff(epoch) < 20_000,
+            "{}",
+            m.epoch_ns as i64 - epoch as i64
+        );
+        // This host's wall clock 40 ms ahead, within what sync and latency explain: taken.
+        let mut m = start;
+        m.to_this_host(40_000_000);
+        let d = m.epoch_ns as i64 - epoch as i64;
+        assert!((d - 40_000_000).abs() < 20_000, "{d}");
+        // 30 s ahead or behind: not in step; the lead, from now (the test's own few µs late).
+        for offset in [30_000_000_000, -30_000_000_000] {
+            let mut m = start;
+            m.to_this_host(offset);
+            let d = m.epoch_ns as i64 - epoch as i64;
+            assert!((0..5_000_000).contains(&d), "{offset}: {d}");
+            let wall_d = m.epoch_wall_ns as i64 - start.epoch_wall_ns as i64;
+            assert!(
+                (wall_d - d).abs() < 20_000,
+                "{offset}: wall {wall_d}, monotonic {d}"
+            );
+        }
+        // The stop carries no epoch.
+        let mut stop = Lifecycle {
+            command: lifecycle_command::STOP,
+            ..Default::default()
+        };
+        stop.to_this_host(30_000_000_000);
+        assert_eq!(stop.epoch_ns, 0);
+    }
 
     #[test]
     fn the_bridge_config_names_the_channels_as_the_channels_do() {

@@ -64,6 +64,9 @@ pub trait Shell: Sized {
     const ROLE: Role;
     /// The loop runs on the wall clock in both clocks until the launcher says stop (the logger).
     const UNTIL_STOP: bool = false;
+    /// The real-time requests are applied before [`Shell::open`]: threads the wiring starts
+    /// (the bridge's Zenoh runtime) then inherit the loop's policy and core.
+    const REALTIME_BEFORE_OPEN: bool = false;
     /// What the role leaves in `stats/<role>.json` beside the common envelope.
     type Results: Serialize;
 
@@ -74,6 +77,18 @@ pub trait Shell: Sized {
     /// The loop's timing under `clock` (a wall-clock role of a lockstep run may run faster).
     fn timing_under(s: &Scenario, _clock: ClockMode) -> LoopTiming {
         Self::timing(s)
+    }
+    /// In realtime, the poll period (ns) of a loop that its input's arrival releases instead of
+    /// its clock (`None`: the clock releases it). Such a loop needs no shared epoch: the slow
+    /// loop on another host than the plant's.
+    fn arrival_poll_ns(_s: &Scenario) -> Option<u64> {
+        None
+    }
+    /// Released by arrival: look for new input; `Some(k)` when the input of a new cycle (plant
+    /// tick `k`) is in, held for the next [`Shell::realtime_cycle`]. `now_sim_ns` is the
+    /// simulated time on this host's clock (a delay fault's line releases by it).
+    fn arrival(&mut self, _now_sim_ns: u64) -> Result<Option<u64>, ProcessError> {
+        Ok(None)
     }
     /// Plant ticks per cycle (1 but for the slow loop).
     fn ticks_per_cycle(_s: &Scenario) -> u64 {
@@ -110,9 +125,14 @@ pub trait Shell: Sized {
 
 /// Run `S` in the session to the end of the run (or its stop), then write its statistics.
 pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
-    let mut shell = S::open(s)?;
     let timing = S::timing_under(&s.scenario, s.args.clock);
-    s.apply_realtime(&timing);
+    if S::REALTIME_BEFORE_OPEN {
+        s.apply_realtime(&timing);
+    }
+    let mut shell = S::open(s)?;
+    if !S::REALTIME_BEFORE_OPEN {
+        s.apply_realtime(&timing);
+    }
     let mut metrics = LoopMetrics::new(timing.period_ns(), timing.deadline_ns());
     let result = cycles(s, &mut shell, &timing, &mut metrics);
     let normal_end = match &result {
@@ -179,6 +199,25 @@ fn cycles<S: Shell>(
     let last = s.scenario.ticks() / per_cycle;
     let stats_every = (1_000_000 / timing.period_us).max(1);
     let wall_clock = S::UNTIL_STOP || s.args.clock == ClockMode::Realtime;
+    if let (true, false, Some(poll_ns)) =
+        (wall_clock, S::UNTIL_STOP, S::arrival_poll_ns(&s.scenario))
+    {
+        let (interval_ns, intervals) = s.interval_plan();
+        metrics.enable_intervals(
+            interval_ns,
+            intervals,
+            epoch,
+            crate::time::wall_clock_of(epoch),
+        );
+        let pace = Arrivals {
+            epoch,
+            poll_ns,
+            per_cycle,
+            last,
+            stats_every,
+        };
+        return arrivals(s, shell, metrics, &pace);
+    }
     if wall_clock {
         let schedule = ReleaseSchedule {
             epoch_ns: epoch,
@@ -282,6 +321,70 @@ fn realtime<S: Shell>(
         j: k / per_cycle,
         k,
         epoch,
+    };
+    shell.realtime_end(&mut cx)?;
+    shell.report_rejects(s)
+}
+
+/// How a loop released by arrival runs.
+struct Arrivals {
+    epoch: u64,
+    poll_ns: u64,
+    per_cycle: u64,
+    last: u64,
+    stats_every: u64,
+}
+
+/// Realtime cycles released by the input's arrival: poll every `poll_ns`, run a cycle as soon
+/// as the input of a new one is in, end after the last cycle's (or at the stop). A cycle's
+/// release is the poll that found its input: its response time counts from there.
+fn arrivals<S: Shell>(
+    s: &mut Session,
+    shell: &mut S,
+    metrics: &mut LoopMetrics,
+    p: &Arrivals,
+) -> Result<(), ProcessError> {
+    let mut ran = 0u64;
+    let j = loop {
+        if s.stop_requested() {
+            return Err(ProcessError::Stopped { role: S::ROLE });
+        }
+        let found = crate::time::monotonic_ns();
+        let Some(k) = shell.arrival(found.saturating_sub(p.epoch))? else {
+            crate::time::sleep_until(found + p.poll_ns, 0);
+            continue;
+        };
+        let j = k / p.per_cycle;
+        s.sim_tick = k;
+        let mut cx = Cycle {
+            s,
+            metrics,
+            j,
+            k,
+            epoch: p.epoch,
+        };
+        shell.realtime_cycle(&mut cx)?;
+        metrics.record(&CycleTimes {
+            release_ns: found,
+            wake_ns: found,
+            start_ns: found,
+            end_ns: crate::time::monotonic_ns(),
+        });
+        ran += 1;
+        if ran.is_multiple_of(p.stats_every) {
+            s.publish_loop_stats(metrics, shell.rejects_total())?;
+            shell.report_rejects(s)?;
+        }
+        if j >= p.last {
+            break j;
+        }
+    };
+    let mut cx = Cycle {
+        s,
+        metrics,
+        j,
+        k: j * p.per_cycle,
+        epoch: p.epoch,
     };
     shell.realtime_end(&mut cx)?;
     shell.report_rejects(s)

@@ -224,8 +224,8 @@ impl Session {
         self.wait_for_start_while(|_| Ok(true))
     }
 
-    /// [`Session::wait_for_start`], calling `idle` about every millisecond while it waits; READY
-    /// is announced only while `idle` says the process is ready.
+    /// [`Session::wait_for_start`], calling `idle` about every millisecond while it waits, up to
+    /// the epoch; READY is announced only while `idle` says the process is ready.
     pub fn wait_for_start_while(
         &mut self,
         mut idle: impl FnMut(&mut Session) -> Result<bool, ProcessError>,
@@ -263,6 +263,12 @@ impl Session {
                         self.set_epoch(epoch);
                         self.beat(process_state::RUNNING)?;
                         // Both clocks start at the epoch, so every publish time is after it.
+                        // Until then the idle work goes on: the bridge carries this very
+                        // start to the other host, which must have it before the epoch.
+                        while monotonic_ns() + 1_000_000 < epoch {
+                            idle(self)?;
+                            std::thread::sleep(std::time::Duration::from_millis(1));
+                        }
                         crate::time::sleep_until(epoch, 0);
                         return Ok(epoch);
                     }

@@ -6,10 +6,10 @@ use super::lockstep::{ClockInput, Lockstep};
 use super::outputs::{rejects_by_name, Histograms};
 use super::{ProcessError, Session};
 use crate::channels::{Loan, Writer};
-use crate::config::{LoopTiming, Scenario};
+use crate::config::{LoopTiming, Scenario, SlowRelease};
 use crate::faults::corrupt::Corruptor;
 use crate::faults::late_solve::{LateSolve, SolveSlot};
-use crate::faults::link::Link;
+use crate::faults::link::{Delivered, Link};
 use crate::faults::local::ComputeDelay;
 use crate::metrics::LatencyHistogram;
 use crate::stats::SlowResults;
@@ -29,6 +29,11 @@ pub struct SlowShell {
     late: LateSolve<Loan<Plan>>,
     cycles_without_state: u64,
     last_seq: Option<u64>,
+    /// Released by arrival: the state of the next cycle, found and not planned from yet.
+    pending: Option<Delivered<JointState>>,
+    /// Released by arrival: the last cycle planned.
+    last_cycle: Option<u64>,
+    ratio: u64,
 }
 
 impl SlowShell {
@@ -85,6 +90,9 @@ impl Shell for SlowShell {
             cycles_without_state: 0,
             solve: LatencyHistogram::new(),
             last_seq: None,
+            pending: None,
+            last_cycle: None,
+            ratio: s.scenario.slow_ratio().max(1),
         })
     }
 
@@ -96,13 +104,41 @@ impl Shell for SlowShell {
         s.slow_ratio()
     }
 
+    fn arrival_poll_ns(s: &Scenario) -> Option<u64> {
+        (s.slow.release == SlowRelease::Arrival).then_some(s.slow.arrival_poll_us * 1000)
+    }
+
+    fn arrival(&mut self, now_sim_ns: u64) -> Result<Option<u64>, ProcessError> {
+        if let Some(st) = &self.pending {
+            return Ok(Some(st.header.tick));
+        }
+        let Some(state) = self.state_in.drain_latest(now_sim_ns)? else {
+            return Ok(None);
+        };
+        // A state of a cycle already planned (the plant's other ticks, on one host) waits for
+        // nothing; a new cycle's state starts it, and the cycles skipped had no state.
+        let cycle = state.header.tick / self.ratio;
+        if self.last_cycle.is_some_and(|c| cycle <= c) {
+            return Ok(None);
+        }
+        self.cycles_without_state += cycle - self.last_cycle.map_or(0, |c| c + 1);
+        self.last_cycle = Some(cycle);
+        let k = state.header.tick;
+        self.pending = Some(state);
+        Ok(Some(k))
+    }
+
     fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError> {
         self.plan_out.set_epoch(epoch_ns);
         Ok(())
     }
 
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        match self.state_in.drain_latest(cx.sim_ns())? {
+        let state = match self.pending.take() {
+            Some(found) => Some(found),
+            None => self.state_in.drain_latest(cx.sim_ns())?,
+        };
+        match state {
             Some(state) if Some(state.header.seq) != self.last_seq => {
                 self.last_seq = Some(state.header.seq);
                 cx.metrics

@@ -504,7 +504,8 @@ impl LogRecord for Lifecycle {
         };
         record(
             &self.header,
-            json!({"command": self.command, "command_name": name, "epoch_ns": self.epoch_ns}),
+            json!({"command": self.command, "command_name": name, "epoch_ns": self.epoch_ns,
+                "epoch_wall_ns": self.epoch_wall_ns, "lead_ns": self.lead_ns}),
         )
     }
     fn schema() -> Value {
@@ -519,6 +520,12 @@ impl LogRecord for Lifecycle {
                 (
                     "epoch_ns",
                     integer("the run epoch on CLOCK_MONOTONIC, ns (start only)"),
+                ),
+                (
+                    "epoch_wall_ns",
+                    integer(
+                        "the run epoch on the wall clock, ns since the Unix epoch (start only)",
+                    ),
                 ),
             ],
         )

@@ -35,6 +35,9 @@ pub struct BridgeResults {
     pub connect: Vec<String>,
     /// Messages sent per exported channel.
     pub exported: BTreeMap<String, u64>,
+    /// Per exported channel: its publication on this host to its put on the link, µs (the
+    /// exporting bridge's part of the one-way latency).
+    pub export_wait_us: BTreeMap<String, Percentiles>,
     /// Messages of exported channels the bridge's own queues lost (a slow bridge loses its own
     /// samples, never a controller's).
     pub lost: u64,

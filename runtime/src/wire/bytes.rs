@@ -91,7 +91,7 @@ wire_bytes!(Telemetry, "cadence.Telemetry.v2", H + 8 + 8 * D);
 wire_bytes!(LoopStats, "cadence.LoopStats.v1", H + 32 + 9 * 8);
 wire_bytes!(Heartbeat, "cadence.Heartbeat.v1", H + 8);
 wire_bytes!(FaultEvent, "cadence.FaultEvent.v1", H + 24);
-wire_bytes!(Lifecycle, "cadence.Lifecycle.v1", H + 16);
+wire_bytes!(Lifecycle, "cadence.Lifecycle.v2", H + 32);
 
 #[cfg(test)]
 mod tests {

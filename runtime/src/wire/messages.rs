@@ -1,7 +1,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 pub use crate::dims::{MAX_DOF, MAX_PLAN_STEPS};
 
 /// How many entries of a run's messages are in use: `coordinates` generalized coordinates (q,
@@ -458,7 +458,7 @@ pub mod lifecycle_command {
 /// The start barrier and the stop request, published by the launcher.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("cadence.Lifecycle.v1")]
+#[type_name("cadence.Lifecycle.v2")]
 pub struct Lifecycle {
     /// Common header.
     pub header: Header,
@@ -468,4 +468,12 @@ pub struct Lifecycle {
     pub reserved: u32,
     /// The run epoch: absolute CLOCK_MONOTONIC time, ns, at which tick 0 is released.
     pub epoch_ns: u64,
+    /// The same instant on the writer's wall clock (CLOCK_REALTIME, ns since the Unix epoch):
+    /// another host's CLOCK_MONOTONIC has its own origin, so a bridge re-expresses the epoch
+    /// on its host's clock through the wall clock, which the hosts keep in step (NTP, PTP).
+    pub epoch_wall_ns: u64,
+    /// The epoch less the writer's CLOCK_MONOTONIC when it published this message, ns
+    /// (negative once the epoch is past): what a receiver on another host falls back on when
+    /// the two wall clocks are not in step.
+    pub lead_ns: i64,
 }

@@ -229,43 +229,67 @@ fn a_realtime_run_with_the_mpc_on_a_host_whose_clock_is_30_s_off_plans_from_ever
 }
 
 #[test]
-fn a_paused_remote_bridge_sends_the_fast_loop_to_its_fallback_and_it_recovers() {
+fn the_link_faults_of_the_campaign_send_the_fast_loop_to_its_fallback_and_back() {
     let _lock = shared();
-    let (a, _b) = split_run("split-pause", "realtime", "4", &[], |a, b| {
-        // Once the run goes, stop the MPC side's bridge for 0.5 s: the link is cut both ways.
-        let t0 = Instant::now();
-        while a.pids().is_none() || b.pids().and_then(|p| p["bridge"].as_i64()).is_none() {
-            assert!(t0.elapsed() < Duration::from_secs(60), "no bridge pid");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let pid = b.pids().unwrap()["bridge"].as_i64().unwrap() as i32;
-        std::thread::sleep(Duration::from_millis(2000));
-        // SAFETY: signals to a process this test's run started.
-        unsafe { libc::kill(pid, libc::SIGSTOP) };
-        std::thread::sleep(Duration::from_millis(500));
-        unsafe { libc::kill(pid, libc::SIGCONT) };
-    });
-    let fast = &a["fast"];
-    let entries: Vec<f64> = fast["fallback_entries_s"]
+    // Three split runs: the MPC side's bridge paused, or killed and restarted, or the plant
+    // side's bridge paused (the link cut), each for 0.5 s, judged on the plant's side.
+    let out = out_dir("link-campaign");
+    let entries = [
+        "link-pause-remote-bridge",
+        "link-kill-remote-bridge",
+        "link-cut",
+    ];
+    let guards: Vec<RunGuard> = entries
+        .iter()
+        .flat_map(|e| {
+            ["plant-side", "mpc-side"]
+                .map(|side| RunGuard::new(&out.join(format!("{e}-seed1")).join(side)))
+        })
+        .collect();
+    let config = seed000();
+    let o = run(&[
+        "fault-campaign",
+        "--config",
+        &config,
+        "--clock",
+        "realtime",
+        "--only",
+        "link",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    for g in &guards {
+        assert_all_gone(g);
+    }
+    let c: Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("campaign.json")).expect("campaign.json"),
+    )
+    .expect("JSON");
+    let runs = c["runs"].as_array().expect("runs");
+    let names: Vec<&str> = runs.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, entries);
+    for r in runs {
+        let f = &r["fault"];
+        assert_eq!(r["passed"], true, "{}: {}", r["name"], f["why"]);
+        // Noticed when the last plan's horizon ran out (200 ms), back on the MPC after.
+        let detected = f["detected_after_ms"].as_f64().unwrap();
+        assert!(detected <= 202.0, "{}: {detected} ms", r["name"]);
+        assert_eq!(f["recovered"], true, "{}", r["name"]);
+    }
+    // The MPC side carried out its bridge's fault and left the judgement to the plant's side.
+    let mpc = report(&out.join("link-kill-remote-bridge-seed1/mpc-side"));
+    assert_eq!(mpc["faults"][0]["outcome"], "judged_on_the_other_host");
+    let actions: Vec<&str> = mpc["fault_actions"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|v| v.as_f64().unwrap())
+        .map(|a| a["action"].as_str().unwrap())
         .collect();
-    // One entry at the start (before the first plan), one in the outage: within one horizon
-    // (0.2 s) of the plan's expiry.
-    assert!(
-        entries.iter().any(|t| *t > 0.5),
-        "no fallback during the outage: {entries:?}"
-    );
-    let adopted = fast["plans_adopted"].as_u64().unwrap();
-    // 4 s at 50 Hz is 200 plans; the outage costs about 25 and the rest arrive.
-    assert!(adopted > 120, "plans adopted after the outage: {adopted}");
-    let fallback = fast["fallback_cycles"].as_u64().unwrap();
-    assert!(
-        fallback < 1500,
-        "the fast loop came back from its fallback: {fallback} cycles on it"
-    );
+    assert_eq!(actions, ["kill", "restart"]);
 }
 
 #[test]

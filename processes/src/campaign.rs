@@ -28,7 +28,30 @@ pub struct Entry {
     pub realtime_only: bool,
     /// The run lasts at least this long, s (a long outage and the recovery after it).
     pub min_duration_s: f64,
+    /// A fault of the link between two hosts: the run is split (the plant's side runs `fault`,
+    /// the MPC's side this), two launchers on this machine joined by their bridges.
+    pub link: Option<LinkEntry>,
 }
+
+/// The MPC's side of a split campaign run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkEntry {
+    /// The fault its launcher carries out (`None`: nothing on that side).
+    pub fault: Option<&'static str>,
+}
+
+/// The plant's side of a split run: plant, fast loop, logger and bridge; the bridge listens.
+const PLANT_SIDE: &[&str] = &[
+    "bridge.export=[\"state\", \"heartbeat\", \"lifecycle\"]",
+    "bridge.import=[\"plan\", \"heartbeat\"]",
+];
+
+/// The MPC's side: the slow loop and its bridge, which connects.
+const MPC_SIDE: &[&str] = &[
+    "bridge.listen=[]",
+    "bridge.export=[\"plan\", \"heartbeat\"]",
+    "bridge.import=[\"state\", \"lifecycle\", \"heartbeat\"]",
+];
 
 const CHAIN_PLANT: &[&str] = &[
     "robot.model=\"serial_chain\"",
@@ -39,35 +62,41 @@ const CHAIN_PLANT: &[&str] = &[
 /// The catalogue: every kind of the fault plan, on the default scenario (seed 000), timed
 /// inside the quintic move so the arm is moving when the fault hits.
 pub const CATALOGUE: &[Entry] = &[
-    Entry { kind: "kill", name: "kill-slow", fault: "kind=kill,target=slow,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "kill", name: "kill-fast", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=0.3", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "kill", name: "kill-logger", fault: "kind=kill,target=logger,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "pause", name: "pause-slow", fault: "kind=pause,target=slow,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "pause", name: "pause-fast", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "pause", name: "pause-logger", fault: "kind=pause,target=logger,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "delay", name: "delay-slow", fault: "kind=delay,target=slow,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=30", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "delay", name: "delay-fast", fault: "kind=delay,target=fast,window_s=[0.8, 1.6],duration_s=0.2,delay_ms=2", overrides: &[], realtime_only: true, min_duration_s: 0.0 },
-    Entry { kind: "drop", name: "drop-command", fault: "kind=drop,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "drop", name: "drop-state", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "drop", name: "drop-plan", fault: "kind=drop,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "delay_msgs", name: "delay-command", fault: "kind=delay_msgs,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,delay_ms=3", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "delay_msgs", name: "delay-plan", fault: "kind=delay_msgs,target=plan,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=50", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "corrupt", name: "corrupt-command-nan", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "corrupt", name: "corrupt-state-huge", fault: "kind=corrupt,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=huge", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "corrupt", name: "corrupt-plan-dof", fault: "kind=corrupt,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,corruption=wrong_dof", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "corrupt", name: "corrupt-command-replay", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=stale_seq", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "freeze", name: "freeze", fault: "kind=freeze,target=plant,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "noise_burst", name: "noise-burst", fault: "kind=noise_burst,target=plant,window_s=[0.8, 1.6],duration_s=0.3,magnitude=[0.001, 0.001, 0.001]", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "payload", name: "payload-1kg", fault: "kind=payload,target=plant,window_s=[0.8, 1.6],magnitude=[1.0]", overrides: CHAIN_PLANT, realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "disturbance", name: "disturbance-step", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0]", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
-    Entry { kind: "disturbance", name: "disturbance-sine", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0],frequency_hz=5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "kill", name: "kill-slow", fault: "kind=kill,target=slow,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "kill", name: "kill-fast", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=0.3", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "kill", name: "kill-logger", fault: "kind=kill,target=logger,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "pause", name: "pause-slow", fault: "kind=pause,target=slow,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "pause", name: "pause-fast", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "pause", name: "pause-logger", fault: "kind=pause,target=logger,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "delay", name: "delay-slow", fault: "kind=delay,target=slow,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=30", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "delay", name: "delay-fast", fault: "kind=delay,target=fast,window_s=[0.8, 1.6],duration_s=0.2,delay_ms=2", overrides: &[], realtime_only: true, min_duration_s: 0.0, link: None },
+    Entry { kind: "drop", name: "drop-command", fault: "kind=drop,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "drop", name: "drop-state", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "drop", name: "drop-plan", fault: "kind=drop,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "delay_msgs", name: "delay-command", fault: "kind=delay_msgs,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,delay_ms=3", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "delay_msgs", name: "delay-plan", fault: "kind=delay_msgs,target=plan,window_s=[0.8, 1.6],duration_s=0.5,delay_ms=50", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "corrupt", name: "corrupt-command-nan", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "corrupt", name: "corrupt-state-huge", fault: "kind=corrupt,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=huge", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "corrupt", name: "corrupt-plan-dof", fault: "kind=corrupt,target=plan,window_s=[0.8, 1.6],duration_s=0.5,share=0.3,corruption=wrong_dof", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "corrupt", name: "corrupt-command-replay", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=0.5,share=0.1,corruption=stale_seq", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "freeze", name: "freeze", fault: "kind=freeze,target=plant,window_s=[0.8, 1.6],duration_s=0.2", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "noise_burst", name: "noise-burst", fault: "kind=noise_burst,target=plant,window_s=[0.8, 1.6],duration_s=0.3,magnitude=[0.001, 0.001, 0.001]", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "payload", name: "payload-1kg", fault: "kind=payload,target=plant,window_s=[0.8, 1.6],magnitude=[1.0]", overrides: CHAIN_PLANT, realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "disturbance", name: "disturbance-step", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0]", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    Entry { kind: "disturbance", name: "disturbance-sine", fault: "kind=disturbance,target=plant,window_s=[0.8, 1.6],duration_s=0.5,magnitude=[10.0, 10.0, 10.0],frequency_hz=5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
     // Long outages: commands gone for 0.5–2 s, whatever the cause. The plant's safe stop
     // brakes and holds the arm; it resumes when valid commands return.
-    Entry { kind: "kill", name: "kill-fast-2s", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
-    Entry { kind: "pause", name: "pause-fast-2s", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
-    Entry { kind: "corrupt", name: "corrupt-command-all-1s", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=1,share=1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
-    Entry { kind: "drop", name: "drop-state-all-0.5s", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=1", overrides: &[], realtime_only: false, min_duration_s: 5.0 },
-    Entry { kind: "cpu_load", name: "cpu-load-core0", fault: "kind=cpu_load,target=core0,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0 },
+    Entry { kind: "kill", name: "kill-fast-2s", fault: "kind=kill,target=fast,window_s=[0.8, 1.6],restart_after_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0, link: None },
+    Entry { kind: "pause", name: "pause-fast-2s", fault: "kind=pause,target=fast,window_s=[0.8, 1.6],duration_s=2", overrides: &[], realtime_only: false, min_duration_s: 5.0, link: None },
+    Entry { kind: "corrupt", name: "corrupt-command-all-1s", fault: "kind=corrupt,target=command,window_s=[0.8, 1.6],duration_s=1,share=1,corruption=nan", overrides: &[], realtime_only: false, min_duration_s: 5.0, link: None },
+    Entry { kind: "drop", name: "drop-state-all-0.5s", fault: "kind=drop,target=state,window_s=[0.8, 1.6],duration_s=0.5,share=1", overrides: &[], realtime_only: false, min_duration_s: 5.0, link: None },
+    Entry { kind: "cpu_load", name: "cpu-load-core0", fault: "kind=cpu_load,target=core0,window_s=[0.8, 1.6],duration_s=0.5", overrides: &[], realtime_only: false, min_duration_s: 0.0, link: None },
+    // The link between hosts (`--only link`): the MPC on another host, its bridge paused or
+    // killed and restarted, or the plant side's bridge paused (the link cut), for 0.5 s. To
+    // the fast loop each is a plan outage: its fallback within one horizon, then the MPC again.
+    Entry { kind: "pause", name: "link-pause-remote-bridge", fault: "kind=pause,target=remote_bridge,window_s=[0.8, 1.6],duration_s=0.5", overrides: PLANT_SIDE, realtime_only: true, min_duration_s: 4.0, link: Some(LinkEntry { fault: Some("kind=pause,target=bridge,window_s=[0.8, 1.6],duration_s=0.5") }) },
+    Entry { kind: "kill", name: "link-kill-remote-bridge", fault: "kind=kill,target=remote_bridge,window_s=[0.8, 1.6],restart_after_s=0.5", overrides: PLANT_SIDE, realtime_only: true, min_duration_s: 4.0, link: Some(LinkEntry { fault: Some("kind=kill,target=bridge,window_s=[0.8, 1.6],restart_after_s=0.5") }) },
+    Entry { kind: "pause", name: "link-cut", fault: "kind=pause,target=bridge,window_s=[0.8, 1.6],duration_s=0.5", overrides: PLANT_SIDE, realtime_only: true, min_duration_s: 4.0, link: Some(LinkEntry { fault: None }) },
 ];
 
 /// What a campaign was asked to do.
@@ -209,15 +238,25 @@ fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
 /// The catalogue entries a request selects.
 pub fn selection(req: &CampaignRequest) -> Result<Vec<&'static Entry>, CampaignError> {
     if let Some(k) = &req.only {
-        if !CATALOGUE.iter().any(|e| e.kind == k) {
+        if k != "link" && !CATALOGUE.iter().any(|e| e.kind == k) {
             let mut kinds: Vec<&str> = CATALOGUE.iter().map(|e| e.kind).collect();
             kinds.dedup();
-            return Err(CampaignError::UnknownKind(k.clone(), kinds.join(", ")));
+            return Err(CampaignError::UnknownKind(
+                k.clone(),
+                format!(
+                    "{} (and link, the faults of the link between hosts)",
+                    kinds.join(", ")
+                ),
+            ));
         }
     }
     Ok(CATALOGUE
         .iter()
-        .filter(|e| req.only.as_ref().is_none_or(|k| k == e.kind))
+        .filter(|e| {
+            req.only
+                .as_ref()
+                .is_none_or(|k| k == e.kind || (k == "link" && e.link.is_some()))
+        })
         .filter(|e| !e.realtime_only || req.clock == ClockMode::Realtime)
         .collect())
 }
@@ -271,7 +310,10 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                 force: false,
                 split: Default::default(),
             };
-            let outcome = launcher::run(&run_req);
+            let outcome = match &e.link {
+                Some(link) => split_run(&run_req, link),
+                None => launcher::run(&run_req),
+            };
             let (problems, report) = match outcome {
                 Ok((o, path)) => {
                     let problems = match o {
@@ -324,6 +366,110 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
     launcher::set_quiet(false);
     let path = write_summary(&req.out, &plan, req.shard, &req.config, &runs)?;
     Ok((runs, path))
+}
+
+/// A split run of `req` on this machine as two hosts: the plant's side (`req`, its bridge
+/// listening on a free port of 127.0.0.1) and the MPC's side (`link`'s fault), two `cadence
+/// run` launchers in namespaces of their own. The plant's side's report judges the faults;
+/// the two launchers' guards clean what they started, and both are waited for.
+fn split_run(
+    req: &RunRequest,
+    link: &LinkEntry,
+) -> Result<(launcher::RunOutcome, PathBuf), launcher::LaunchError> {
+    let io = |path: &Path, e: std::io::Error| launcher::LaunchError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    };
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| io(Path::new("127.0.0.1:0"), e))?;
+    std::fs::create_dir_all(&req.out).map_err(|e| io(&req.out, e))?;
+    let exe = req.bin_dir.join("cadence");
+    let tag = format!("c{}-{port}", std::process::id());
+    let side = |dir: &str, roles: &str, sets: &[String], faults: &[String]| {
+        let mut c = std::process::Command::new(&exe);
+        c.arg("run")
+            .arg("--config")
+            .arg(&req.config)
+            .args(["--clock", "realtime", "--duration"])
+            .arg(req.duration_s.unwrap_or(5.0).to_string())
+            .arg("--out")
+            .arg(req.out.join(dir))
+            .args(["--roles", roles, "--namespace"])
+            .arg(format!("{tag}-{dir}"))
+            .env("CADENCE_BIN_DIR", &req.bin_dir)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null());
+        // A campaign stopped or killed stops its launchers, which stop their runs.
+        launcher::die_with_launcher(&mut c, libc::SIGTERM);
+        for s in sets {
+            c.arg("--set").arg(s);
+        }
+        for f in faults {
+            c.arg("--fault").arg(f);
+        }
+        let log = req.out.join(format!("{dir}.log"));
+        let file = std::fs::File::create(&log).map_err(|e| io(&log, e))?;
+        c.stderr(file);
+        c.spawn().map_err(|e| launcher::LaunchError::Spawn {
+            role: cadence::wire::Role::Launcher,
+            path: exe.display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    let mut plant_sets = req.overrides.clone();
+    plant_sets.push(format!("bridge.listen=[\"tcp/127.0.0.1:{port}\"]"));
+    let mut mpc_sets: Vec<String> = req
+        .overrides
+        .iter()
+        .filter(|o| !PLANT_SIDE.contains(&o.as_str()))
+        .cloned()
+        .collect();
+    mpc_sets.extend(MPC_SIDE.iter().map(|s| s.to_string()));
+    mpc_sets.push(format!("bridge.connect=[\"tcp/127.0.0.1:{port}\"]"));
+    let mpc_faults: Vec<String> = link.fault.iter().map(|f| f.to_string()).collect();
+    let mut plant = side(
+        "plant-side",
+        "plant,fast,logger,bridge",
+        &plant_sets,
+        &req.faults,
+    )?;
+    let mut mpc = match side("mpc-side", "slow,bridge", &mpc_sets, &mpc_faults) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = plant.kill();
+            let _ = plant.wait();
+            return Err(e);
+        }
+    };
+    let a = plant.wait().map_err(|e| io(&req.out, e))?;
+    let b = mpc.wait().map_err(|e| io(&req.out, e))?;
+    let report = req
+        .out
+        .join("plant-side")
+        .join(cadence::layout::REPORT_JSON);
+    let mut problems: Vec<String> = std::fs::read_to_string(&report)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|r| r["problems"].as_array().cloned())
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|p| p.as_str().map(String::from))
+        .collect();
+    for (name, status) in [("plant-side", a), ("mpc-side", b)] {
+        if !status.success() && problems.is_empty() {
+            problems.push(format!(
+                "the {name} launcher {status} (its log: {})",
+                req.out.join(format!("{name}.log")).display()
+            ));
+        }
+    }
+    let outcome = match problems.is_empty() {
+        true => launcher::RunOutcome::Completed,
+        false => launcher::RunOutcome::Failed(problems),
+    };
+    Ok((outcome, report))
 }
 
 /// Every run of a campaign's plan, as (index, entry name, seed), in the fixed order.
@@ -542,6 +688,9 @@ mod tests {
         for e in CATALOGUE {
             let mut overrides: Vec<String> = e.overrides.iter().map(|s| s.to_string()).collect();
             overrides.push("scenario.seed=2".into());
+            if e.link.is_some() {
+                overrides.push("bridge.listen=[\"tcp/127.0.0.1:7447\"]".into());
+            }
             let mut s = cadence::config::Scenario::load_with(&config, &overrides)
                 .unwrap_or_else(|err| panic!("{}: {err}", e.name));
             s.scenario.duration_s = e.min_duration_s.max(3.0);
@@ -576,6 +725,16 @@ mod tests {
         );
         req.clock = ClockMode::Realtime;
         assert_eq!(selection(&req).unwrap().len(), 2);
+        req.only = Some("link".into());
+        let link: Vec<&str> = selection(&req).unwrap().iter().map(|e| e.name).collect();
+        assert_eq!(
+            link,
+            [
+                "link-pause-remote-bridge",
+                "link-kill-remote-bridge",
+                "link-cut"
+            ]
+        );
         req.only = Some("explode".into());
         assert!(selection(&req).unwrap_err().to_string().contains("explode"));
     }

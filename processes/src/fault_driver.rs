@@ -69,7 +69,11 @@ impl Action {
 pub fn schedule(s: &Scenario) -> Vec<Scheduled> {
     let mut out = Vec::new();
     for (index, f) in s.faults.iter().enumerate() {
-        let role = Role::PROCESSES.into_iter().find(|r| r.name() == f.target);
+        // `remote_bridge` is the other side's to carry out: no role here.
+        let role = Role::PROCESSES
+            .into_iter()
+            .chain([Role::Bridge])
+            .find(|r| r.name() == f.target);
         let at = f.at_ns();
         let end = f.end_ns();
         let mut push = |at_ns: u64, action: Action| {

@@ -441,7 +441,7 @@ fn spawn(
 
 /// Ask the kernel to send `signal` to the child when the launcher dies, so no process outlives
 /// a killed launcher.
-fn die_with_launcher(cmd: &mut Command, signal: libc::c_int) {
+pub(crate) fn die_with_launcher(cmd: &mut Command, signal: libc::c_int) {
     // SAFETY: prctl is async-signal-safe, and it is all the child runs before exec.
     unsafe {
         cmd.pre_exec(move || {
@@ -1161,6 +1161,7 @@ fn supervise(
         )?)
     };
     let mut sim_ns = 0u64;
+    let wall_driven = ctx.req.split.follower() && ctx.clock == ClockMode::Realtime;
     let mut stop_sent = false;
     let mut stop_sent_at = 0;
     loop {
@@ -1172,6 +1173,11 @@ fn supervise(
             if let Ok(Some(st)) = r.drain_latest() {
                 sim_ns = sim_ns.max(st.header.sample_time_ns);
             }
+        }
+        // Without the plant here, the states come through the bridge, and stop with it (a fault
+        // of the link): the wall clock since the epoch is the simulated time of a realtime run.
+        if wall_driven {
+            sim_ns = sim_ns.max(monotonic_ns().saturating_sub(ctx.epoch));
         }
         while next < plan.len() && plan[next].at_ns <= sim_ns {
             ctx.act(&plan[next], procs, sim_ns)?;

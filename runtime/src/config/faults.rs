@@ -261,6 +261,14 @@ impl FaultSpec {
     ];
 }
 
+/// What a kill or a pause may target: a process of this host, this host's bridge, or the
+/// other host's bridge (`remote_bridge`: carried out there by the other side's launcher, as
+/// its own `bridge` fault at the same simulated time, and judged here).
+pub const OUTAGE_TARGETS: [&str; 5] = ["fast", "slow", "logger", "bridge", "remote_bridge"];
+
+/// The targets of a fault on the link between hosts.
+pub const LINK_TARGETS: [&str; 2] = ["bridge", "remote_bridge"];
+
 /// Channels a link fault may target.
 pub const FAULT_CHANNELS: [&str; 3] = ["state", "command", "plan"];
 
@@ -313,7 +321,7 @@ impl FaultSpec {
         let f = |name: &str| format!("faults[{i}].{name}");
         let k = self.kind;
         let targets: &[&str] = match k {
-            FaultKind::Kill | FaultKind::Pause => &["fast", "slow", "logger"],
+            FaultKind::Kill | FaultKind::Pause => &OUTAGE_TARGETS,
             FaultKind::Delay => &["fast", "slow"],
             FaultKind::Drop | FaultKind::Corrupt => &FAULT_CHANNELS,
             // A late measurement would need a lockstep answer that is not stamped with the tick

@@ -270,13 +270,33 @@ impl Scenario {
         }
         self.lockstep.validate()?;
         rules::check(self)?;
-        validate_faults(&self.faults, n, self.scenario.duration_s)
+        validate_faults(&self.faults, n, self.scenario.duration_s)?;
+        if let Some((i, f)) = self
+            .faults
+            .iter()
+            .enumerate()
+            .find(|(_, f)| LINK_TARGETS.contains(&f.target.as_str()) && !self.bridge.enabled())
+        {
+            return Err(invalid(
+                format!("faults[{i}].target"),
+                &f.target,
+                "this run has no bridge ([bridge] exports or imports nothing)",
+            ));
+        }
+        Ok(())
     }
 
     /// Faults that one clock cannot apply: a compute delay of the fast loop is a wall-clock
     /// effect (in lockstep the plant would simply wait for it).
     pub fn check_faults_for_clock(&self, clock: ClockMode) -> Result<(), ConfigError> {
         for (i, f) in self.faults.iter().enumerate() {
+            if clock == ClockMode::Lockstep && LINK_TARGETS.contains(&f.target.as_str()) {
+                return Err(invalid(
+                    format!("faults[{i}].target"),
+                    &f.target,
+                    "a fault of the link needs the realtime clock (a lockstep run across hosts waits for every answer)",
+                ));
+            }
             if clock == ClockMode::Lockstep && f.kind == FaultKind::Delay && f.target == "fast" {
                 return Err(invalid(
                     format!("faults[{i}].target"),

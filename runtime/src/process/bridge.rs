@@ -130,6 +130,9 @@ struct Export<T: Topic + WireBytes + LogRecord> {
     every: u64,
     remote: RemoteWriters,
     wait: LatencyHistogram,
+    /// A restarted bridge sends nothing published before it joined (what its predecessor sent
+    /// already, still in the channel's history): ns since the epoch.
+    from_ns: u64,
 }
 
 impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
@@ -140,7 +143,10 @@ impl<T: Topic + WireBytes + LogRecord> Pump for Export<T> {
     fn pump(&mut self, _s: &mut Session, epoch: u64) -> Result<(), ProcessError> {
         while let Some(m) = self.reader.next_valid()? {
             let h = m.header();
-            if self.remote.borrow().contains(&(h.source, h.pid)) || h.tick % self.every != 0 {
+            if self.remote.borrow().contains(&(h.source, h.pid))
+                || h.tick % self.every != 0
+                || h.publish_ns < self.from_ns
+            {
                 continue;
             }
             let publish_ns = h.publish_ns;
@@ -301,6 +307,10 @@ fn export<T: Topic + WireBytes + LogRecord>(
         every,
         remote: remote.clone(),
         wait: LatencyHistogram::new(),
+        from_ns: s
+            .args
+            .join_epoch_ns
+            .map_or(0, |epoch| monotonic_ns().saturating_sub(epoch)),
     }))
 }
 

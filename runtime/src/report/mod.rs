@@ -130,7 +130,7 @@ pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportEr
         .as_array()
         .map(|a| {
             a.iter()
-                .filter(|f| f["outcome"] != "pass")
+                .filter(|f| f["outcome"] != "pass" && f["outcome"] != verdicts::JUDGED_THERE)
                 .map(|f| {
                     format!(
                         "fault {} {} at {} s: {}",
@@ -351,6 +351,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             applied: &info.record.applied_faults,
             dir,
             reference: info.reference,
+            remote_roles: &info.record.remote_roles,
         })),
         _ => Value::Array(Vec::new()),
     };

@@ -49,12 +49,38 @@ pub struct FaultOutcome {
     pub max_error_before: Option<f64>,
     /// Constraint violations (samples) during the fault and 0.5 s after.
     pub violations_during: u64,
-    /// "pass" or "fail".
+    /// "pass", "fail", or [`JUDGED_THERE`].
     pub outcome: &'static str,
     /// Why, in words.
     pub why: String,
     /// Kind-specific counts behind the verdict.
     pub details: Value,
+}
+
+/// The outcome of a fault this host carried out for the other host to judge (the fast loop's
+/// evidence is there): neither a pass nor a failure here.
+pub const JUDGED_THERE: &str = "judged_on_the_other_host";
+
+impl FaultOutcome {
+    /// Nothing observed yet.
+    fn unjudged() -> Self {
+        FaultOutcome {
+            kind: "",
+            target: String::new(),
+            at_s: 0.0,
+            detected: false,
+            detected_after_ms: None,
+            fallback: None,
+            recovered: None,
+            recovered_after_ms: None,
+            max_error_during: None,
+            max_error_before: None,
+            violations_during: 0,
+            outcome: "fail",
+            why: String::new(),
+            details: Value::Null,
+        }
+    }
 }
 
 /// Everything the judgement reads.
@@ -71,6 +97,8 @@ pub struct Evidence<'a> {
     pub dir: &'a std::path::Path,
     /// The reference the run tracks.
     pub reference: ReferenceFn<'a>,
+    /// Roles of the run on the other host (a split run): their evidence is in its report.
+    pub remote_roles: &'a [Role],
 }
 
 /// One fault being judged: the evidence, the fault, its window, and the verdict so far.
@@ -151,22 +179,47 @@ pub fn evaluate(ev: &Evidence<'_>) -> Vec<FaultOutcome> {
 
 fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
     let run_end = ev.scenario.scenario.duration_s;
+    // An outage of the slow loop or of the link is judged by the fast loop's evidence: where
+    // the fast loop runs on the other host, that side's report judges it.
+    let fast_judges = matches!(f.target.as_str(), "slow" | "bridge" | "remote_bridge");
+    if fast_judges && ev.remote_roles.contains(&Role::Fast) {
+        return FaultOutcome {
+            kind: f.kind.name(),
+            target: f.target.clone(),
+            at_s: f.at_ns() as f64 * 1e-9,
+            outcome: JUDGED_THERE,
+            why:
+                "carried out here; judged on the other host, where the fast loop runs (its report)"
+                    .into(),
+            ..FaultOutcome::unjudged()
+        };
+    }
+    // The other host's bridge: its launcher carries the fault out at the same simulated time
+    // (its own `bridge` fault); here it is judged at the planned times.
+    let remote = f.target == "remote_bridge";
     let (acted, undone) = match f.kind {
         FaultKind::Kill => ("kill", "restart"),
         FaultKind::Pause => ("stop", "cont"),
         FaultKind::CpuLoad => ("load_on", "load_off"),
         _ => ("", ""),
     };
-    let external_at = f
-        .kind
-        .is_external()
-        .then(|| applied_at(ev, index, acted))
-        .flatten();
-    let resumed = f
-        .kind
-        .is_external()
-        .then(|| applied_at(ev, index, undone))
-        .flatten();
+    let planned_end = (f.end_ns() != u64::MAX).then(|| f.end_ns() as f64 * 1e-9);
+    let external_at = match remote {
+        true => Some(f.at_ns() as f64 * 1e-9),
+        false => f
+            .kind
+            .is_external()
+            .then(|| applied_at(ev, index, acted))
+            .flatten(),
+    };
+    let resumed = match remote {
+        true => planned_end,
+        false => f
+            .kind
+            .is_external()
+            .then(|| applied_at(ev, index, undone))
+            .flatten(),
+    };
     let at = external_at.unwrap_or(f.at_ns() as f64 * 1e-9);
     let end = match f.kind {
         k if k.is_external() => resumed.unwrap_or(run_end),
@@ -287,6 +340,7 @@ mod tests {
             applied: &Value::Null,
             dir: std::path::Path::new("/nonexistent"),
             reference: &|_, _| 0.0,
+            remote_roles: &[],
         };
         let o = &evaluate(&ev)[0];
         assert_eq!(o.outcome, "fail");
@@ -320,6 +374,7 @@ mod tests {
             applied: &Value::Null,
             dir: &dir,
             reference: &|_, _| 0.0,
+            remote_roles: &[],
         };
         let (own, stalls) = evidence::engagements_within(&ev, &[0.5, 1.06, 2.5], 0.0, 3.0);
         assert_eq!(own, vec![0.5, 2.5]);

@@ -2,7 +2,8 @@
 //! The contract per target: a slow outage is noticed by the fast loop within one plan horizon
 //! (its terminal law takes over); a fast outage by the plant's watchdog within W (its safe
 //! stop takes over: judged in `safe_stop.rs`); a logger outage by nobody (no control path waits
-//! for it), and what was recorded before it stays readable.
+//! for it), and what was recorded before it stays readable. A bridge's outage (this host's or
+//! the other's) cuts the link: to the fast loop it is a slow outage, and judged as one.
 
 use super::evidence::{
     applied_wall, engagements_within, entries_within, first_state, first_telemetry,
@@ -24,7 +25,8 @@ pub(super) fn pause(j: &mut Judging<'_>) {
 
 fn outage(j: &mut Judging<'_>) {
     match j.f.target.as_str() {
-        "slow" => slow(j),
+        // The link gone is, to the fast loop, the slow loop gone: no new plans.
+        "slow" | "bridge" | "remote_bridge" => slow(j),
         "fast" => fast(j),
         _ => logger(j),
     }

@@ -285,9 +285,14 @@ impl IntervalSeries {
     /// the log's `StartTime` and `BaseTime`, so a reader places the intervals on the
     /// recording's timeline.
     pub fn with_origin(mut self, origin_ns: u64, wall_origin_ns: u64) -> Self {
+        self.set_origin(origin_ns, wall_origin_ns);
+        self
+    }
+
+    /// [`IntervalSeries::with_origin`] in place, before the first sample.
+    pub fn set_origin(&mut self, origin_ns: u64, wall_origin_ns: u64) {
         self.origin_ns = Some(origin_ns);
         self.wall_origin_ns = Some(wall_origin_ns);
-        self
     }
 
     fn rotate(&mut self, end_ns: u64) {

@@ -116,6 +116,15 @@ pub fn apply(req: &RtRequest) -> RtSession {
     }
 }
 
+/// Back to the normal policy for the calling thread, once its loop is over: what a process does
+/// after its last cycle (its statistics, its files) must not hold up loops still running on
+/// its core. Whether it worked changes nothing: the loop is over either way.
+pub fn leave_realtime() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param for SCHED_OTHER.
+    let _ = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+}
+
 fn hold_cpu_dma_latency() -> std::io::Result<File> {
     let mut f = std::fs::OpenOptions::new()
         .write(true)

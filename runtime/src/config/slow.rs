@@ -249,7 +249,9 @@ pub struct SlowSection {
     /// cycles are always released by the plant's ticks).
     #[serde(default)]
     pub release: SlowRelease,
-    /// How often a loop released by arrival looks for the state, µs (default 100).
+    /// How often a loop released by arrival looks for the state, µs (default 250: a state
+    /// waits at most that long, well inside the 20 ms cycle, and the loop wakes 4000 times a
+    /// second instead of 50).
     #[serde(default = "default_arrival_poll_us")]
     pub arrival_poll_us: u64,
 }
@@ -259,7 +261,7 @@ fn default_plan_steps() -> usize {
 }
 
 fn default_arrival_poll_us() -> u64 {
-    100
+    250
 }
 
 impl SlowSection {

@@ -61,9 +61,26 @@ impl LoopMetrics {
         epoch_ns: u64,
         wall_epoch_ns: u64,
     ) {
-        let series =
-            || IntervalSeries::new(interval_ns, max_intervals).with_origin(epoch_ns, wall_epoch_ns);
+        self.reserve_intervals(interval_ns, max_intervals);
+        self.time_intervals_from(epoch_ns, wall_epoch_ns);
+    }
+
+    /// Allocate the interval series of [`LoopMetrics::enable_intervals`] now, before the run
+    /// (64 intervals of two series are 11 MB: faulted in at the epoch they would hold up the
+    /// first cycles); [`LoopMetrics::time_intervals_from`] times them once the epoch is known.
+    pub fn reserve_intervals(&mut self, interval_ns: u64, max_intervals: usize) {
+        let series = || IntervalSeries::new(interval_ns, max_intervals);
         self.intervals = Some(Box::new([series(), series()]));
+    }
+
+    /// Time the reserved interval series from the run epoch (see
+    /// [`LoopMetrics::enable_intervals`]).
+    pub fn time_intervals_from(&mut self, epoch_ns: u64, wall_epoch_ns: u64) {
+        if let Some(iv) = self.intervals.as_mut() {
+            for s in iv.iter_mut() {
+                s.set_origin(epoch_ns, wall_epoch_ns);
+            }
+        }
     }
 
     /// Empty metrics for a loop with this period and deadline.

@@ -48,6 +48,14 @@ impl<C: Clock> PeriodicLoop<C> {
         }
     }
 
+    /// Time the releases, and the interval logs if reserved, from the run epoch `epoch_ns`,
+    /// which was `wall_epoch_ns` on the wall clock: a loop built before the start barrier (its
+    /// histograms allocated there, not at the epoch) learns its epoch here.
+    pub fn start_at(&mut self, epoch_ns: u64, wall_epoch_ns: u64) {
+        self.schedule.epoch_ns = epoch_ns;
+        self.metrics.time_intervals_from(epoch_ns, wall_epoch_ns);
+    }
+
     /// Now on the loop's clock.
     pub fn now_ns(&mut self) -> u64 {
         self.clock.now_ns()

@@ -133,15 +133,35 @@ pub fn run<S: Shell>(s: &mut Session) -> Result<(), ProcessError> {
     if !S::REALTIME_BEFORE_OPEN {
         s.apply_realtime(&timing);
     }
-    let mut metrics = LoopMetrics::new(timing.period_ns(), timing.deadline_ns());
-    let result = cycles(s, &mut shell, &timing, &mut metrics);
+    // The loop and its histograms are built before the start barrier: allocated (and, under
+    // mlockall, faulted in) at the epoch they would hold up the first cycles.
+    let wall_clock = S::UNTIL_STOP || s.args.clock == ClockMode::Realtime;
+    let schedule = ReleaseSchedule {
+        epoch_ns: 0,
+        phase_ns: timing.phase_ns(),
+        period_ns: timing.period_ns(),
+    };
+    let spin_ns = match S::UNTIL_STOP {
+        true => 0,
+        false => s.scenario.realtime.spin_us * 1000,
+    };
+    let mut lp = PeriodicLoop::new(Monotonic { spin_ns }, schedule, timing.deadline_ns());
+    if wall_clock {
+        let (interval_ns, intervals) = s.interval_plan();
+        lp.metrics.reserve_intervals(interval_ns, intervals);
+    }
+    let result = cycles(s, &mut shell, &timing, &mut lp);
+    // The statistics and files that follow take milliseconds: at the loop's priority they
+    // would hold up the last cycles of a loop that shares the core.
+    crate::rt::leave_realtime();
+    let metrics = &lp.metrics;
     let normal_end = match &result {
         Ok(()) => true,
         Err(ProcessError::Stopped { .. }) => S::UNTIL_STOP,
         Err(_) => false,
     };
     let mut h = Histograms::default();
-    h.add_loop(S::ROLE, &metrics);
+    h.add_loop(S::ROLE, metrics);
     let (results, rejects) = shell.finish(&mut h);
     let mut stats = ProcessStats::new(S::ROLE, results);
     stats.complete = normal_end;
@@ -191,7 +211,7 @@ fn cycles<S: Shell>(
     s: &mut Session,
     shell: &mut S,
     timing: &LoopTiming,
-    metrics: &mut LoopMetrics,
+    lp: &mut PeriodicLoop<Monotonic>,
 ) -> Result<(), ProcessError> {
     let epoch = s.wait_for_start_while(|s| shell.waiting(s))?;
     shell.start(epoch)?;
@@ -199,16 +219,12 @@ fn cycles<S: Shell>(
     let last = s.scenario.ticks() / per_cycle;
     let stats_every = (1_000_000 / timing.period_us).max(1);
     let wall_clock = S::UNTIL_STOP || s.args.clock == ClockMode::Realtime;
+    if wall_clock {
+        lp.start_at(epoch, crate::time::wall_clock_of(epoch));
+    }
     if let (true, false, Some(poll_ns)) =
         (wall_clock, S::UNTIL_STOP, S::arrival_poll_ns(&s.scenario))
     {
-        let (interval_ns, intervals) = s.interval_plan();
-        metrics.enable_intervals(
-            interval_ns,
-            intervals,
-            epoch,
-            crate::time::wall_clock_of(epoch),
-        );
         let pace = Arrivals {
             epoch,
             poll_ns,
@@ -216,27 +232,12 @@ fn cycles<S: Shell>(
             last,
             stats_every,
         };
-        return arrivals(s, shell, metrics, &pace);
+        return arrivals(s, shell, &mut lp.metrics, &pace);
     }
     if wall_clock {
-        let schedule = ReleaseSchedule {
-            epoch_ns: epoch,
-            phase_ns: timing.phase_ns(),
-            period_ns: timing.period_ns(),
-        };
-        let spin_ns = match S::UNTIL_STOP {
-            true => 0,
-            false => s.scenario.realtime.spin_us * 1000,
-        };
-        let mut lp = PeriodicLoop::new(Monotonic { spin_ns }, schedule, timing.deadline_ns());
-        let (interval_ns, intervals) = s.interval_plan();
-        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
-        lp.metrics
-            .enable_intervals(interval_ns, intervals, epoch, wall_epoch_ns);
-        let r = realtime(s, shell, &mut lp, epoch, per_cycle, last, stats_every);
-        *metrics = lp.metrics;
-        return r;
+        return realtime(s, shell, lp, epoch, per_cycle, last, stats_every);
     }
+    let metrics = &mut lp.metrics;
     let mut ls = Lockstep::new(
         s.scenario.lockstep.timeout_ms,
         s.scenario.plant.timing.period_ns(),

@@ -347,6 +347,24 @@ mod tests {
     }
 
     #[test]
+    fn a_fault_of_the_link_needs_a_bridge_and_the_realtime_clock() {
+        let mut s = Scenario::from_toml(&base()).unwrap();
+        let fault = "kind=pause,target=remote_bridge,at_s=1,duration_s=0.5".to_string();
+        let e = s
+            .clone()
+            .add_faults(std::slice::from_ref(&fault))
+            .unwrap_err();
+        assert!(e.to_string().contains("faults[0].target"), "{e}");
+        assert!(e.to_string().contains("no bridge"), "{e}");
+        s.bridge.listen = vec!["tcp/127.0.0.1:7447".into()];
+        s.bridge.export = vec!["state".into()];
+        s.add_faults(&[fault]).unwrap();
+        assert!(s.check_faults_for_clock(ClockMode::Realtime).is_ok());
+        let e = s.check_faults_for_clock(ClockMode::Lockstep).unwrap_err();
+        assert!(e.to_string().contains("realtime clock"), "{e}");
+    }
+
+    #[test]
     fn bad_values_name_their_field_and_value() {
         let cases = [
             (

@@ -337,8 +337,9 @@ struct Arrivals {
 }
 
 /// Realtime cycles released by the input's arrival: poll every `poll_ns`, run a cycle as soon
-/// as the input of a new one is in, end after the last cycle's (or at the stop). A cycle's
-/// release is the poll that found its input: its response time counts from there.
+/// as the input of a new one is in, end after the last cycle's or at the stop (the run's end
+/// given by the other side). A cycle's release is the poll that found its input: its
+/// response time counts from there.
 fn arrivals<S: Shell>(
     s: &mut Session,
     shell: &mut S,
@@ -346,16 +347,19 @@ fn arrivals<S: Shell>(
     p: &Arrivals,
 ) -> Result<(), ProcessError> {
     let mut ran = 0u64;
-    let j = loop {
+    let mut j = 0;
+    loop {
+        // The other side's stop ends the run here too: a state lost at the very end leaves
+        // no cycle waiting for it.
         if s.stop_requested() {
-            return Err(ProcessError::Stopped { role: S::ROLE });
+            break;
         }
         let found = crate::time::monotonic_ns();
         let Some(k) = shell.arrival(found.saturating_sub(p.epoch))? else {
             crate::time::sleep_until(found + p.poll_ns, 0);
             continue;
         };
-        let j = k / p.per_cycle;
+        j = k / p.per_cycle;
         s.sim_tick = k;
         let mut cx = Cycle {
             s,
@@ -377,9 +381,9 @@ fn arrivals<S: Shell>(
             shell.report_rejects(s)?;
         }
         if j >= p.last {
-            break j;
+            break;
         }
-    };
+    }
     let mut cx = Cycle {
         s,
         metrics,

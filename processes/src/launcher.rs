@@ -741,15 +741,17 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         let epoch = follower_epoch.unwrap_or_else(|| monotonic_ns() + 50_000_000);
         started_ns = epoch;
         let epoch_wall_ns = cadence::time::wall_clock_of(epoch);
+        // The start, as said now: its lead is the epoch less the time of saying it.
+        let start = || Lifecycle {
+            command: lifecycle_command::START,
+            epoch_ns: epoch,
+            epoch_wall_ns,
+            lead_ns: epoch as i64 - monotonic_ns() as i64,
+            ..Default::default()
+        };
         lifecycle.set_epoch(epoch);
         if !split.follower() {
-            if let Err(e) = lifecycle.publish(Lifecycle {
-                command: lifecycle_command::START,
-                epoch_ns: epoch,
-                epoch_wall_ns,
-                lead_ns: epoch as i64 - monotonic_ns() as i64,
-                ..Default::default()
-            }) {
+            if let Err(e) = lifecycle.publish(start()) {
                 problems.push(format!("launcher: cannot start the run: {e}"));
             }
         }
@@ -783,13 +785,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
                     ));
                 } else if now - last_said > 10_000_000 && running.len() < remote.len() {
                     last_said = now;
-                    if let Err(e) = lifecycle.publish(Lifecycle {
-                        command: lifecycle_command::START,
-                        epoch_ns: epoch,
-                        epoch_wall_ns,
-                        lead_ns: epoch as i64 - monotonic_ns() as i64,
-                        ..Default::default()
-                    }) {
+                    if let Err(e) = lifecycle.publish(start()) {
                         problems.push(format!("launcher: cannot start the run: {e}"));
                     }
                 }

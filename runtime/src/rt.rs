@@ -18,6 +18,44 @@ pub struct RtRequest {
     pub cpu_dma_latency: bool,
     /// Set the timer slack to this many ns (`prctl(PR_SET_TIMERSLACK)`).
     pub timer_slack_ns: Option<u64>,
+    /// Under the normal policy, ask for a time slice of this many ns (`sched_setattr` with
+    /// `sched_runtime`, EEVDF, Linux 6.12 and later; no privilege needed). A shorter slice
+    /// gives an earlier virtual deadline, so the process preempts a longer-sliced one on its
+    /// core when it wakes instead of waiting for that one's slice to end.
+    pub time_slice_ns: Option<u64>,
+}
+
+/// `struct sched_attr` of `sched_setattr(2)`, its first version (48 bytes).
+#[repr(C)]
+struct SchedAttr {
+    size: u32,
+    sched_policy: u32,
+    sched_flags: u64,
+    sched_nice: i32,
+    sched_priority: u32,
+    sched_runtime: u64,
+    sched_deadline: u64,
+    sched_period: u64,
+}
+
+/// Ask for a time slice of `ns` under SCHED_OTHER for the calling thread.
+fn request_time_slice(ns: u64) -> Grant {
+    let attr = SchedAttr {
+        size: core::mem::size_of::<SchedAttr>() as u32,
+        sched_policy: libc::SCHED_OTHER as u32,
+        sched_flags: 0,
+        // keep the process's nice value
+        // SAFETY: getpriority has no preconditions (errno is not consulted: nice may be -1).
+        sched_nice: unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) },
+        sched_priority: 0,
+        sched_runtime: ns,
+        sched_deadline: 0,
+        sched_period: 0,
+    };
+    // SAFETY: pid 0 is the calling thread, `attr` is a valid sched_attr of the size it states,
+    // flags 0.
+    let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const SchedAttr, 0) };
+    grant_from_rc(rc as i32)
 }
 
 pub use crate::stats::{Grant, RtGrants};
@@ -111,6 +149,11 @@ pub fn apply(req: &RtRequest) -> RtSession {
             core: req.core,
             cpu_dma_latency,
             timer_slack,
+            time_slice: match req.time_slice_ns {
+                // under SCHED_FIFO the slice means nothing
+                Some(ns) if req.fifo_priority.is_none() => request_time_slice(ns),
+                _ => Grant::NotRequested,
+            },
         },
         _dma_latency: file,
     }
@@ -163,5 +206,16 @@ mod tests {
             ..Default::default()
         });
         assert_eq!(s.grants.timer_slack, Grant::Granted);
+    }
+
+    #[test]
+    fn a_time_slice_of_the_normal_policy_is_granted_without_privileges() {
+        // granted by any kernel that knows sched_setattr (3.14 on); from 6.12 it takes effect
+        let s = apply(&RtRequest {
+            time_slice_ns: Some(100_000),
+            ..Default::default()
+        });
+        assert_eq!(s.grants.time_slice, Grant::Granted);
+        assert_eq!(s.grants.policy(), "SCHED_OTHER");
     }
 }

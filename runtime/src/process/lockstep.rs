@@ -58,9 +58,16 @@ pub struct Lockstep {
     wall_ns_per_tick: f64,
 }
 
-/// A wait sleeps through at most this share of the ticks still to come (the rest it polls),
-/// so a burst of faster ticks does not make it late.
-const SLEEP_SHARE: f64 = 0.6;
+/// A wait for a state many ticks ahead wakes this long before its expected arrival, at the
+/// least, and spins from there: a timer's wake-up on a VM is tens of µs late, and a burst of
+/// faster ticks brings the state early.
+const NAP_MARGIN_NS: u64 = 150_000;
+
+/// The margin in ticks still to come, at the least (the pace is a running mean).
+const NAP_MARGIN_SHARE: f64 = 0.15;
+
+/// A nap shorter than this costs more in its wake-up than it saves.
+const MIN_NAP_NS: u64 = 20_000;
 
 /// The longest sleep of a wait between two polls.
 const MAX_NAP_NS: u64 = 5_000_000;
@@ -215,7 +222,7 @@ impl Lockstep {
                     message,
                 } => {
                     let published = message.map_or(0, |m| m.header().publish_ns);
-                    self.nap_towards(s.epoch_ns, earlier, published, tick);
+                    self.nap_towards(s.epoch_ns, earlier, published, tick, &mut backoff);
                 }
                 Answer::Message {
                     order: Ordering::Equal,
@@ -256,21 +263,30 @@ impl Lockstep {
     }
 
     /// A state of tick `earlier`, published at `published_ns`, arrived while this process
-    /// waits for `tick` (a slow loop computes on every 20th): sleep through part of the ticks
-    /// still to come instead of polling through all of them.
-    fn nap_towards(&mut self, epoch_ns: u64, earlier: u64, published_ns: u64, tick: u64) {
+    /// waits for `tick` (a slow loop computes on every 20th): sleep until a margin before the
+    /// state of `tick` is expected (at the pace learnt), then spin for it, instead of polling
+    /// through every tick between. Waking by the state itself, in short sleeps, would notice
+    /// it a timer's wake-up late (tens of µs on a VM), and the fast loop waits for the plan.
+    fn nap_towards(
+        &mut self,
+        epoch_ns: u64,
+        earlier: u64,
+        published_ns: u64,
+        tick: u64,
+        backoff: &mut Backoff,
+    ) {
         let ahead = tick.saturating_sub(earlier);
         // While a peer is absent the cycles are paced; keep the wait short then.
-        if published_ns == 0 || self.absent != 0 || ahead < 3 || self.wall_ns_per_tick == 0.0 {
+        if published_ns == 0 || self.absent != 0 || ahead < 2 || self.wall_ns_per_tick == 0.0 {
             return;
         }
-        let nap = (SLEEP_SHARE * (ahead - 1) as f64 * self.wall_ns_per_tick) as u64;
+        let (nap, margin) = nap_and_margin(ahead as f64 * self.wall_ns_per_tick);
         // short enough to notice a stop request or an absence soon
-        let nap = nap.min(MAX_NAP_NS).min(self.timeout_ns / 4);
+        let nap = nap.min(self.timeout_ns / 4);
         let wake = epoch_ns + published_ns + nap;
-        // only when a sleep is worth its wake-up
-        if wake >= monotonic_ns() + 20_000 {
+        if wake >= monotonic_ns() + MIN_NAP_NS {
             crate::time::sleep_until(wake, 0);
+            backoff.respin(margin);
         }
     }
 
@@ -302,44 +318,91 @@ impl Lockstep {
     }
 }
 
-/// Polls a wait spins before it sleeps, when the peer runs on another core (each poll is a
-/// receive and 32 pause instructions: about 1.5 µs, so about 100 µs in all).
-const SPIN_POLLS: u64 = 64;
+/// A nap towards a state expected `to_go_ns` after the one just read, and the margin it
+/// leaves before that arrival: the larger of [`NAP_MARGIN_NS`] and [`NAP_MARGIN_SHARE`] of the
+/// time to go; at most [`MAX_NAP_NS`].
+fn nap_and_margin(to_go_ns: f64) -> (u64, u64) {
+    let margin = (NAP_MARGIN_SHARE * to_go_ns).max(NAP_MARGIN_NS as f64);
+    let nap = ((to_go_ns - margin).max(0.0) as u64).min(MAX_NAP_NS);
+    (nap, margin as u64)
+}
+
+/// How long a wait for a peer on another core spins before it sleeps in short steps: the
+/// peer is usually microseconds away (a plan is the slow loop's 10–20 µs after its state),
+/// and a sleep wakes tens of µs late on a VM. The fast loop waiting for a plan holds up
+/// nothing by spinning: the plant on its core waits for the fast loop.
+const SPIN_NS: u64 = 300_000;
+
+/// A wait that has lasted this long (a dead or paused peer) sleeps longer between polls.
+const LONG_WAIT_NS: u64 = 20_000_000;
 
 /// Polling backoff for lockstep waits.
 /// - The peer shares this core: yield it at once (spinning holds off the very process waited
-///   for); a yield hands over in about 1 µs (`scripts/bench --only ipc_one_way_same_core`).
-/// - The peer runs on another core: spin briefly (it is usually microseconds away), then sleep
-///   in short steps. Not yield: a yielding process stays runnable, and the process it shares
-///   its core with (the logger, compressing) then keeps the core for a whole time slice of
-///   milliseconds; a sleeper that wakes takes the core back at once.
+///   for); a yield hands over in a few µs (`scripts/bench --only ipc_one_way_same_core`).
+/// - The peer runs on another core: spin for [`SPIN_NS`] (and again after a nap, through its
+///   margin), then sleep in short steps. Not yield: a yielding process stays runnable, and
+///   the process it shares its core with (the logger, compressing) then keeps the core for a
+///   whole time slice of milliseconds; a sleeper that wakes takes the core back at once.
 /// - After a long wait (a dead or paused peer), sleep longer so it costs no CPU.
 #[derive(Debug)]
 struct Backoff {
     polls: u64,
     same_core: bool,
+    started_ns: u64,
+    spin_until_ns: u64,
 }
 
 impl Backoff {
     fn new(same_core: bool) -> Self {
+        let now = monotonic_ns();
         Backoff {
             polls: 0,
             same_core,
+            started_ns: now,
+            spin_until_ns: now + SPIN_NS,
         }
+    }
+
+    /// Spin again, for `extra_ns` more than usual: a nap ended a margin before the arrival.
+    fn respin(&mut self, extra_ns: u64) {
+        self.spin_until_ns = monotonic_ns() + SPIN_NS + extra_ns;
     }
 
     fn snooze(&mut self) {
         self.polls += 1;
-        if self.polls > 4096 + SPIN_POLLS {
+        let now = monotonic_ns();
+        if now > self.started_ns + LONG_WAIT_NS {
             std::thread::sleep(std::time::Duration::from_micros(50));
         } else if self.same_core {
             std::thread::yield_now();
-        } else if self.polls < SPIN_POLLS {
+        } else if now < self.spin_until_ns {
             for _ in 0..32 {
                 core::hint::spin_loop();
             }
         } else {
             std::thread::sleep(std::time::Duration::from_micros(10));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{nap_and_margin, MAX_NAP_NS, NAP_MARGIN_NS};
+
+    #[test]
+    fn a_nap_ends_a_margin_before_the_expected_state() {
+        // 19 ticks to go at 40 µs a tick: 760 µs, wake 150 µs before it
+        assert_eq!(nap_and_margin(760_000.0), (610_000, NAP_MARGIN_NS));
+        // far ahead (paced at 1 ms a tick), the margin is 15 % of the time to go
+        let (nap, margin) = nap_and_margin(4_000_000.0);
+        assert_eq!((nap, margin), (3_400_000, 600_000));
+        assert_eq!(nap + margin, 4_000_000);
+    }
+
+    #[test]
+    fn a_state_due_within_the_margin_is_not_napped_for_and_naps_are_bounded() {
+        assert_eq!(nap_and_margin(100_000.0).0, 0);
+        assert_eq!(nap_and_margin(0.0), (0, NAP_MARGIN_NS));
+        assert_eq!(nap_and_margin(1e12).0, MAX_NAP_NS);
     }
 }

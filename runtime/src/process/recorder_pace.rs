@@ -26,15 +26,57 @@ pub const CHECK_EVERY: u64 = 64;
 /// this lead and one check interval).
 pub const MAX_LEAD: u64 = 1024;
 
+/// What the logger's heartbeats said: how far it recorded, and how many drains it beat since
+/// the plant's last state was recorded.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct Progress {
+    /// Newest state tick the logger said it recorded.
+    recorded: u64,
+    /// Its process id, once heard.
+    pid: Option<u32>,
+    /// The plant's last tick, once it is published: the recording must reach it.
+    last_tick: Option<u64>,
+    /// Heartbeats (one per drain) heard since one said the last tick was recorded; counted
+    /// beat by beat, so a later drain's beat read in the same look counts too.
+    beats_after_last: Option<u64>,
+}
+
+impl Progress {
+    /// One heartbeat of the logger `pid`, stamped with the newest state tick it recorded.
+    fn hear(&mut self, pid: u32, tick: u64) {
+        if self.pid != Some(pid) {
+            // a restarted logger starts over from what it recorded first
+            self.recorded = tick;
+            self.pid = Some(pid);
+        }
+        self.recorded = self.recorded.max(tick);
+        if let Some(n) = &mut self.beats_after_last {
+            *n += 1;
+        } else if self.last_tick.is_some_and(|k| self.recorded >= k) {
+            self.beats_after_last = Some(0);
+        }
+    }
+
+    /// The plant published its last state, tick `k`.
+    fn last_published(&mut self, k: u64) {
+        self.last_tick = Some(k);
+        if self.recorded >= k {
+            self.beats_after_last.get_or_insert(0);
+        }
+    }
+
+    /// Whether a drain that began after the one that recorded the last tick has beaten.
+    fn drained_past_last(&self) -> bool {
+        self.beats_after_last.is_some_and(|n| n >= 1)
+    }
+}
+
 /// The plant's view of the logger's progress.
 pub struct RecorderPace {
     heartbeats: Reader<Heartbeat>,
-    /// Newest state tick the logger said it recorded.
-    recorded: u64,
+    progress: Progress,
     /// When it last said anything (CLOCK_MONOTONIC ns).
     heard_ns: u64,
-    /// Its process id, once heard.
-    pid: Option<u32>,
     /// Wall time without a word after which it is absent (`lockstep.timeout_ms`).
     timeout_ns: u64,
     /// Checks that had to wait.
@@ -48,9 +90,8 @@ impl RecorderPace {
     pub fn open(s: &Session) -> Result<Self, ProcessError> {
         Ok(RecorderPace {
             heartbeats: s.reader(ReaderDepth::Log)?,
-            recorded: 0,
+            progress: Progress::default(),
             heard_ns: monotonic_ns(),
-            pid: None,
             timeout_ns: s.scenario.lockstep.timeout_ms * 1_000_000,
             waits: 0,
             waited_ns: 0,
@@ -65,12 +106,7 @@ impl RecorderPace {
     fn listen(&mut self) -> Result<(), ProcessError> {
         while let Some(h) = self.heartbeats.next_valid()? {
             if h.header.source == Role::Logger.code() {
-                if self.pid != Some(h.pid) {
-                    // a restarted logger starts over from what it recorded first
-                    self.recorded = h.header.tick;
-                    self.pid = Some(h.pid);
-                }
-                self.recorded = self.recorded.max(h.header.tick);
+                self.progress.hear(h.pid, h.header.tick);
                 self.heard_ns = monotonic_ns();
             }
         }
@@ -80,7 +116,7 @@ impl RecorderPace {
     /// Whether the logger can still catch up: its process exists and it spoke within the
     /// timeout.
     fn present(&self) -> bool {
-        let alive = self.pid.is_none_or(|pid| {
+        let alive = self.progress.pid.is_none_or(|pid| {
             // SAFETY: signal 0 only checks that the process exists.
             unsafe { libc::kill(pid as libc::pid_t, 0) == 0 }
         });
@@ -107,7 +143,7 @@ impl RecorderPace {
         if !self.present() {
             return ls.set_absent(s, Role::Logger, true, k);
         }
-        if k <= self.recorded + MAX_LEAD {
+        if k <= self.progress.recorded + MAX_LEAD {
             return Ok(());
         }
         self.wait_for(s, ls, k, k - MAX_LEAD)
@@ -124,16 +160,20 @@ impl RecorderPace {
         ls: &mut Lockstep,
         k: u64,
     ) -> Result<(), ProcessError> {
+        self.progress.last_published(k);
         self.listen()?;
         if ls.is_absent(Role::Logger) || !self.present() {
             return Ok(());
         }
-        if self.recorded < k {
+        if self.progress.recorded < k {
             self.wait_for(s, ls, k, k)?;
         }
-        let seen = self.heard_ns;
+        // Counted by beats, not by the time of the last one: the drain after the one that
+        // recorded tick k may have beaten already, and the logger beats after an empty drain
+        // only once, so waiting for a beat after it would wait for the next heartbeat of its
+        // session (most of a second).
         let t0 = monotonic_ns();
-        while self.heard_ns == seen && self.present() && !ls.is_absent(Role::Logger) {
+        while !self.progress.drained_past_last() && self.present() && !ls.is_absent(Role::Logger) {
             std::thread::sleep(std::time::Duration::from_micros(20));
             self.listen()?;
         }
@@ -151,7 +191,7 @@ impl RecorderPace {
     ) -> Result<(), ProcessError> {
         let t0 = monotonic_ns();
         self.waits += 1;
-        while self.recorded < needed {
+        while self.progress.recorded < needed {
             if !self.present() {
                 ls.set_absent(s, Role::Logger, true, k)?;
                 break;
@@ -161,5 +201,55 @@ impl RecorderPace {
         }
         self.waited_ns += monotonic_ns() - t0;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Progress;
+
+    #[test]
+    fn the_drain_after_the_one_that_recorded_the_last_tick_counts_when_read_in_the_same_look() {
+        let mut p = Progress::default();
+        p.hear(7, 4990);
+        p.last_published(5000);
+        assert!(!p.drained_past_last());
+        // both beats (the drain that recorded 5000, then the empty one) read at once
+        p.hear(7, 5000);
+        p.hear(7, 5000);
+        assert!(p.drained_past_last());
+    }
+
+    #[test]
+    fn a_drain_that_recorded_the_last_tick_before_it_was_known_is_the_first_of_the_count() {
+        let mut p = Progress::default();
+        p.hear(7, 5000);
+        p.last_published(5000);
+        assert!(!p.drained_past_last(), "no drain after it yet");
+        p.hear(7, 5000);
+        assert!(p.drained_past_last());
+    }
+
+    #[test]
+    fn beats_short_of_the_last_tick_do_not_count() {
+        let mut p = Progress::default();
+        p.last_published(5000);
+        for t in [4000, 4500, 4999] {
+            p.hear(7, t);
+        }
+        assert!(!p.drained_past_last());
+        p.hear(7, 5000);
+        assert!(!p.drained_past_last());
+        p.hear(7, 5000);
+        assert!(p.drained_past_last());
+    }
+
+    #[test]
+    fn a_restarted_logger_starts_over_from_its_first_word() {
+        let mut p = Progress::default();
+        p.hear(7, 3000);
+        p.hear(9, 1200);
+        assert_eq!(p.recorded, 1200);
+        assert_eq!(p.pid, Some(9));
     }
 }

@@ -78,6 +78,13 @@ const START_TIMEOUT_NS: u64 = 60_000_000_000;
 /// Log the first rejects of a channel, then one in this many.
 const REJECT_LOG_EVERY: u64 = 1000;
 
+/// The slow loop's time slice in lockstep. It shares its core with the logger, whose drains
+/// last hundreds of µs; with the default slice (3 ms on two cores) a slow loop woken for its
+/// state waited for a drain to end, and the fast loop (and so the plant) for its plan: the
+/// state's age at the slow loop averaged about 100 µs, about 30 µs with this slice
+/// (`scripts/bench --only lockstep_realtime_factor` → `last_run.slow_input_age_mean_us`).
+const LOCKSTEP_SLOW_SLICE_NS: u64 = 100_000;
+
 /// The parts every process shares: scenario, channels to the launcher, real-time setup,
 /// heartbeats, fault events, loop statistics.
 pub struct Session {
@@ -164,14 +171,16 @@ impl Session {
     }
 
     /// Apply the loop's real-time requests. Lockstep asks only for the loop's core (when
-    /// `lockstep.pin`): simulated time needs no priority, and the placement lets a wait hand
-    /// its core to the peer. Refusals are logged loudly, never fatal.
+    /// `lockstep.pin`) and, for the slow loop, a short time slice: simulated time needs no
+    /// priority, and the placement lets a wait hand its core to the peer. Refusals are logged
+    /// loudly, never fatal.
     pub fn apply_realtime(&mut self, timing: &LoopTiming) {
         let req = match self.args.clock {
             ClockMode::Lockstep => RtRequest {
                 core: timing.core.filter(|_| self.scenario.lockstep.pin),
                 // the short sleeps of a lockstep wait end on time
                 timer_slack_ns: Some(self.scenario.realtime.timer_slack_ns),
+                time_slice_ns: (self.role == Role::Slow).then_some(LOCKSTEP_SLOW_SLICE_NS),
                 ..RtRequest::default()
             },
             ClockMode::Realtime => {
@@ -182,6 +191,7 @@ impl Session {
                     core: timing.core,
                     cpu_dma_latency: rt.cpu_dma_latency,
                     timer_slack_ns: Some(rt.timer_slack_ns),
+                    time_slice_ns: None,
                 }
             }
         };

@@ -96,6 +96,14 @@ pub struct RtGrants {
     pub cpu_dma_latency: Grant,
     /// Timer slack.
     pub timer_slack: Grant,
+    /// A time slice of the normal policy (`sched_setattr`'s `sched_runtime`; kernels before
+    /// 6.12 accept and ignore it).
+    #[serde(default = "not_requested")]
+    pub time_slice: Grant,
+}
+
+fn not_requested() -> Grant {
+    Grant::NotRequested
 }
 
 impl RtGrants {
@@ -117,6 +125,7 @@ impl RtGrants {
             ("core pinning", &self.pinned),
             ("/dev/cpu_dma_latency", &self.cpu_dma_latency),
             ("timer slack", &self.timer_slack),
+            ("time slice", &self.time_slice),
         ] {
             if let Grant::Refused { errno, error } = g {
                 out.push(format!("{what} refused (errno {errno}: {error})"));

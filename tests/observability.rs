@@ -112,6 +112,77 @@ fn check_with_official_reader(dir: &Path, duration_ns: u64) -> Option<i64> {
     offset
 }
 
+/// `logger.compression`: the same lockstep run recorded with zstd, LZ4 and no compression
+/// holds the same messages (lockstep is deterministic: the same log times and the same states,
+/// to the bit), the report names the compression, and the official reader finds the chunks
+/// compressed as asked (MCAP names uncompressed chunks "").
+#[test]
+fn a_recording_compressed_with_lz4_or_not_at_all_holds_the_same_messages() {
+    let _lock = shared();
+    let cfg = repo().join("config").join("default.toml");
+    // per compression: (name, (channel, log time) of the control messages, the states' q)
+    type Seen = (String, Vec<(String, u64)>, Vec<Value>);
+    let mut seen: Vec<Seen> = Vec::new();
+    let mut guards = Vec::new();
+    for (mode, mcap_name) in [("zstd", "zstd"), ("lz4", "lz4"), ("none", "")] {
+        let dir = out_dir(&format!("obs-compression-{mode}"));
+        let guard = RunGuard::new(&dir);
+        let set = format!("logger.compression=\"{mode}\"");
+        let out = run(&[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--clock",
+            "lockstep",
+            "--duration",
+            "0.5",
+            "--out",
+            dir.to_str().unwrap(),
+            "--set",
+            &set,
+        ]);
+        assert!(
+            out.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r = report(&dir);
+        assert_eq!(r["recording"]["compression"], mode, "{}", r["recording"]);
+        if let Some(v) = outside_reader("mcap_summary.py", &[&dir.join("log.mcap")]) {
+            for (file, f) in v.as_object().unwrap() {
+                assert_eq!(
+                    f["compressions"],
+                    serde_json::json!([mcap_name]),
+                    "{mode}: {file}"
+                );
+            }
+        }
+        let msgs = read_messages(&dir.join("log.mcap")).unwrap();
+        // in log-time order per channel (the file interleaves channels as they were drained)
+        let mut times: Vec<(String, u64)> = msgs
+            .iter()
+            .filter(|m| matches!(m.topic.as_str(), "state" | "command" | "telemetry" | "plan"))
+            .map(|m| (m.topic.clone(), m.log_time))
+            .collect();
+        times.sort();
+        let q: Vec<Value> = msgs
+            .iter()
+            .filter(|m| m.topic == "state")
+            .map(|m| m.data["q"].clone())
+            .collect();
+        assert_eq!(q.len(), 501, "{mode}: every state of 0.5 s recorded");
+        seen.push((mode.to_string(), times, q));
+        guards.push(guard);
+    }
+    for (mode, times, q) in &seen[1..] {
+        assert_eq!(times, &seen[0].1, "{mode}: the same messages as with zstd");
+        assert_eq!(q, &seen[0].2, "{mode}: the same states as with zstd");
+    }
+    for g in &guards {
+        assert_all_gone(g);
+    }
+}
+
 #[test]
 fn a_lockstep_recording_is_on_simulated_time_and_spans_the_run() {
     let _lock = shared();

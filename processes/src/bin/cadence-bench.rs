@@ -99,7 +99,7 @@ struct Cli {
 }
 
 /// Names of every benchmark, in run order.
-const BENCHES: [&str; 31] = [
+const BENCHES: [&str; 32] = [
     "ipc_one_way",
     "ipc_one_way_same_core",
     "ipc_one_way_copy",
@@ -130,6 +130,7 @@ const BENCHES: [&str; 31] = [
     "cost_growth",
     "lockstep_realtime_factor",
     "lockstep_factor_by_duration",
+    "logger_compression",
     "zenoh_one_way",
 ];
 
@@ -879,31 +880,7 @@ fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Resul
     let mut factors = Vec::new();
     let mut last_report = Value::Null;
     for _ in 0..runs {
-        let st = std::process::Command::new(&exe)
-            .args(["run", "--clock", "lockstep", "--force", "--duration"])
-            .arg(duration_s.to_string())
-            .arg("--config")
-            .arg(dir.join("default.toml"))
-            .arg("--out")
-            .arg(&out)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .status()
-            .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
-        if !st.success() {
-            return Err(format!(
-                "the lockstep run failed ({st}); see {}",
-                out.display()
-            ));
-        }
-        let r: Value = std::fs::read_to_string(out.join("report.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .ok_or("no report.json")?;
-        let wall = r["wall_s"]
-            .as_f64()
-            .filter(|w| *w > 0.0)
-            .ok_or("report.json has no wall_s")?;
+        let (r, wall) = lockstep_run(&exe, dir, duration_s, &out, &[])?;
         factors.push(duration_s / wall);
         last_report = r;
     }
@@ -946,6 +923,123 @@ fn lockstep_factor(dir: &std::path::Path, duration_s: f64, runs: usize) -> Resul
             "plant_waited_for_logger_ms": last_report["plant"]["recorder_wait_ms"],
             "logger_lost": lost,
         },
+    }))
+}
+
+/// One lockstep run of the default scenario in `out` (cleared first), with `--set` overrides:
+/// its `report.json` and its wall time (start barrier to last tick), s.
+fn lockstep_run(
+    exe: &std::path::Path,
+    dir: &std::path::Path,
+    duration_s: f64,
+    out: &std::path::Path,
+    sets: &[String],
+) -> Result<(Value, f64), String> {
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(["run", "--clock", "lockstep", "--force", "--duration"])
+        .arg(duration_s.to_string())
+        .arg("--config")
+        .arg(dir.join("default.toml"))
+        .arg("--out")
+        .arg(out);
+    for set in sets {
+        cmd.arg("--set").arg(set);
+    }
+    let st = cmd
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+    if !st.success() {
+        return Err(format!(
+            "the lockstep run failed ({st}); see {}",
+            out.display()
+        ));
+    }
+    let r: Value = std::fs::read_to_string(out.join("report.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or("no report.json")?;
+    let wall = r["wall_s"]
+        .as_f64()
+        .filter(|w| *w > 0.0)
+        .ok_or("report.json has no wall_s")?;
+    Ok((r, wall))
+}
+
+/// The recording's chunk compression against the logger's CPU, the file's size and the
+/// lockstep factor: 5 s lockstep runs of the default scenario, the three settings of
+/// `logger.compression` taken in turn, five rounds; medians per setting.
+fn logger_compression(dir: &std::path::Path) -> Result<Value, String> {
+    const MODES: [&str; 3] = ["zstd", "lz4", "none"];
+    const ROUNDS: usize = 5;
+    let duration_s = 5.0;
+    let exe = cadence_exe()?;
+    unpin();
+    let out =
+        std::env::temp_dir().join(format!("cadence-bench-compression-{}", std::process::id()));
+    // per mode: (factor, logger CPU ms, bytes, plant's wait for the recording ms, the
+    // logger's drain work ms)
+    let mut runs: Vec<Vec<[f64; 5]>> = vec![Vec::new(); MODES.len()];
+    for _ in 0..ROUNDS {
+        for (m, mode) in MODES.iter().enumerate() {
+            let set = format!("logger.compression=\"{mode}\"");
+            let (r, wall) = lockstep_run(&exe, dir, duration_s, &out, &[set])?;
+            if r["recording"]["compression"] != json!(mode) {
+                return Err(format!(
+                    "the run recorded with {} instead of {mode}",
+                    r["recording"]["compression"]
+                ));
+            }
+            runs[m].push([
+                duration_s / wall,
+                r["loops"]["logger"]["cpu_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+                r["recording"]["bytes"].as_f64().unwrap_or(f64::NAN),
+                r["plant"]["recorder_wait_ms"].as_f64().unwrap_or(f64::NAN),
+                r["loops"]["logger"]["compute_us"]["mean"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN)
+                    * r["loops"]["logger"]["cycles"].as_f64().unwrap_or(f64::NAN)
+                    / 1e3,
+            ]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    core_affinity::set_for_current(core_affinity::CoreId { id: 0 });
+    let median = |v: &[[f64; 5]], k: usize| {
+        let mut x: Vec<f64> = v.iter().map(|r| r[k]).collect();
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2]
+    };
+    let mut rows = Map::new();
+    for (m, mode) in MODES.iter().enumerate() {
+        let v = &runs[m];
+        let row = json!({
+            "lockstep_factor_median": median(v, 0),
+            "logger_cpu_ms_median": median(v, 1),
+            "logger_drain_ms_median": median(v, 4),
+            "logger_drain_ms_range": [
+                v.iter().map(|r| r[4]).fold(f64::INFINITY, f64::min),
+                v.iter().map(|r| r[4]).fold(0.0, f64::max),
+            ],
+            "bytes_median": median(v, 2),
+            "plant_waited_for_recording_ms_median": median(v, 3),
+            "runs": v.len(),
+        });
+        cadence_processes::note!(
+            "  logger_compression {mode:>4}: logger CPU {:.0} ms per 5 s run (drains {:.0} ms), {:.2} MB, lockstep {:.1}× (medians of {})",
+            median(v, 1),
+            median(v, 4),
+            median(v, 2) / 1e6,
+            median(v, 0),
+            v.len()
+        );
+        rows.insert((*mode).into(), row);
+    }
+    Ok(json!({
+        "unit": "medians over the runs of each setting; logger CPU in ms per run (set-up included), its drains' compute in ms per run, bytes of log.mcap",
+        "duration_s": duration_s,
+        "by_compression": rows,
     }))
 }
 
@@ -1260,6 +1354,7 @@ fn main() -> ExitCode {
             "cost_growth" => cost_growth(&cli.config_dir, cli.samples),
             "lockstep_realtime_factor" => lockstep_factor(&cli.config_dir, 5.0, 5),
             "lockstep_factor_by_duration" => lockstep_by_duration(&cli.config_dir),
+            "logger_compression" => logger_compression(&cli.config_dir),
             "zenoh_one_way" => zenoh_one_way(&cli.config_dir, 5.0),
             _ => Err(format!("no runner for {name}")),
         };
@@ -1274,7 +1369,7 @@ fn main() -> ExitCode {
         };
         let placement = if name == "zenoh_one_way" {
             json!("a realtime split run of seed 000 on this machine: the plant side (plant, fast, logger, bridge) and the MPC side (slow, bridge) as two launchers in namespaces of their own, their bridges on tcp/127.0.0.1; each process on its loop's core, the bridges on core 1; the runs' grants are in their report.json → machine")
-        } else if name.starts_with("lockstep_") {
+        } else if name.starts_with("lockstep_") || name == "logger_compression" {
             json!("a whole lockstep run: each process pinned to its loop's core (lockstep.pin), SCHED_OTHER; the run's grants are in its report.json → machine")
         } else {
             json!("this process on core 0, SCHED_OTHER")
@@ -1298,6 +1393,7 @@ fn main() -> ExitCode {
                         | "cost_growth"
                         | "lockstep_realtime_factor"
                         | "lockstep_factor_by_duration"
+                        | "logger_compression"
                         | "zenoh_one_way"
                 ) =>
             {

@@ -27,12 +27,43 @@ impl ConstraintsSection {
     }
 }
 
+/// How the recording's MCAP chunks are compressed (`logger.compression`).
+///
+/// The choice trades the logger's CPU against the file's size; every MCAP reader reads all
+/// three. Measured on the default scenario (`scripts/bench --only logger_compression`,
+/// `docs/performance.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ChunkCompression {
+    /// zstd at level 1: the smallest files.
+    #[default]
+    Zstd,
+    /// LZ4 (frame format): faster than zstd, larger files.
+    Lz4,
+    /// Uncompressed chunks: the least CPU, the largest files.
+    None,
+}
+
+impl ChunkCompression {
+    /// The name MCAP gives it (and the report prints); `none` for uncompressed chunks.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChunkCompression::Zstd => "zstd",
+            ChunkCompression::Lz4 => "lz4",
+            ChunkCompression::None => "none",
+        }
+    }
+}
+
 /// `[logger]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoggerSection {
     /// Timing and placement (the file has its keys at the section's top level).
     pub timing: LoopTiming,
+    /// Chunk compression of the recording: `zstd` (default), `lz4` or `none`.
+    #[serde(default)]
+    pub compression: ChunkCompression,
 }
 
 impl Default for LoggerSection {
@@ -45,6 +76,7 @@ impl Default for LoggerSection {
                 core: None,
                 priority: None,
             },
+            compression: ChunkCompression::default(),
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod elastic_joint;
 pub mod equilibrium;
 pub mod evaluate;
 mod integrate;
+mod joint_sines;
 pub mod kinematics;
 pub mod linalg;
 pub mod parallel;
@@ -26,6 +27,7 @@ pub mod space_robot;
 pub use double_integrator::DoubleIntegrator;
 pub use elastic_joint::{ElasticJoint, ElasticJointParams};
 pub use integrate::{rk4_step, rk4_step_fused, rk4_step_with_power, ForwardDynamics};
+pub use joint_sines::JointSines;
 pub use linalg::{JointMat, JointVec, LinalgError};
 pub use puma560::{Puma560, Puma560Params, Uncertain, AKB_UNCERTAINTY};
 pub use serial_chain::SerialChain;
@@ -154,6 +156,20 @@ pub trait Manipulator {
         }
         self.subtract_elastic(q, qdd);
         solve_spd(self.dof(), &m, qdd)
+    }
+
+    /// [`Manipulator::forward_dynamics_generalized`], keeping in `sines` the sines of the joint
+    /// angles the evaluation computed, so that other terms of the same evaluation (the plant's
+    /// disturbance) need not compute them again. A model keeps none unless it overrides this.
+    fn forward_dynamics_generalized_keeping_sines(
+        &self,
+        q: &JointVec,
+        qd: &JointVec,
+        f: &JointVec,
+        qdd: &mut JointVec,
+        _sines: &mut JointSines,
+    ) -> Result<(), LinalgError> {
+        self.forward_dynamics_generalized(q, qd, f, qdd)
     }
 
     /// Forward dynamics under inputs u: `q̈ = M⁻¹ (B u − C q̇ − g − K q)`.

@@ -3,7 +3,7 @@
 
 use super::integrate::ForwardDynamics;
 use super::linalg::{JointVec, ZERO_VEC};
-use super::Model;
+use super::{JointSines, Model};
 use crate::dims::MAX_DOF;
 use crate::rng::SplitMix64;
 
@@ -117,9 +117,16 @@ impl Disturbance {
     /// The disturbance of joint `i` at time `t` (s), state (q, q̇), rad/s².
     #[inline]
     pub fn accel(&self, i: usize, t: f64, q: f64, qd: f64) -> f64 {
+        self.accel_with_sines(i, t, q, qd, &JointSines::default())
+    }
+
+    /// [`Disturbance::accel`], with the sines of the joint angles the model's evaluation at
+    /// this state already computed.
+    #[inline]
+    pub fn accel_with_sines(&self, i: usize, t: f64, q: f64, qd: f64, sines: &JointSines) -> f64 {
         let a = self.eta[i];
         let eta = if a != 0.0 {
-            0.5 * a * q.sin() + 0.2 * a * qd.clamp(-1.0, 1.0) + 0.3 * a * self.w[i]
+            0.5 * a * sines.sin(i, q) + 0.2 * a * qd.clamp(-1.0, 1.0) + 0.3 * a * self.w[i]
         } else {
             0.0
         };
@@ -188,9 +195,10 @@ impl PlantPhysics {
                 f_net[i] -= t;
             }
         }
+        let mut sines = JointSines::default();
         if self
             .model
-            .forward_dynamics_generalized(q, qd, &f_net, qdd)
+            .forward_dynamics_generalized_keeping_sines(q, qd, &f_net, qdd, &mut sines)
             .is_err()
         {
             // M not positive definite: the state is meaningless; the plant reports divergence.
@@ -200,8 +208,62 @@ impl PlantPhysics {
             return [p_in, p_f];
         }
         for i in 0..n {
-            qdd[i] += self.disturbance.accel(i, self.t, q[i], qd[i]);
+            qdd[i] += self
+                .disturbance
+                .accel_with_sines(i, self.t, q[i], qd[i], &sines);
         }
         [p_in, p_f]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Puma560, Puma560Params};
+
+    /// The plant's evaluation reads the PUMA's sin q₂, sin q₃ for η instead of computing them:
+    /// q̈ must be what the model and the disturbance give when each computes its own sines.
+    #[test]
+    fn sharing_the_models_sines_with_eta_changes_no_bit() {
+        let eta = [16.0, 28.0, 68.0];
+        let profile = DisturbanceProfile {
+            eta_amplitude: &eta,
+            ..DisturbanceProfile::default()
+        };
+        let mut physics = PlantPhysics {
+            model: Box::new(Puma560::new(Puma560Params::default())),
+            friction: Some(Friction::new(&[0.5, 0.4, 0.3], &[1.0, 0.8, 0.6], 0.01)),
+            disturbance: Disturbance::new(Some(&profile), 3, 0),
+            t: 0.25,
+        };
+        let mut rng = crate::rng::SplitMix64::new(5, 1);
+        for _ in 0..2_000 {
+            physics.disturbance.resample(3);
+            let (mut q, mut qd, mut u) = (ZERO_VEC, ZERO_VEC, ZERO_VEC);
+            for i in 0..3 {
+                q[i] = 3.0 * rng.symmetric();
+                qd[i] = 4.0 * rng.symmetric();
+                u[i] = 100.0 * rng.symmetric();
+            }
+            let mut got = ZERO_VEC;
+            physics.accel_and_power(&q, &qd, &u, &mut got);
+
+            let mut f = ZERO_VEC;
+            physics.model.generalized_force(&q, &u, &mut f);
+            if let Some(fr) = &physics.friction {
+                for i in 0..3 {
+                    f[i] -= fr.torque(i, qd[i]);
+                }
+            }
+            let mut want = ZERO_VEC;
+            physics
+                .model
+                .forward_dynamics_generalized(&q, &qd, &f, &mut want)
+                .unwrap();
+            for i in 0..3 {
+                want[i] += physics.disturbance.accel(i, physics.t, q[i], qd[i]);
+                assert_eq!(got[i].to_bits(), want[i].to_bits(), "q̈[{i}] at q {q:?}");
+            }
+        }
     }
 }

@@ -9,7 +9,7 @@
 //! m13 entry is present, and g2 carries the `+ g4·C23` term without which g is not a gradient.
 
 use super::linalg::{solve_spd_fixed, JointMat, JointVec, LinalgError};
-use super::Manipulator;
+use super::{JointSines, Manipulator};
 
 /// The abbreviated constants. Sums of AKB constants appear as one coefficient, rounded as AKB
 /// print them (e.g. `m22_base` = Im2 + I2 + I6 ≈ 6.79), so the published check values hold.
@@ -217,6 +217,29 @@ impl Puma560 {
         Puma560 { p }
     }
 
+    /// Forward dynamics on trigonometry already computed: M, C q̇ + g and the Cholesky solve.
+    fn forward_dynamics_at(
+        &self,
+        t: &Trig,
+        qd: &JointVec,
+        f: &JointVec,
+        qdd: &mut JointVec,
+    ) -> Result<(), LinalgError> {
+        let m = self.mass_matrix_at(t);
+        let c = self.coriolis_matrix_at(t, qd);
+        let g = self.gravity_at(t);
+        for i in 0..3 {
+            // bias n = C q̇ (as mat_vec sums it) + g
+            let mut s = 0.0;
+            for j in 0..3 {
+                s += c[i][j] * qd[j];
+            }
+            let n = s + g[i];
+            qdd[i] = f[i] - n;
+        }
+        solve_spd_fixed(&m, qdd)
+    }
+
     /// ∂M/∂q_k for k = 0..3 (M does not depend on q1, so k = 0 is zero).
     fn mass_matrix_derivatives(&self, t: &Trig) -> [[[f64; 3]; 3]; 3] {
         let p = &self.p;
@@ -315,20 +338,22 @@ impl Manipulator for Puma560 {
         f: &JointVec,
         qdd: &mut JointVec,
     ) -> Result<(), LinalgError> {
+        self.forward_dynamics_at(&trig(q), qd, f, qdd)
+    }
+
+    /// The same evaluation, keeping sin q₂ and sin q₃ of its trigonometry.
+    fn forward_dynamics_generalized_keeping_sines(
+        &self,
+        q: &JointVec,
+        qd: &JointVec,
+        f: &JointVec,
+        qdd: &mut JointVec,
+        sines: &mut JointSines,
+    ) -> Result<(), LinalgError> {
         let t = trig(q);
-        let m = self.mass_matrix_at(&t);
-        let c = self.coriolis_matrix_at(&t, qd);
-        let g = self.gravity_at(&t);
-        for i in 0..3 {
-            // bias n = C q̇ (as mat_vec sums it) + g
-            let mut s = 0.0;
-            for j in 0..3 {
-                s += c[i][j] * qd[j];
-            }
-            let n = s + g[i];
-            qdd[i] = f[i] - n;
-        }
-        solve_spd_fixed(&m, qdd)
+        sines.keep(1, t.s2);
+        sines.keep(2, t.s3);
+        self.forward_dynamics_at(&t, qd, f, qdd)
     }
 
     fn potential_energy(&self, q: &JointVec) -> f64 {
@@ -376,6 +401,10 @@ mod tests {
             model
                 .forward_dynamics_generalized(&q, &qd, &f, &mut fused)
                 .unwrap();
+            let (mut keeping, mut sines) = (ZERO_VEC, JointSines::default());
+            model
+                .forward_dynamics_generalized_keeping_sines(&q, &qd, &f, &mut keeping, &mut sines)
+                .unwrap();
             let want = generic(&model, &q, &qd, &f);
             for i in 0..3 {
                 assert_eq!(
@@ -385,6 +414,16 @@ mod tests {
                     fused[i],
                     want[i]
                 );
+                assert_eq!(
+                    keeping[i].to_bits(),
+                    want[i].to_bits(),
+                    "q̈[{i}] keeping sines"
+                );
+            }
+            // sin q₂ and sin q₃ kept, each what sin gives; sin q₁ is not computed here
+            assert_eq!(sines.kept(), 0b110);
+            for i in 0..3 {
+                assert_eq!(sines.sin(i, q[i]).to_bits(), q[i].sin().to_bits());
             }
         }
     }

@@ -7,9 +7,9 @@ use super::lockstep::Lockstep;
 use super::outputs::Histograms;
 use super::{ProcessError, Session};
 use crate::channels::{Reader, ReaderDepth, Topic};
-use crate::config::{ClockMode, LoopTiming, Scenario};
+use crate::config::{ChunkCompression, ClockMode, LoopTiming, Scenario};
 use crate::layout;
-use crate::recording::{LogRecord, McapLog, TimeBase};
+use crate::recording::{Compression, LogRecord, McapLog, TimeBase};
 use crate::stats::{ChannelCount, LoggerResults};
 use crate::wire::*;
 use std::collections::BTreeMap;
@@ -37,9 +37,19 @@ pub struct LoggerShell {
     restarted: bool,
     log: Option<McapLog>,
     about: Vec<(&'static str, String)>,
+    compression: ChunkCompression,
     clock: ClockMode,
     /// The previous drain found a state.
     found_before: bool,
+}
+
+/// The recording's compression as the scenario chose it.
+fn codec(c: ChunkCompression) -> Compression {
+    match c {
+        ChunkCompression::Zstd => Compression::Zstd,
+        ChunkCompression::Lz4 => Compression::Lz4,
+        ChunkCompression::None => Compression::None,
+    }
 }
 
 /// The logger's period in lockstep, µs.
@@ -119,6 +129,7 @@ impl Shell for LoggerShell {
                     s.scenario.plant.timing.period_ns().to_string(),
                 ),
             ],
+            compression: s.scenario.logger.compression,
             clock: s.args.clock,
             found_before: false,
         })
@@ -162,7 +173,8 @@ impl Shell for LoggerShell {
             path: path.display().to_string(),
             reason: e.to_string(),
         };
-        let mut log = McapLog::create(&path, time_base, &self.about).map_err(io)?;
+        let mut log =
+            McapLog::create(&path, time_base, codec(self.compression), &self.about).map_err(io)?;
         // The resolved scenario goes in first, on disk at once: a recording cut short by any
         // end still says what ran, and its report can be rebuilt.
         let config =

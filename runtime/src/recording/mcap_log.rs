@@ -85,6 +85,18 @@ impl TimeBase {
     }
 }
 
+/// How a recording's chunks are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// zstd at level 1.
+    #[default]
+    Zstd,
+    /// LZ4 frames at the fast level.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
 /// The MCAP topic of a Cadence channel: its name with a leading `/`, as ROS 2, Foxglove and
 /// PlotJuggler users expect. File names and other keys use the bare channel name.
 pub fn topic_of(channel: &str) -> String {
@@ -92,7 +104,7 @@ pub fn topic_of(channel: &str) -> String {
 }
 
 /// The logger's MCAP writer: one channel (topic `/<name>`) per Cadence channel, JSON messages
-/// with a JSON schema, zstd-compressed chunks, log times on the recording's [`TimeBase`] and
+/// with a JSON schema, chunks compressed as `logger.compression` says, log times on the recording's [`TimeBase`] and
 /// in order within each channel.
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<File>>,
@@ -121,6 +133,7 @@ impl McapLog {
     pub fn create(
         path: &Path,
         time_base: TimeBase,
+        compression: Compression,
         about: &[(&str, String)],
     ) -> Result<Self, RecordingError> {
         let file = crate::layout::create_new(path).map_err(|e| RecordingError::Io {
@@ -128,10 +141,15 @@ impl McapLog {
             reason: e.to_string(),
         })?;
         // zstd at level 1 (the fastest), in the logger's own thread: the compressor must not
-        // start worker threads on the slow loop's core.
+        // start worker threads on the slow loop's core. LZ4 at its default level (0: fast).
+        let (codec, level) = match compression {
+            Compression::Zstd => (Some(mcap::Compression::Zstd), 1),
+            Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Compression::None => (None, 0),
+        };
         let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
+            .compression(codec)
+            .compression_level(level)
             .compression_threads(0)
             .chunk_size(Some(256 * 1024))
             .profile("cadence");

@@ -17,6 +17,6 @@ pub mod series;
 pub use json::LogRecord;
 pub use mcap_log::{
     export_csv, log_time_span, publish_time_span, read_attachments, read_messages, read_metadata,
-    topic_of, LoggedMessage, McapLog, RecordingError, TimeBase,
+    topic_of, Compression, LoggedMessage, McapLog, RecordingError, TimeBase,
 };
 pub use series::RunSeries;

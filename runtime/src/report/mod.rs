@@ -420,7 +420,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "logger": value(stats.logger.as_ref().map(|p| json!(p.results))),
         "live": value(stats.live.as_ref().map(|p| json!(p.results))),
         "bridge": value(stats.bridge.as_ref().map(|p| json!(p.results))),
-        "recording": recording_size(dir, s.scenario.duration_s),
+        "recording": recording_size(dir, s.scenario.duration_s, s.logger.compression.name()),
         "processes": processes,
         "faults": faults,
         "fault_actions": info.record.applied_faults,
@@ -428,7 +428,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
 }
 
 /// The recording's size on disk: every segment, in bytes and per simulated second.
-fn recording_size(dir: &Path, duration_s: f64) -> Value {
+fn recording_size(dir: &Path, duration_s: f64, compression: &str) -> Value {
     let segments = crate::layout::segments(dir);
     let bytes: u64 = segments
         .iter()
@@ -439,7 +439,7 @@ fn recording_size(dir: &Path, duration_s: f64) -> Value {
         "segments": segments.len(),
         "bytes": bytes,
         "bytes_per_s": if duration_s > 0.0 { json!((bytes as f64 / duration_s).round()) } else { Value::Null },
-        "compression": "zstd",
+        "compression": compression,
     })
 }
 
@@ -632,10 +632,11 @@ pub fn markdown(r: &Value) -> String {
         let rec = &r["recording"];
         let size = match (rec["bytes"].as_f64(), rec["bytes_per_s"].as_f64()) {
             (Some(b), Some(ps)) => format!(
-                " {:.2} MB in {} segment(s), {:.0} kB per simulated second (zstd);",
+                " {:.2} MB in {} segment(s), {:.0} kB per simulated second ({});",
                 b / 1e6,
                 rec["segments"],
-                ps / 1e3
+                ps / 1e3,
+                rec["compression"].as_str().unwrap_or("?")
             ),
             _ => String::new(),
         };

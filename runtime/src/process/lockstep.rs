@@ -60,11 +60,15 @@ pub struct Lockstep {
 
 /// A wait for a state many ticks ahead wakes this long before its expected arrival, at the
 /// least, and spins from there: a timer's wake-up on a VM is tens of µs late, and a burst of
-/// faster ticks brings the state early.
-const NAP_MARGIN_NS: u64 = 150_000;
+/// faster ticks brings the state early. Not longer: the slow loop's spin takes the core the
+/// logger needs, and with a 150 µs margin the state waited longer for the slow loop, not
+/// shorter (its mean age 45–107 µs against 5–42 µs with 40–80 µs, and the lockstep factor
+/// 1.16× lower: `docs/performance.md`).
+const NAP_MARGIN_NS: u64 = 50_000;
 
-/// The margin in ticks still to come, at the least (the pace is a running mean).
-const NAP_MARGIN_SHARE: f64 = 0.15;
+/// The margin's share of the time still to go, at the least (the pace is a running mean, and
+/// a wait paced at 1 ms a tick, a peer absent, is that much less certain).
+const NAP_MARGIN_SHARE: f64 = 0.05;
 
 /// A nap shorter than this costs more in its wake-up than it saves.
 const MIN_NAP_NS: u64 = 20_000;
@@ -391,17 +395,17 @@ mod tests {
 
     #[test]
     fn a_nap_ends_a_margin_before_the_expected_state() {
-        // 19 ticks to go at 40 µs a tick: 760 µs, wake 150 µs before it
-        assert_eq!(nap_and_margin(760_000.0), (610_000, NAP_MARGIN_NS));
-        // far ahead (paced at 1 ms a tick), the margin is 15 % of the time to go
+        // 19 ticks to go at 40 µs a tick: 760 µs, wake 50 µs before it
+        assert_eq!(nap_and_margin(760_000.0), (710_000, NAP_MARGIN_NS));
+        // far ahead (paced at 1 ms a tick), the margin is 5 % of the time to go
         let (nap, margin) = nap_and_margin(4_000_000.0);
-        assert_eq!((nap, margin), (3_400_000, 600_000));
+        assert_eq!((nap, margin), (3_800_000, 200_000));
         assert_eq!(nap + margin, 4_000_000);
     }
 
     #[test]
     fn a_state_due_within_the_margin_is_not_napped_for_and_naps_are_bounded() {
-        assert_eq!(nap_and_margin(100_000.0).0, 0);
+        assert_eq!(nap_and_margin(40_000.0).0, 0);
         assert_eq!(nap_and_margin(0.0), (0, NAP_MARGIN_NS));
         assert_eq!(nap_and_margin(1e12).0, MAX_NAP_NS);
     }

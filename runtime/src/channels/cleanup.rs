@@ -71,6 +71,8 @@ pub struct CleanOutcome {
     /// Nodes whose state could not be read (another user's, or half made): the run is not
     /// proven over, so nothing of it is touched.
     pub unknown_nodes: usize,
+    /// Nodes iceoryx2 listed as dead (their process is gone).
+    pub dead_nodes: usize,
     /// Dead nodes whose resources iceoryx2 removed.
     pub dead_nodes_cleaned: usize,
     /// Files removed after all nodes were gone (services nobody owns any more).
@@ -91,6 +93,7 @@ fn list_nodes(run_id: u64, clean_dead: bool) -> CleanOutcome {
         match state {
             NodeState::Alive(_) => outcome.alive_nodes += 1,
             NodeState::Dead(view) => {
+                outcome.dead_nodes += 1;
                 if clean_dead && view.try_remove_stale_resources().is_ok() {
                     outcome.dead_nodes_cleaned += 1;
                 }
@@ -122,41 +125,73 @@ pub fn clean_run(run_id: u64) -> CleanOutcome {
 }
 
 /// [`clean_run`] for a run of unknown state (another launcher's): cleaned only if proven over,
-/// and, when it has no node at all, only if none of its files changed within `settle` (a run
-/// that is starting has files before its first node is listed).
+/// and, unless iceoryx2 lists a dead node of it (a crash), only if none of its files changed
+/// within `settle`. A node that is starting is not listed at all (iceoryx2 reports a node
+/// whose monitor is not yet held as not existing) while its files are already there, so a run
+/// with no listed node may be one that is starting, not one that is over.
 pub fn clean_run_if_stale(run_id: u64, settle: Duration) -> CleanOutcome {
     let probe = list_nodes(run_id, false);
     if !probe.proven_over() {
         return probe;
     }
-    let seen_nodes = iceoryx_nodes_of(run_id);
-    if !seen_nodes {
-        let recent = resource_files(Some(run_id)).iter().any(|f| {
-            std::fs::symlink_metadata(f)
-                .and_then(|m| m.modified())
-                .ok()
-                .and_then(|t| t.elapsed().ok())
-                .is_none_or(|age| age < settle)
-        });
-        if recent {
-            return probe;
-        }
+    if probe.dead_nodes == 0 && changed_within(run_id, settle) {
+        return probe;
     }
     clean_run(run_id)
 }
 
-/// True if the run has a node directory entry under this user's root.
-fn iceoryx_nodes_of(run_id: u64) -> bool {
-    let prefix = run_prefix(run_id);
-    std::fs::read_dir(ipc_root().join("nodes"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .any(|node| {
-            std::fs::read_dir(node.path())
-                .into_iter()
-                .flatten()
-                .flatten()
-                .any(|f| f.file_name().to_string_lossy().starts_with(&prefix))
-        })
+/// True if a file of the run (a node's entry included) changed within `settle`, or its age
+/// cannot be read.
+fn changed_within(run_id: u64, settle: Duration) -> bool {
+    resource_files(Some(run_id)).iter().any(|f| {
+        std::fs::symlink_metadata(f)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_none_or(|age| age < settle)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::SystemTime;
+
+    /// A run whose processes are starting: a node's entry under the root, which iceoryx2 does
+    /// not list yet, and a service file, both new. Another launcher's clean-up must leave
+    /// them; once they are older than the settle time with still no node listed, they are a
+    /// leftover and go.
+    #[test]
+    fn a_starting_run_whose_nodes_are_not_listed_yet_is_left_alone() {
+        let run_id = 0x5eed_0000_0000_0000 | (std::process::id() as u64) << 8;
+        let prefix = run_prefix(run_id);
+        let node_dir = ipc_root().join("nodes").join(format!("9{run_id}"));
+        std::fs::create_dir_all(&node_dir).unwrap();
+        let node_file = node_dir.join(format!("{prefix}node.details"));
+        let service_dir = ipc_root().join("services");
+        std::fs::create_dir_all(&service_dir).unwrap();
+        let service_file = service_dir.join(format!("{prefix}state.service"));
+        for f in [&node_file, &service_file] {
+            std::fs::write(f, b"starting").unwrap();
+        }
+        let settle = Duration::from_secs(10);
+        let outcome = clean_run_if_stale(run_id, settle);
+        assert!(
+            outcome.proven_over() && outcome.dead_nodes == 0,
+            "{outcome:?}"
+        );
+        assert!(node_file.exists() && service_file.exists(), "{outcome:?}");
+
+        let old = SystemTime::now() - Duration::from_secs(60);
+        for f in [&node_file, &service_file] {
+            std::fs::File::options()
+                .write(true)
+                .open(f)
+                .and_then(|h| h.set_modified(old))
+                .unwrap();
+        }
+        clean_run_if_stale(run_id, settle);
+        assert!(!node_file.exists() && !service_file.exists());
+        let _ = std::fs::remove_dir(&node_dir);
+    }
 }

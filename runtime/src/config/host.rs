@@ -30,15 +30,16 @@ impl ConstraintsSection {
 /// How the recording's MCAP chunks are compressed (`logger.compression`).
 ///
 /// The choice trades the logger's CPU against the file's size; every MCAP reader reads all
-/// three. Measured on the default scenario (`scripts/bench --only logger_compression`,
-/// `docs/performance.md`).
+/// three. Measured on the default scenario (`scripts/bench --only logger_compression`, the
+/// table in `docs/observability.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ChunkCompression {
     /// zstd at level 1: the smallest files.
     #[default]
     Zstd,
-    /// LZ4 (frame format): faster than zstd, larger files.
+    /// LZ4 (frame format): larger files than zstd; measured here, about as much of the
+    /// logger's work.
     Lz4,
     /// Uncompressed chunks: the least CPU, the largest files.
     None,

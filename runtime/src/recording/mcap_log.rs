@@ -104,8 +104,8 @@ pub fn topic_of(channel: &str) -> String {
 }
 
 /// The logger's MCAP writer: one channel (topic `/<name>`) per Cadence channel, JSON messages
-/// with a JSON schema, chunks compressed as `logger.compression` says, log times on the recording's [`TimeBase`] and
-/// in order within each channel.
+/// with a JSON schema, chunks compressed as its [`Compression`] says, log times on the
+/// recording's [`TimeBase`] and in order within each channel.
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<File>>,
     channels: BTreeMap<&'static str, (u16, u64)>,

@@ -97,7 +97,8 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
         let r = report(&dir);
         let mut s = Scenario::load(&cfg).unwrap();
         s.scenario.duration_s = 2.0;
-        let sim = cadence::sim::simulate(&s).expect("in-process run");
+        let sim =
+            cadence::sim::simulate(&s, &cadence::experiments::catalog()).expect("in-process run");
         assert_eq!(
             r["plant"]["trajectory_hash"],
             format!("{:016x}", sim.trajectory_hash),
@@ -1227,7 +1228,7 @@ fn two_runs_at_once_do_not_see_each_other() {
     for (r, cfg) in [(&ra, &cfg_a), (&rb, &cfg_b)] {
         let mut s = Scenario::load(cfg).unwrap();
         s.scenario.duration_s = 2.0;
-        let sim = cadence::sim::simulate(&s).unwrap();
+        let sim = cadence::sim::simulate(&s, &cadence::experiments::catalog()).unwrap();
         assert_eq!(
             r["plant"]["trajectory_hash"],
             format!("{:016x}", sim.trajectory_hash)

@@ -8,7 +8,8 @@ use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario, SlowRelease};
 use cadence::layout;
 use cadence::process::{install_signal_handlers, stop_signalled};
-use cadence::report::{self, ProcessExit, RunInfo, RunRecord};
+use cadence::report::{ProcessExit, RunRecord};
+use cadence::tasks::{Plans, Setup};
 use cadence::time::monotonic_ns;
 use cadence::wire::{
     lifecycle_command, process_state, Dims, Heartbeat, JointState, Lifecycle, Role,
@@ -272,8 +273,19 @@ fn io_err(path: &Path, e: std::io::Error) -> LaunchError {
     }
 }
 
-/// Load the scenario and apply the command-line overrides; validates everything.
-pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
+/// A scenario resolved for a run: checked, its clock chosen, its offline plans made.
+pub struct Resolved {
+    /// The scenario as the processes will read it (but for the plans' files).
+    pub scenario: Scenario,
+    /// The clock it runs on.
+    pub clock: ClockMode,
+    /// What its planning steps made, for the run directory.
+    pub plans: Plans,
+}
+
+/// Load the scenario and apply the command-line overrides; validates everything and builds
+/// every task once (making the offline plans).
+pub fn resolve(req: &RunRequest) -> Result<Resolved, LaunchError> {
     let mut s = Scenario::load_with(&req.config, &req.overrides)?;
     if let Some(d) = req.duration_s {
         if !(d.is_finite() && d > 0.0) {
@@ -293,7 +305,10 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
     s.scenario.clock = clock;
     // Every task is built once here, as each process will build it: an unknown law, a missing
     // table a plug-in needs, or parameters it rejects stop the run before anything starts.
-    cadence::tasks::check(&s)?;
+    let catalog = cadence::experiments::catalog();
+    let setup = Setup::new(&s, &catalog)?;
+    cadence::tasks::check(&setup)?;
+    let plans = setup.plans().clone();
     cadence::config::rules::check_machine(&s, online_cpus())?;
     req.split.check(&s)?;
     // A side without the plant runs on another host's epoch, re-expressed on its own clock
@@ -304,7 +319,11 @@ pub fn resolve(req: &RunRequest) -> Result<(Scenario, ClockMode), LaunchError> {
             false => SlowRelease::Clock,
         };
     }
-    Ok((s, clock))
+    Ok(Resolved {
+        scenario: s,
+        clock,
+        plans,
+    })
 }
 
 /// Cores online on this machine.
@@ -544,7 +563,11 @@ fn learn_run_id(s: &Scenario) -> Result<u64, LaunchError> {
 
 /// Run a scenario end to end. Returns the outcome and the report path.
 pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
-    let (mut scenario, clock) = resolve(req)?;
+    let Resolved {
+        mut scenario,
+        clock,
+        plans,
+    } = resolve(req)?;
     install_signal_handlers();
     channels::quiet_iceoryx_logging();
     let dir = req.out.clone();
@@ -558,15 +581,11 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
             why: e.to_string(),
         },
     })?;
-    // An offline planning step (seed 001's maneuver and TV-LQR schedule) into the run
-    // directory, so every process reads the same plan (`check` has planned it in this
-    // process already: this writes it).
-    if cadence::tasks::space_robot::plan_into(&mut scenario, &dir).map_err(LaunchError::Config)? {
-        say!(
-            "cadence: planned {}",
-            dir.join(cadence::tasks::space_robot::SCHEDULE_FILE)
-                .display()
-        );
+    // The offline plans (made by `resolve`) into the run directory, so every process reads
+    // the same plan instead of planning again.
+    let catalog = cadence::experiments::catalog();
+    for file in plans.save(&catalog, &mut scenario, &dir)? {
+        say!("cadence: planned {}", file.display());
     }
     write_run_file(&dir, layout::CONFIG_FILE, scenario.to_toml()).map_err(|reason| {
         LaunchError::Io {
@@ -917,21 +936,9 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         record.problems.push(e);
         record.complete = false;
     }
-    let reference = cadence::tasks::reference(&scenario);
-    let lyapunov = cadence::tasks::laws::backstepping::lyapunov_of(&scenario);
-    let platform = platform_view(&scenario);
-    let space_robot = space_robot_view(&scenario);
-    let info = RunInfo {
-        scenario: &scenario,
-        record: &record,
-        reference: &|i, t| reference.sample(i, t).0,
-        lyapunov: lyapunov.as_deref(),
-        platform: platform.as_ref(),
-        space_robot: space_robot.as_ref(),
-    };
     // Every process is gone and the memory is clean: the guard has nothing to do.
     guard.dismiss();
-    let written = report::write_reports(&dir, &info).map_err(|e| LaunchError::Io {
+    let written = crate::reports::write(&dir, &scenario, &record).map_err(|e| LaunchError::Io {
         path: e.path,
         reason: e.reason,
     })?;
@@ -1313,22 +1320,4 @@ fn print_summary(r: &serde_json::Value) {
             v.join(", ")
         );
     }
-}
-
-/// The report's view of a parallel manipulator scenario (seed 004): its forward model and
-/// reference pose from the task layer; `None` for another robot.
-pub fn platform_view(
-    s: &cadence::config::Scenario,
-) -> Option<cadence::report::seed004::PlatformView> {
-    cadence::tasks::reference::platform_functions(s)
-        .map(|(forward, reference)| cadence::report::seed004::PlatformView { forward, reference })
-}
-
-/// The report's view of a space-robot scenario (seed 001): its deviations from the planned
-/// maneuver, from the task layer; `None` for another robot.
-pub fn space_robot_view(
-    s: &cadence::config::Scenario,
-) -> Option<cadence::report::seed001::SpaceRobotView> {
-    cadence::tasks::space_robot::deviations_fn(s)
-        .map(|deviations| cadence::report::seed001::SpaceRobotView { deviations })
 }

@@ -47,6 +47,7 @@ pub mod ipc_bench;
 pub mod launcher;
 pub mod pm;
 pub mod progress;
+pub mod reports;
 pub mod shard;
 pub mod space_robot;
 pub mod sweep;
@@ -118,7 +119,7 @@ pub fn process_main<S: cadence::process::driver::Shell>() -> std::process::ExitC
         join_epoch_ns: cli.join_epoch_ns,
         namespace: cli.namespace,
     };
-    match cadence::process::run_as::<S>(&args) {
+    match cadence::process::run_as::<S>(&args, cadence::experiments::catalog()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!("{e}");

@@ -348,10 +348,13 @@ fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
         let cfg = dir.join(cadence::layout::CONFIG_FILE);
         let s =
             cadence::config::Scenario::load(&cfg).map_err(|e| format!("{}: {e}", cfg.display()))?;
-        let view = crate::launcher::space_robot_view(&s)
+        let catalog = cadence::experiments::catalog();
+        let setup = cadence::tasks::Setup::new(&s, &catalog)
+            .map_err(|e| format!("{}: {e}", cfg.display()))?;
+        let view = cadence::experiments::space_robot::report::deviations(&setup)
             .ok_or_else(|| format!("{}: not a space-robot scenario", cfg.display()))?;
         let states = cadence::recording::series::RunSeries::load(&dir).states;
-        series.push((key, cadence::report::seed001::series(&view, &states)));
+        series.push((key, view.series(&states)));
     }
     // (file tag, title, unit, its curves: deviation column and name)
     type Panel<'a> = (&'a str, &'a str, &'a str, &'a [(usize, &'a str)]);

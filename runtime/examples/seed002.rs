@@ -128,7 +128,7 @@ fn run(s: &Scenario, l: &Backstepping) -> Outcome {
     let mut t_last = 0.0;
     let dt = s.plant.timing.period_us as f64 * 1e-6;
     let mut k = 0u64;
-    let res = cadence::sim::simulate_observed(s, |state| {
+    let res = cadence::sim::simulate_observed(s, &cadence::experiments::catalog(), |state| {
         let t = k as f64 * dt;
         k += 1;
         t_last = t;
@@ -175,7 +175,13 @@ fn fmt_conv(c: &[Option<f64>; STATES]) -> String {
 
 fn sampled(omega: f64, tau_max: Option<f64>, duration: Option<f64>) -> Result<(), String> {
     let mut s = scenario()?;
-    s.fast.backstepping = Some(cadence::config::BacksteppingSection { omega });
+    s.fast
+        .plugins
+        .set(
+            "backstepping",
+            &cadence::experiments::elastic_joint::config::BacksteppingSection { omega },
+        )
+        .map_err(|e| e.to_string())?;
     if let Some(t) = tau_max {
         s.robot.tau_max = vec![t, t];
     }

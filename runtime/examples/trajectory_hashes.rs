@@ -22,7 +22,9 @@ fn main() -> ExitCode {
                 }
             },
             "-h" | "--help" => {
-                println!("usage: trajectory-hashes [--duration S]   (default: each scenario's own)");
+                println!(
+                    "usage: trajectory-hashes [--duration S]   (default: each scenario's own)"
+                );
                 return ExitCode::SUCCESS;
             }
             other => {
@@ -58,7 +60,7 @@ fn main() -> ExitCode {
         if let Some(d) = duration {
             s.scenario.duration_s = d;
         }
-        match cadence::sim::simulate(&s) {
+        match cadence::sim::simulate(&s, &cadence::experiments::catalog()) {
             Ok(o) => println!(
                 "{name:<32} {:>6.2} s  {:016x}",
                 s.scenario.duration_s, o.trajectory_hash

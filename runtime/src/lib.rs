@@ -2,7 +2,8 @@
 //!
 //! The library every Cadence process links, in parts that import only downward (see
 //! `ARCHITECTURE.md` for the picture and the table of allowed directions):
-//! - contracts: [`dims`], [`wire`], [`stats`], [`layout`], [`time`], [`rng`];
+//! - contracts: [`dims`], [`wire`], [`stats`], [`layout`], [`time`], [`rng`], and the plain data
+//!   the report and the experiments share: [`figure`], [`samples`], [`section`];
 //! - platform: [`channels`] (the only code that knows iceoryx2), [`loops`], [`metrics`], [`rt`],
 //!   [`recording`];
 //! - config: [`config`], plain data;
@@ -10,7 +11,9 @@
 //! - tasks: [`tasks`] (the task interface, the registry, one task per role) and [`sim`];
 //! - faults: [`faults`], injection applied by the process driver;
 //! - shells: [`process`], one driver and the wiring of each role;
-//! - report: [`report`], the run's reports and the fault verdicts.
+//! - report: [`report`], the run's reports and the fault verdicts;
+//! - experiments: [`experiments`], one folder per robot or study (seeds 001–004): its
+//!   plug-ins, checks, planning step and report section, registered in one place.
 
 #![warn(missing_docs)]
 // Numeric kernels index joints, rows and columns by number, as the equations do.
@@ -22,7 +25,9 @@ pub mod channels;
 pub mod config;
 pub mod control;
 pub mod dims;
+pub mod experiments;
 pub mod faults;
+pub mod figure;
 pub mod layout;
 pub mod live;
 pub mod loops;
@@ -33,6 +38,8 @@ pub mod recording;
 pub mod report;
 pub mod rng;
 pub mod rt;
+pub mod samples;
+pub mod section;
 pub mod sim;
 pub mod stats;
 pub mod tasks;

@@ -9,7 +9,7 @@
 
 use crate::config::{ClockMode, ConfigError, Scenario};
 use crate::stats::{MpcReport, PlantCounters, TrackingSummary, Violations};
-use crate::tasks::{Diverged, FastTask, PlantTask, SlowTask};
+use crate::tasks::{Catalog, Diverged, FastTask, PlantTask, Setup, SlowTask};
 use crate::wire::{JointCommand, JointState, Telemetry};
 use serde::Serialize;
 
@@ -49,23 +49,25 @@ pub enum SimError {
     Diverged(#[from] Diverged),
 }
 
-/// Run a validated scenario in-process.
-pub fn simulate(s: &Scenario) -> Result<SimOutcome, SimError> {
-    simulate_observed(s, |_| {})
+/// Run a validated scenario in-process, its names resolved in `catalog`.
+pub fn simulate(s: &Scenario, catalog: &Catalog) -> Result<SimOutcome, SimError> {
+    simulate_observed(s, catalog, |_| {})
 }
 
 /// [`simulate`], showing `observe` every measured state the loop computes on.
 pub fn simulate_observed(
     s: &Scenario,
+    catalog: &Catalog,
     mut observe: impl FnMut(&JointState),
 ) -> Result<SimOutcome, SimError> {
     // Simulated time: solver time bounds do not apply (the result must not depend on speed).
     let mut s = s.clone();
     s.scenario.clock = ClockMode::Lockstep;
     let s = &s;
-    let mut plant = PlantTask::from_scenario(s)?;
-    let mut fast = FastTask::from_scenario(s)?;
-    let mut slow = SlowTask::from_scenario(s)?;
+    let setup = Setup::new(s, catalog)?;
+    let mut plant = PlantTask::new(&setup)?;
+    let mut fast = FastTask::new(&setup)?;
+    let mut slow = SlowTask::new(&setup)?;
     let ticks = s.ticks();
     let ratio = s.slow_ratio();
     let mut plan: Box<crate::wire::Plan> = Box::default();
@@ -114,7 +116,7 @@ mod tests {
     #[test]
     fn the_double_integrator_tracks_its_quintic_and_settles_at_the_goal() {
         let s = scenario();
-        let out = simulate(&s).unwrap();
+        let out = simulate(&s, &Catalog::core()).unwrap();
         let goal = &s.slow.quintic.as_ref().unwrap().goal;
         for (i, g) in goal.iter().enumerate() {
             assert!(
@@ -134,12 +136,15 @@ mod tests {
     #[test]
     fn the_run_is_deterministic_and_sensitive_to_its_inputs() {
         let s = scenario();
-        assert_eq!(simulate(&s).unwrap(), simulate(&s).unwrap());
+        assert_eq!(
+            simulate(&s, &Catalog::core()).unwrap(),
+            simulate(&s, &Catalog::core()).unwrap()
+        );
         let mut t = s.clone();
         t.fast.pd.as_mut().unwrap().kp[0] += 1.0;
         assert_ne!(
-            simulate(&s).unwrap().trajectory_hash,
-            simulate(&t).unwrap().trajectory_hash
+            simulate(&s, &Catalog::core()).unwrap().trajectory_hash,
+            simulate(&t, &Catalog::core()).unwrap().trajectory_hash
         );
     }
 }

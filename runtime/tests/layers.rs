@@ -15,6 +15,9 @@ const PARTS: &[(&str, &str)] = &[
     ("layout", "contracts"),
     ("time", "contracts"),
     ("rng", "contracts"),
+    ("figure", "contracts"),
+    ("samples", "contracts"),
+    ("section", "contracts"),
     ("channels", "platform"),
     ("loops", "platform"),
     ("metrics", "platform"),
@@ -31,6 +34,7 @@ const PARTS: &[(&str, &str)] = &[
     ("faults", "faults"),
     ("process", "shells"),
     ("report", "report"),
+    ("experiments", "experiments"),
 ];
 
 /// What each part may use besides itself.
@@ -44,6 +48,7 @@ fn allowed(part: &str) -> &'static [&'static str] {
         "faults" => &["platform", "config", "contracts"],
         "shells" => &["tasks", "faults", "platform", "config", "contracts"],
         "report" => &["platform", "config", "contracts"],
+        "experiments" => &["tasks", "math", "config", "contracts"],
         _ => &[],
     }
 }
@@ -179,6 +184,20 @@ fn targets(line: &str, here: &[String]) -> Vec<Vec<String>> {
     out
 }
 
+/// Whether a path from module `here` to `target` runs from one experiment's folder into
+/// another's (an experiment may use the seam's own names, `Experiment` and `RecordedRun`).
+fn crosses_experiments(here: &[String], target: &[String]) -> bool {
+    let folder = |p: &[String]| match p {
+        [top, name, ..] if top == "experiments" && name != "registry" => Some(name.clone()),
+        _ => None,
+    };
+    let shared = ["Experiment", "RecordedRun"];
+    match (folder(here), folder(target)) {
+        (Some(a), Some(b)) => a != b && !shared.contains(&b.as_str()),
+        _ => false,
+    }
+}
+
 fn code_of(line: &str) -> &str {
     match line.find("//") {
         Some(i) => &line[..i],
@@ -218,6 +237,16 @@ fn every_import_runs_in_an_allowed_direction() {
                 let ok = to == part
                     || allowed(part).contains(&to)
                     || allowed_modules(part).contains(&module.as_str());
+                if crosses_experiments(&here, &target) {
+                    violations.push(format!(
+                        "{}:{}: experiment {} uses experiment {}: {}",
+                        rel.display(),
+                        n + 1,
+                        here[1],
+                        target[1],
+                        line.trim()
+                    ));
+                }
                 if !ok {
                     violations.push(format!(
                         "{}:{}: {part} ({top}) uses {to} ({module}): {}",
@@ -248,7 +277,14 @@ fn every_import_runs_in_an_allowed_direction() {
     );
     // The scan saw the parts it judges (a scanner that sees nothing passes nothing).
     for part in [
-        "platform", "config", "math", "tasks", "faults", "shells", "report",
+        "platform",
+        "config",
+        "math",
+        "tasks",
+        "faults",
+        "shells",
+        "report",
+        "experiments",
     ] {
         assert!(
             checked.get(part).copied().unwrap_or(0) > 5,
@@ -280,4 +316,22 @@ fn the_scanner_resolves_crate_super_and_groups() {
     let t = targets("use super::Task;", &modrs);
     assert_eq!(t[0], vec!["tasks".to_string(), "Task".to_string()]);
     assert!(targets("my_crate::config::x", &root).is_empty());
+    let path = |p: &str| p.split("::").map(String::from).collect::<Vec<_>>();
+    let law = path("experiments::space_robot::law");
+    assert!(crosses_experiments(
+        &law,
+        &path("experiments::elastic_joint::model")
+    ));
+    assert!(!crosses_experiments(
+        &law,
+        &path("experiments::space_robot::schedule")
+    ));
+    assert!(!crosses_experiments(
+        &law,
+        &path("experiments::RecordedRun")
+    ));
+    assert!(!crosses_experiments(
+        &path("experiments::registry"),
+        &path("experiments::space_robot::SpaceRobot")
+    ));
 }

@@ -40,7 +40,7 @@ fn session(role: Role, fault: &str, run_id: u64, dir: &std::path::Path) -> Sessi
         join_epoch_ns: None,
         namespace: String::new(),
     };
-    let mut session = Session::open(role, &args).unwrap();
+    let mut session = Session::open(role, &args, cadence::experiments::catalog()).unwrap();
     // The plan is set here, after validation: a late state is no fault a scenario may plan (a
     // lockstep answer must carry its own tick), but the link must still hold it back.
     s.faults = vec![parse_fault_arg(fault).unwrap()];

@@ -46,7 +46,8 @@ fn clarabel(tolerance: f64) -> SolverSection {
 /// The states the closed loop visits at the MPC's instants (every `slow_ratio`-th tick).
 fn mpc_instants(s: &Scenario) -> Vec<JointState> {
     let mut states = Vec::new();
-    cadence::sim::simulate_observed(s, |st| states.push(*st)).unwrap();
+    cadence::sim::simulate_observed(s, &cadence::experiments::catalog(), |st| states.push(*st))
+        .unwrap();
     states
         .into_iter()
         .step_by(s.slow_ratio() as usize)
@@ -123,10 +124,15 @@ fn compare(file: &str, tolerances: &[f64]) -> Compared {
     let t = s.slow.plan_step_ns() as f64 * 1e-9;
     let lq =
         LqDesign::double_integrator(t, mpc.q_weight[0], mpc.q_weight[1], mpc.r_weight).unwrap();
-    let mut fast = SlowTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut fast = SlowTask::new(&setup).unwrap();
     let mut references: Vec<SlowTask> = tolerances
         .iter()
-        .map(|&tol| SlowTask::from_scenario(&with_solver(&s, clarabel(tol))).unwrap())
+        .map(|&tol| {
+            let tight = with_solver(&s, clarabel(tol));
+            SlowTask::new(&cadence::tasks::Setup::new(&tight, &catalog).unwrap()).unwrap()
+        })
         .collect();
     let rho: Vec<f64> = fast
         .mpc_report()
@@ -273,8 +279,9 @@ fn the_shortcut_leaves_the_closed_loop_s_tracking_where_clarabel_puts_it() {
         let s = scenario(file);
         let mut off = s.slow.mpc.as_ref().unwrap().solver;
         off.unconstrained_shortcut = false;
-        let a = cadence::sim::simulate(&s).unwrap();
-        let b = cadence::sim::simulate(&with_solver(&s, off)).unwrap();
+        let a = cadence::sim::simulate(&s, &cadence::experiments::catalog()).unwrap();
+        let b = cadence::sim::simulate(&with_solver(&s, off), &cadence::experiments::catalog())
+            .unwrap();
         for j in 0..s.robot.dof {
             let (x, y) = (a.tracking.rms_error[j], b.tracking.rms_error[j]);
             assert!(

@@ -90,9 +90,11 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
         "elastic-joint.toml",
     ] {
         let s = scenario(name);
-        let mut plant = PlantTask::from_scenario(&s).unwrap();
-        let mut fast = FastTask::from_scenario(&s).unwrap();
-        let mut slow = SlowTask::from_scenario(&s).unwrap();
+        let catalog = cadence::experiments::catalog();
+        let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+        let mut plant = PlantTask::new(&setup).unwrap();
+        let mut fast = FastTask::new(&setup).unwrap();
+        let mut slow = SlowTask::new(&setup).unwrap();
         let mut plan = Box::<Plan>::default();
         let (mut state, mut cmd, mut tel) = (
             JointState::default(),
@@ -121,9 +123,11 @@ fn plant_fast_and_slow_steps_allocate_nothing() {
 /// steps' allocations apart: (fast, slow, the slow task's MPC account).
 fn ism_mpc_allocations(file: &str) -> (u64, u64, cadence::stats::MpcReport) {
     let s = scenario(file);
-    let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut fast = FastTask::from_scenario(&s).unwrap();
-    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
+    let mut slow = SlowTask::new(&setup).unwrap();
     // Setup and the first solve (Clarabel sizes its work space) are not the hot path.
     let mut plan = Box::<Plan>::default();
     let st = plant.state();
@@ -191,9 +195,11 @@ fn a_clarabel_solve_allocates_only_its_timer_table_and_the_refinement_nothing() 
 fn the_parallel_manipulator_s_plant_ism_step_and_kinematics_allocate_nothing() {
     use cadence::model::parallel::{forward_newton, stiffness, Geometry, Material, Pose};
     let s = scenario("pm-mpc-ism.toml");
-    let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut fast = FastTask::from_scenario(&s).unwrap();
-    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
+    let mut slow = SlowTask::new(&setup).unwrap();
     let mut plan = Box::<Plan>::default();
     let st = plant.state();
     slow.step(&st, &mut plan);

@@ -39,8 +39,16 @@ fn over_ten_seeds_mpc_ism_meets_the_paper_row_in_mean_and_worst_case_and_mpc_alo
 ) {
     let (mut ism_rms, mut alone_rms) = (Vec::new(), Vec::new());
     for seed in 1..=SEEDS {
-        let ism = simulate(&seeded("default.toml", seed)).unwrap();
-        let alone = simulate(&seeded("mpc-only.toml", seed)).unwrap();
+        let ism = simulate(
+            &seeded("default.toml", seed),
+            &cadence::experiments::catalog(),
+        )
+        .unwrap();
+        let alone = simulate(
+            &seeded("mpc-only.toml", seed),
+            &cadence::experiments::catalog(),
+        )
+        .unwrap();
         let v = &ism.violations;
         assert!(
             v.q.iter().chain(&v.qd).chain(&v.v).all(|n| *n == 0),
@@ -78,12 +86,14 @@ fn on_the_uncertainty_free_plant_sigma_stays_in_its_band() {
     s.robot.friction = None;
     s.robot.disturbance = None;
     s.scenario.duration_s = 3.0;
-    let out = simulate(&s).unwrap();
+    let out = simulate(&s, &cadence::experiments::catalog()).unwrap();
     // Without uncertainty the only thing σ sees is the switching itself (plus the coupling of
     // the switching through the exact model): a band of order U_max·T.
-    let mut fast = FastTask::from_scenario(&s).unwrap();
-    let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut slow = SlowTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut slow = SlowTask::new(&setup).unwrap();
     let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
     for k in 0..=3000u64 {
         let st = plant.state();
@@ -124,14 +134,14 @@ fn the_boundary_layer_removes_the_limit_cycle_offset() {
     s.robot.friction = None;
     s.robot.disturbance = None;
     s.fast.ism.as_mut().unwrap().boundary_layer = vec![0.05; 3];
-    let out = simulate(&s).unwrap();
+    let out = simulate(&s, &cadence::experiments::catalog()).unwrap();
     for j in 0..3 {
         assert!(out.tracking.rms_error[j] < 1e-4, "{:?}", out.tracking);
     }
     // And on the seed's uncertain plant it still meets the paper's row.
     let mut s = scenario("default.toml");
     s.fast.ism.as_mut().unwrap().boundary_layer = vec![0.05; 3];
-    let out = simulate(&s).unwrap();
+    let out = simulate(&s, &cadence::experiments::catalog()).unwrap();
     for j in 0..3 {
         assert!(
             out.tracking.rms_error[j] <= PAPER_MPC_ISM_RMS[j],
@@ -158,9 +168,11 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
     let mut inp = fast_ep
         .reader::<Plan>(ReaderDepth::Control, Dims::full(3))
         .unwrap();
-    let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut slow = SlowTask::from_scenario(&s).unwrap();
-    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut slow = SlowTask::new(&setup).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
     let st = plant.state();
     let mut plan = out.loan().unwrap();
     slow.step(&st, &mut plan);
@@ -200,8 +212,10 @@ fn a_nan_plan_is_rejected_and_the_fast_loop_runs_the_terminal_law() {
 #[test]
 fn the_start_before_the_first_plan_is_flagged_and_is_not_a_fault_until_the_plan_is_overdue() {
     let s = scenario("default.toml");
-    let mut plant = PlantTask::from_scenario(&s).unwrap();
-    let mut fast = FastTask::from_scenario(&s).unwrap();
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
     let (mut cmd, mut tel) = (JointCommand::default(), Telemetry::default());
     let mut st = plant.state();
     // The first plan is due one slow period after the slow loop's first release (0.5 ms).

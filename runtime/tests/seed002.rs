@@ -255,7 +255,7 @@ fn the_shipped_scenario_converges_in_the_in_process_simulation() {
         "/../config/elastic-joint.toml"
     )))
     .unwrap();
-    let out = cadence::sim::simulate(&s).unwrap();
+    let out = cadence::sim::simulate(&s, &cadence::experiments::catalog()).unwrap();
     let x = chain_state(&out.final_q, &out.final_qd);
     for i in 0..STATES {
         assert!((x[i] - X_EQ[i]).abs() < 1e-3, "x{} = {}", i + 1, x[i]);

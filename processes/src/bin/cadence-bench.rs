@@ -137,7 +137,8 @@ const BENCHES: [&str; 32] = [
 /// The states of the default scenario's closed loop (lockstep rule, in-process), every tick.
 fn closed_loop_states(s: &cadence::config::Scenario) -> Result<Vec<JointState>, String> {
     let mut states = Vec::new();
-    cadence::sim::simulate_observed(s, |st| states.push(*st)).map_err(|e| e.to_string())?;
+    cadence::sim::simulate_observed(s, &cadence::experiments::catalog(), |st| states.push(*st))
+        .map_err(|e| e.to_string())?;
     Ok(states)
 }
 
@@ -150,7 +151,9 @@ fn mpc_solve(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, S
     let states = closed_loop_states(&s)?;
     let ratio = s.slow_ratio() as usize;
     let at: Vec<JointState> = states.iter().step_by(ratio).copied().collect();
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut slow = cadence::tasks::SlowTask::new(&setup).map_err(|e| e.to_string())?;
     let mut plan = Box::<cadence::wire::Plan>::default();
     for st in at.iter().take(50) {
         slow.step(st, &mut plan);
@@ -202,8 +205,10 @@ fn ism_step(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
 fn fast_step(dir: &std::path::Path, file: &str, samples: u64) -> Result<Value, String> {
     let s = load(dir, file)?;
     let states = closed_loop_states(&s)?;
-    let mut slow = cadence::tasks::SlowTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let mut fast = cadence::tasks::FastTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut slow = cadence::tasks::SlowTask::new(&setup).map_err(|e| e.to_string())?;
+    let mut fast = cadence::tasks::FastTask::new(&setup).map_err(|e| e.to_string())?;
     let plan = slow.plan(&states[0]);
     fast.accept_plan(&plan);
     // States inside the first plan's horizon, so the law (not the fallback) is timed.
@@ -260,7 +265,9 @@ fn time_checked(
 /// One plant period of seed 002's elastic-joint arm (10 RK4 substeps, 4 coordinates).
 fn elastic_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let s = load(dir, "elastic-joint.toml")?;
-    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut plant = PlantTask::new(&setup).map_err(|e| e.to_string())?;
     let mut cmd = JointCommand {
         inputs: 2,
         ..Default::default()
@@ -349,8 +356,10 @@ fn pm_stiffness(samples: u64) -> Result<Value, String> {
 /// gravity force: the perturbed platform drifts, so 400 periods (0.4 s) at most, near home.
 fn pm_plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let s = load(dir, "pm-mpc-ism.toml")?;
-    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
-    let g = cadence::tasks::models::nominal(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut plant = PlantTask::new(&setup).map_err(|e| e.to_string())?;
+    let g = cadence::tasks::models::nominal(&setup).map_err(|e| e.to_string())?;
     let mut hold = cadence::model::linalg::ZERO_VEC;
     let mut q = cadence::model::linalg::ZERO_VEC;
     q[..3].copy_from_slice(&s.robot.q0);
@@ -489,7 +498,9 @@ fn mpc_settings(dir: &std::path::Path) -> Result<Value, String> {
         if let Some(m) = sc.slow.mpc.as_mut() {
             m.solver = st;
         }
-        cadence::tasks::SlowTask::from_scenario(&sc).map_err(|e| e.to_string())
+        let catalog = cadence::experiments::catalog();
+        let setup = cadence::tasks::Setup::new(&sc, &catalog).map_err(|e| e.to_string())?;
+        cadence::tasks::SlowTask::new(&setup).map_err(|e| e.to_string())
     };
     let tight = MpcSolverSettings {
         tolerance: 1e-10,
@@ -568,8 +579,10 @@ fn plant_substeps(dir: &std::path::Path, samples: u64) -> Result<Value, String> 
         let mut s = base.clone();
         s.plant.substeps = substeps;
         let mut states = Vec::new();
-        let out = cadence::sim::simulate_observed(&s, |st| states.push(*st))
-            .map_err(|e| e.to_string())?;
+        let out = cadence::sim::simulate_observed(&s, &cadence::experiments::catalog(), |st| {
+            states.push(*st)
+        })
+        .map_err(|e| e.to_string())?;
         Ok((states, out.tracking.rms_error))
     };
     let (reference, rms_ref) = trajectory(40)?;
@@ -584,7 +597,9 @@ fn plant_substeps(dir: &std::path::Path, samples: u64) -> Result<Value, String> 
         }
         let mut s = base.clone();
         s.plant.substeps = substeps;
-        let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+        let catalog = cadence::experiments::catalog();
+        let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+        let mut plant = PlantTask::new(&setup).map_err(|e| e.to_string())?;
         let mut cmd = JointCommand {
             inputs: 3,
             ..Default::default()
@@ -1101,7 +1116,9 @@ fn states() -> Vec<(JointVec, JointVec, JointVec)> {
 /// friction and the seed-000 disturbance.
 fn plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
     let s = load(dir, "default.toml")?;
-    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut plant = PlantTask::new(&setup).map_err(|e| e.to_string())?;
     let mut cmd = JointCommand {
         inputs: 3,
         ..Default::default()
@@ -1126,7 +1143,9 @@ fn plant_period(dir: &std::path::Path, samples: u64) -> Result<Value, String> {
 /// place or through a copy.
 fn plant_cycle(dir: &std::path::Path, samples: u64, transfer: Transfer) -> Result<Value, String> {
     let s = load(dir, "default.toml")?;
-    let mut plant = PlantTask::from_scenario(&s).map_err(|e| e.to_string())?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
+    let mut plant = PlantTask::new(&setup).map_err(|e| e.to_string())?;
     let run_id = 0xBE4D_0000_0000_0000 | (u64::from(std::process::id()) << 8);
     let dims = Dims::full(3);
     let ep = Endpoint::create(Role::Plant, run_id).map_err(|e| e.to_string())?;
@@ -1192,8 +1211,11 @@ fn model_bench(
     samples: u64,
 ) -> Result<Value, String> {
     let s = load(dir, file)?;
-    let model =
-        cadence::tasks::models::plant(&s.robot, s.scenario.seed).map_err(|e| e.to_string())?;
+    let model = cadence::tasks::models::plant(
+        &cadence::tasks::Setup::new(&s, &cadence::experiments::catalog())
+            .map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
     let st = states();
     let mut m = [[0.0; cadence::wire::MAX_DOF]; cadence::wire::MAX_DOF];
     let mut tau = [0.0; cadence::wire::MAX_DOF];

@@ -389,9 +389,11 @@ fn model_command(
     use cadence::tasks::models;
     let s = cadence::config::Scenario::load(config).map_err(|e| e.to_string())?;
     check_state(s.robot.dof, q, qd, qdd)?;
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).map_err(|e| e.to_string())?;
     let model = match which {
-        "plant" => models::plant(&s.robot, s.scenario.seed),
-        _ => models::nominal(&s),
+        "plant" => models::plant(&setup),
+        _ => models::nominal(&setup),
     }
     .map_err(|e| e.to_string())?;
     // The tool's kinematics, where the arm is a chain (masses do not change it).
@@ -648,9 +650,11 @@ fn main() -> ExitCode {
     cadence_processes::init_logging();
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Validate { config } => match cadence::config::Scenario::load(&config)
-            .and_then(|s| cadence::tasks::check(&s).map(|()| s))
-        {
+        Cmd::Validate { config } => match cadence::config::Scenario::load(&config).and_then(|s| {
+            let catalog = cadence::experiments::catalog();
+            cadence::tasks::check(&cadence::tasks::Setup::new(&s, &catalog)?)?;
+            Ok(s)
+        }) {
             Ok(s) => {
                 cadence_processes::out_part!("{}", s.to_toml());
                 ExitCode::SUCCESS
@@ -956,20 +960,10 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             }
-            let reference_of = |s: &cadence::config::Scenario| {
-                let r = cadence::tasks::reference(s);
-                Box::new(move |i: usize, t: f64| r.sample(i, t).0) as Box<dyn Fn(usize, f64) -> f64>
-            };
-            let lyapunov_of = cadence::tasks::laws::backstepping::lyapunov_of;
-            let platform_of = cadence_processes::launcher::platform_view;
-            let space_robot_of = cadence_processes::launcher::space_robot_view;
             match cadence::report::rebuild::rebuild(
                 &run_dir,
                 &to,
-                &reference_of,
-                &lyapunov_of,
-                &platform_of,
-                &space_robot_of,
+                &cadence_processes::reports::write,
             ) {
                 Ok(r) => {
                     cadence_processes::note!(

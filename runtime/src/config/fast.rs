@@ -2,6 +2,7 @@
 //! the laws read.
 
 use super::error::{check_optional_vec, check_vec, invalid, ConfigError};
+use super::sections::PluginSections;
 use super::timing::LoopTiming;
 use serde::{Deserialize, Serialize};
 
@@ -96,91 +97,6 @@ impl OpenLoopSection {
     }
 }
 
-/// `[fast.backstepping]`: the backstepping law of seed 002 on the elastic-joint arm's chain
-/// form, with the report's gains on the time scale `ω t`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BacksteppingSection {
-    /// Time scale ω, rad/s: every step's damping and coupling gain (κ = σ = ω), so
-    /// `V(t) = V(0) e^{−2ωt}`. 1 is the report's design.
-    pub omega: f64,
-}
-
-impl BacksteppingSection {
-    /// Check the section.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if !self.omega.is_finite() || self.omega <= 0.0 {
-            return Err(invalid(
-                "fast.backstepping.omega",
-                self.omega,
-                "must be finite and > 0 (rad/s)",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// `[fast.tvlqr]`: seed 001's perturbation controller along the planned maneuver
-/// (`model = "space_robot"`): u = Q0 + u_o − G(t) x. Both parts can be turned off: with neither,
-/// the law is the feedforward Q0 alone (the paper's "uncontrolled").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TvlqrSection {
-    /// The initial configuration of section VII.A: 1 or 2.
-    pub case: usize,
-    /// Apply the TV-LQR feedback −G(t) x (eq. 55).
-    #[serde(default = "yes")]
-    pub feedback: bool,
-    /// Apply u_o = −B_f† d (eq. 51).
-    #[serde(default = "yes")]
-    pub open_loop: bool,
-    /// Q on the displacement states (eq. 54).
-    #[serde(default = "default_q_displacement")]
-    pub q_displacement: f64,
-    /// Q on the rate states.
-    #[serde(default)]
-    pub q_rate: f64,
-    /// R = r I.
-    #[serde(default = "default_r")]
-    pub r: f64,
-    /// The schedule file; the launcher plans it into the run directory and sets this.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub schedule: Option<String>,
-}
-
-fn default_q_displacement() -> f64 {
-    1e3
-}
-
-fn default_r() -> f64 {
-    1.0
-}
-
-impl TvlqrSection {
-    /// Check the section.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(1..=2).contains(&self.case) {
-            return Err(invalid(
-                "fast.tvlqr.case",
-                self.case,
-                "the paper has cases 1 and 2",
-            ));
-        }
-        for (field, v) in [
-            ("fast.tvlqr.q_displacement", self.q_displacement),
-            ("fast.tvlqr.q_rate", self.q_rate),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(field, v, "must be finite and ≥ 0"));
-            }
-        }
-        if !(self.r.is_finite() && self.r > 0.0) {
-            return Err(invalid("fast.tvlqr.r", self.r, "must be finite and > 0"));
-        }
-        Ok(())
-    }
-}
-
 /// `[fast]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -198,15 +114,16 @@ pub struct FastSection {
     /// The open-loop torque.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub open_loop: Option<OpenLoopSection>,
-    /// The backstepping law.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub backstepping: Option<BacksteppingSection>,
-    /// Seed 001's perturbation controller.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tvlqr: Option<TvlqrSection>,
+    /// The sections of laws config does not know (`[fast.<key>]`), as written: each law
+    /// parses its own.
+    #[serde(skip)]
+    pub plugins: PluginSections,
 }
 
 impl FastSection {
+    /// The section's own tables: a `[fast.<key>]` table of another key is a law's own.
+    pub const TABLES: &'static [&'static str] = &["timing", "pd", "ism", "open_loop"];
+
     /// Check the section and every law table present, for `n` coordinates and `m` inputs.
     pub fn validate(&self, n: usize, m: usize) -> Result<(), ConfigError> {
         self.timing.validate("fast")?;
@@ -221,12 +138,6 @@ impl FastSection {
         }
         if let Some(o) = &self.open_loop {
             o.validate(m)?;
-        }
-        if let Some(b) = &self.backstepping {
-            b.validate()?;
-        }
-        if let Some(t) = &self.tvlqr {
-            t.validate()?;
         }
         Ok(())
     }

@@ -28,6 +28,7 @@ mod parse;
 mod plant;
 mod robot;
 pub mod rules;
+mod sections;
 mod slow;
 mod timing;
 
@@ -39,6 +40,7 @@ pub use host::*;
 pub use overrides::apply_override;
 pub use plant::*;
 pub use robot::*;
+pub use sections::{parse_table, PluginSections, PLUGIN_PARENTS};
 pub use slow::*;
 pub use timing::LoopTiming;
 
@@ -173,12 +175,32 @@ impl Scenario {
 
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ConfigError> {
-        let mut table = parse::table(text)?;
-        check_fault_keys(&table)?;
-        parse::nest_timing(&mut table)?;
-        let mut s: Scenario = parse::from_table(table)?;
+        let mut s = Scenario::from_file_table(parse::table(text)?)?;
         s.validate()?;
         resolve_fault_times(&mut s.faults, s.scenario.seed);
+        Ok(s)
+    }
+
+    /// A scenario from the file's table: the loops' timing keys nested, the plug-in sections
+    /// taken out and kept as written (see [`PluginSections`]), the rest parsed.
+    fn from_file_table(mut table: toml::Table) -> Result<Scenario, ConfigError> {
+        check_fault_keys(&table)?;
+        parse::nest_timing(&mut table)?;
+        let mut take = |name: &str, known: &[&str]| match table.get_mut(name) {
+            Some(toml::Value::Table(t)) => PluginSections::take_from(t, known),
+            _ => PluginSections::default(),
+        };
+        let robot = take("robot", RobotSection::TABLES);
+        let nominal = take("nominal", ModelSpec::TABLES);
+        let fast = take("fast", FastSection::TABLES);
+        let slow = take("slow", SlowSection::TABLES);
+        let mut s: Scenario = parse::from_table(table)?;
+        s.robot.plugins = robot;
+        if let Some(n) = s.nominal.as_mut() {
+            n.plugins = nominal;
+        }
+        s.fast.plugins = fast;
+        s.slow.plugins = slow;
         Ok(s)
     }
 
@@ -200,9 +222,7 @@ impl Scenario {
         for o in overrides {
             apply_override(&mut table, o)?;
         }
-        check_fault_keys(&table)?;
-        parse::nest_timing(&mut table)?;
-        let mut s: Scenario = parse::from_table(table)?;
+        let mut s = Scenario::from_file_table(table)?;
         let base = path.parent().unwrap_or(Path::new("."));
         s.robot.inline_chain_file(base)?;
         if let Some(n) = &mut s.nominal {
@@ -215,10 +235,22 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The resolved scenario as TOML (what a run directory records).
+    /// The resolved scenario as TOML (what a run directory records), the plug-in sections
+    /// where the file had them.
     pub fn to_toml(&self) -> String {
         match toml::Table::try_from(self) {
             Ok(mut t) => {
+                let mut put = |name: &str, p: &PluginSections| {
+                    if let Some(toml::Value::Table(section)) = t.get_mut(name) {
+                        p.write_into(section);
+                    }
+                };
+                put("robot", &self.robot.plugins);
+                if let Some(n) = &self.nominal {
+                    put("nominal", &n.plugins);
+                }
+                put("fast", &self.fast.plugins);
+                put("slow", &self.slow.plugins);
                 parse::flatten_timing(&mut t);
                 t.to_string()
             }

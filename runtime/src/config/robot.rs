@@ -3,6 +3,7 @@
 //! sensor noise). Plain data: the models themselves are built by the task registry.
 
 use super::error::{check_optional_vec, check_vec, invalid, ConfigError};
+use super::sections::PluginSections;
 use crate::dims::MAX_DOF;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -143,93 +144,16 @@ pub struct ModelSpec {
     /// The chain table in a TOML file, relative to the scenario file (inlined on load).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_file: Option<String>,
-    /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub elastic: Option<ElasticSection>,
-    /// The parallel manipulator's parameters (`model = "parallel_legs"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub parallel: Option<ParallelSection>,
-    /// The flexible space robot's parameters (`model = "space_robot"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub space_robot: Option<SpaceRobotSection>,
-}
-
-/// `[robot.parallel]` (and `[nominal.parallel]`): seed 004's RPU+UPU+SPU parallel
-/// manipulator as a plant in its leg lengths.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParallelSection {
-    /// E: distance from the base centre to each base joint (m).
-    pub base: f64,
-    /// e: distance from the platform centre to each platform joint (m).
-    pub platform: f64,
-    /// The platform's mass (kg), its centre of mass at O'.
-    pub platform_mass: f64,
-    /// Its principal inertia about O' in its own frame, [I_x, I_y, I_z] (kg·m²).
-    pub platform_inertia: Vec<f64>,
-    /// Each leg's axial moving mass with the reflected screw and rotor inertia (kg).
-    pub leg_mass: f64,
-    /// The pose [α, λ, Z_o] (rad, rad, m) whose assembly mode the plant lives in: the forward
-    /// solve from leg lengths starts there.
-    pub home: Vec<f64>,
-}
-
-/// `[robot.space_robot]` (and `[nominal.space_robot]`): seed 001's flexible space robot, the
-/// paper's parameters (section VII.B) with these choices.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpaceRobotSection {
-    /// Force actuators per arm (eq. 34's f_ji), 0..=5, evenly spaced to the tip; the inputs
-    /// are 5 + 2·stations.
-    #[serde(default = "default_stations")]
-    pub stations: usize,
-    /// Bending stiffness of both arms, N·m² (the paper's 1e4).
-    #[serde(default = "default_ei")]
-    pub ei: f64,
-}
-
-fn default_stations() -> usize {
-    5
-}
-
-fn default_ei() -> f64 {
-    1e4
-}
-
-impl SpaceRobotSection {
-    /// Check the section (`section` names where it is).
-    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
-        if self.stations > 5 {
-            return Err(ConfigError::invalid(
-                format!("{section}.space_robot.stations"),
-                self.stations,
-                "must be 0..=5 (one actuator per assumed mode at most)",
-            ));
-        }
-        if !(self.ei.is_finite() && self.ei > 0.0) {
-            return Err(ConfigError::invalid(
-                format!("{section}.space_robot.ei"),
-                self.ei,
-                "must be finite and > 0 (N·m²)",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// `[robot.elastic]` (and `[nominal.elastic]`): the parameters of seed 002's two-link
-/// elastic-joint arm.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ElasticSection {
-    /// p1..p7: link-1 inertia `p1 + p2 cos² q_l2`, link-2 inertia p3, the coupling p4 of
-    /// motor 2's rotor with link 1, motor inertias p5, p6 (kg·m²), gravity torque p7 (N·m).
-    pub p: Vec<f64>,
-    /// Spring constants K1, K2 (N·m/rad).
-    pub k: Vec<f64>,
+    /// The model's own sections (`[robot.<key>]` tables config does not know, such as an
+    /// experiment's model parameters), kept as written for the model's builder to parse.
+    #[serde(skip)]
+    pub plugins: PluginSections,
 }
 
 impl ModelSpec {
+    /// The section's own tables: a `[nominal.<key>]` table of another key is a model's own.
+    pub const TABLES: &'static [&'static str] = &["chain"];
+
     /// Read `chain_file` (relative to `base`) into `chain`.
     pub fn inline_chain_file(&mut self, base: &Path, section: &str) -> Result<(), ConfigError> {
         if let Some(file) = self.chain_file.take() {
@@ -286,9 +210,6 @@ impl ModelSpec {
                     format!("moving joints must equal robot.dof = {dof} (at most {MAX_DOF})"),
                 ));
             }
-        }
-        if let Some(s) = &self.space_robot {
-            s.validate(section)?;
         }
         Ok(())
     }
@@ -384,15 +305,6 @@ pub struct RobotSection {
     /// The chain table in a TOML file, relative to the scenario file (inlined on load).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_file: Option<String>,
-    /// The elastic-joint arm's parameters (`model = "elastic_joint"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub elastic: Option<ElasticSection>,
-    /// The parallel manipulator's parameters (`model = "parallel_legs"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub parallel: Option<ParallelSection>,
-    /// The flexible space robot's parameters (`model = "space_robot"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub space_robot: Option<SpaceRobotSection>,
     /// Generalized coordinates n (joints of a rigid arm).
     pub dof: usize,
     /// Actuator inputs m (default: `dof`, a fully actuated arm); fewer for an under-actuated
@@ -427,9 +339,16 @@ pub struct RobotSection {
     /// Measurement imperfections (plant only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor: Option<SensorSpec>,
+    /// The model's own sections (`[robot.<key>]` tables config does not know), as written.
+    #[serde(skip)]
+    pub plugins: PluginSections,
 }
 
 impl RobotSection {
+    /// The section's own tables: a `[robot.<key>]` table of another key is a model's own.
+    pub const TABLES: &'static [&'static str] =
+        &["chain", "friction", "uncertainty", "disturbance", "sensor"];
+
     /// The model fields, as `[nominal]` holds them.
     pub fn model_spec(&self) -> ModelSpec {
         ModelSpec {
@@ -437,9 +356,7 @@ impl RobotSection {
             inertia: self.inertia.clone(),
             chain: self.chain.clone(),
             chain_file: self.chain_file.clone(),
-            elastic: self.elastic.clone(),
-            parallel: self.parallel.clone(),
-            space_robot: self.space_robot,
+            plugins: self.plugins.clone(),
         }
     }
 

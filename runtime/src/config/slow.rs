@@ -1,30 +1,11 @@
-//! `[slow]`: the slow loop, which planner it runs (a name in the task registry), the reference
-//! it tracks and the sections the planners read.
+//! `[slow]`: the slow loop, which planner it runs and which reference it tracks (names in the
+//! task catalog), and the sections the runtime's own planners and references read.
 
 use super::error::{check_optional_vec, check_vec, invalid, ConfigError};
+use super::sections::PluginSections;
 use super::timing::LoopTiming;
 use crate::dims::MAX_PLAN_STEPS;
 use serde::{Deserialize, Serialize};
-
-/// Which reference the slow loop tracks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ReferenceKind {
-    /// `[slow.quintic]`: a rest-to-rest move from `robot.q0` to `goal`, then hold.
-    #[default]
-    Quintic,
-    /// `[slow.sinusoid]`: `offset + amplitude sin(omega t + phase)` per joint.
-    Sinusoid,
-    /// `[slow.equilibrium]`: the rest state of an elastic plant with its links at `links`
-    /// (the motors where the springs hold the links against gravity), held.
-    Equilibrium,
-    /// `[slow.platform]`: a parallel manipulator's platform moved rest to rest from pose
-    /// `start` to `goal` ([α, λ, Z_o], a quintic in each), the legs' references from the
-    /// inverse model (`model = "parallel_legs"`).
-    Platform,
-    /// Seed 001's planned rigid maneuver (`[fast.tvlqr] case`), the modal coordinates at 0.
-    Maneuver,
-}
 
 /// What releases a realtime cycle of the slow loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -50,29 +31,6 @@ impl SlowRelease {
             SlowRelease::Arrival => "arrival",
         }
     }
-}
-
-/// `[slow.platform]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlatformMove {
-    /// Start pose [α, λ, Z_o] (rad, rad, m).
-    pub start: Vec<f64>,
-    /// Goal pose [α, λ, Z_o].
-    pub goal: Vec<f64>,
-    /// Duration of the move, s.
-    pub move_s: f64,
-    /// Start of the move, s.
-    #[serde(default)]
-    pub start_s: f64,
-}
-
-/// `[slow.equilibrium]`
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EquilibriumSection {
-    /// Positions of the unactuated coordinates (the links), in model order.
-    pub links: Vec<f64>,
 }
 
 /// `[slow.sinusoid]`
@@ -233,18 +191,12 @@ pub struct SlowSection {
     /// MPC settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mpc: Option<MpcSection>,
-    /// Which reference (default: the quintic).
-    #[serde(default)]
-    pub reference: ReferenceKind,
+    /// Which reference, by its name in the catalog (default `quintic`, `[slow.quintic]`).
+    #[serde(default = "default_reference")]
+    pub reference: String,
     /// Sinusoid reference settings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sinusoid: Option<SinusoidSection>,
-    /// Equilibrium reference settings.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub equilibrium: Option<EquilibriumSection>,
-    /// Platform pose reference settings.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub platform: Option<PlatformMove>,
     /// What releases a realtime cycle: `auto` (default), `clock` or `arrival` (lockstep
     /// cycles are always released by the plant's ticks).
     #[serde(default)]
@@ -254,6 +206,14 @@ pub struct SlowSection {
     /// second instead of 50).
     #[serde(default = "default_arrival_poll_us")]
     pub arrival_poll_us: u64,
+    /// The sections of references and planners config does not know (`[slow.<key>]`), as
+    /// written: each parses its own.
+    #[serde(skip)]
+    pub plugins: PluginSections,
+}
+
+fn default_reference() -> String {
+    "quintic".into()
 }
 
 fn default_plan_steps() -> usize {
@@ -265,6 +225,9 @@ fn default_arrival_poll_us() -> u64 {
 }
 
 impl SlowSection {
+    /// The section's own tables: a `[slow.<key>]` table of another key is a plug-in's own.
+    pub const TABLES: &'static [&'static str] = &["timing", "quintic", "mpc", "sinusoid"];
+
     /// Length of one plan step, ns.
     pub fn plan_step_ns(&self) -> u64 {
         self.plan_step_us * 1000
@@ -329,38 +292,6 @@ impl SlowSection {
         if let Some(m) = &self.mpc {
             m.validate()?;
         }
-        if let Some(m) = &self.equilibrium {
-            if let Some((i, x)) = m.links.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err(invalid(
-                    format!("slow.equilibrium.links[{i}]"),
-                    x,
-                    "must be finite",
-                ));
-            }
-        }
-        if let Some(m) = &self.platform {
-            check_vec("slow.platform.start", &m.start, 3, |_| true, "finite")?;
-            check_vec("slow.platform.goal", &m.goal, 3, |_| true, "finite")?;
-            if !(m.move_s.is_finite() && m.move_s > 0.0) {
-                return Err(invalid("slow.platform.move_s", m.move_s, "must be > 0"));
-            }
-            if !(m.start_s.is_finite() && m.start_s >= 0.0) {
-                return Err(invalid("slow.platform.start_s", m.start_s, "must be >= 0"));
-            }
-        }
-        if self.reference == ReferenceKind::Platform && self.platform.is_none() {
-            return Err(ConfigError::missing(
-                "slow.platform",
-                "reference = \"platform\" needs a [slow.platform] table (start, goal, move_s)",
-            ));
-        }
-        if self.reference == ReferenceKind::Equilibrium && self.equilibrium.is_none() {
-            return Err(invalid(
-                "slow.reference",
-                "equilibrium",
-                "needs a [slow.equilibrium] table (links)",
-            ));
-        }
         if let Some(m) = &self.sinusoid {
             check_vec(
                 "slow.sinusoid.amplitude",
@@ -373,16 +304,13 @@ impl SlowSection {
             check_optional_vec("slow.sinusoid.phase", &m.phase, n, |_| true, "finite")?;
             check_optional_vec("slow.sinusoid.offset", &m.offset, n, |_| true, "finite")?;
         }
-        match self.reference {
-            ReferenceKind::Quintic if self.quintic.is_none() => Err(ConfigError::missing(
-                "slow.quintic",
-                "the reference is the quintic: add a [slow.quintic] table",
-            )),
-            ReferenceKind::Sinusoid if self.sinusoid.is_none() => Err(ConfigError::missing(
-                "slow.sinusoid",
-                "reference = \"sinusoid\" needs a [slow.sinusoid] table",
-            )),
-            _ => Ok(()),
+        if self.reference.trim().is_empty() {
+            return Err(invalid(
+                "slow.reference",
+                &self.reference,
+                "must name a reference",
+            ));
         }
+        Ok(())
     }
 }

@@ -17,6 +17,6 @@ pub mod tvlqr;
 
 pub use pd::{inverse_dynamics_torque, ComputedTorquePd};
 pub use quintic::QuinticTrajectory;
-pub use reference::{PlatformReference, Reference, Sinusoid};
+pub use reference::{JointReference, Sinusoid};
 pub use safe_stop::{SafeStop, LIMIT_MARGIN};
 pub use setpoint::ReferencePoint;

@@ -589,7 +589,7 @@ mod tests {
             join_epoch_ns: None,
             namespace: "import-test".into(),
         };
-        let mut s = Session::open(Role::Bridge, &args).unwrap();
+        let mut s = Session::open(Role::Bridge, &args, crate::tasks::Catalog::core()).unwrap();
         let port = free_port();
         let here = LinkSettings {
             listen: vec![format!("tcp/127.0.0.1:{port}")],

@@ -96,7 +96,7 @@ impl Shell for FastShell {
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
         Ok(FastShell {
-            task: FastTask::from_scenario(&s.scenario)?,
+            task: FastTask::new(&s.setup()?)?,
             state_in: s.link()?,
             plan_in: s.link()?,
             corruptor: Corruptor::for_channel(&s.scenario, "command"),

@@ -82,9 +82,12 @@ pub enum ProcessError {
 /// Run the process of shell `S` to completion. Each binary in `processes/` names its own
 /// shell, so it links only its own code: the control processes carry no live-view server
 /// (with mlockall, every page a binary maps is resident).
-pub fn run_as<S: driver::Shell>(args: &ProcessArgs) -> Result<(), ProcessError> {
+pub fn run_as<S: driver::Shell>(
+    args: &ProcessArgs,
+    catalog: crate::tasks::Catalog,
+) -> Result<(), ProcessError> {
     install_signal_handlers();
     crate::channels::quiet_iceoryx_logging();
-    let mut session = Session::open(S::ROLE, args)?;
+    let mut session = Session::open(S::ROLE, args, catalog)?;
     driver::run::<S>(&mut session)
 }

@@ -107,7 +107,7 @@ impl Shell for PlantShell {
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
         Ok(PlantShell {
-            task: PlantTask::from_scenario(&s.scenario)?,
+            task: PlantTask::new(&s.setup()?)?,
             state_out: s.writer()?,
             command_in: s.link()?,
             corruptor: Corruptor::for_channel(&s.scenario, "state"),

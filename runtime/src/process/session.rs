@@ -7,6 +7,7 @@ use crate::config::{ClockMode, LoopTiming, Scenario};
 use crate::faults::link::{Link, LinkFaults};
 use crate::loops::LoopMetrics;
 use crate::rt::{self, RtGrants, RtRequest, RtSession};
+use crate::tasks::{Catalog, Setup};
 use crate::time::monotonic_ns;
 use crate::wire::*;
 use std::path::PathBuf;
@@ -94,6 +95,8 @@ pub struct Session {
     pub args: ProcessArgs,
     /// The scenario.
     pub scenario: Scenario,
+    /// The plug-ins the scenario's names resolve in (the binary's: its experiments').
+    pub catalog: Catalog,
     /// Channel access.
     pub endpoint: Endpoint,
     /// Run epoch, absolute CLOCK_MONOTONIC ns (known after [`Session::wait_for_start`]).
@@ -112,8 +115,9 @@ pub struct Session {
 }
 
 impl Session {
-    /// Load the scenario and open the channels to the launcher.
-    pub fn open(role: Role, args: &ProcessArgs) -> Result<Self, ProcessError> {
+    /// Load the scenario and open the channels to the launcher; the scenario's names resolve
+    /// in `catalog`.
+    pub fn open(role: Role, args: &ProcessArgs, catalog: Catalog) -> Result<Self, ProcessError> {
         let scenario = Scenario::load(&args.config)?;
         let endpoint = Endpoint::create_in(role, args.run_id, &args.namespace)?;
         let heartbeat = endpoint.writer::<Heartbeat>()?;
@@ -125,6 +129,7 @@ impl Session {
             role,
             args: args.clone(),
             scenario,
+            catalog,
             endpoint,
             epoch_ns: 0,
             sim_tick: 0,
@@ -143,6 +148,12 @@ impl Session {
     /// slots of 86 KB per series, two series per loop.
     pub fn interval_plan(&self) -> (u64, usize) {
         interval_plan(self.scenario.scenario.duration_s)
+    }
+
+    /// What the role's task is built from: the scenario, the catalog and the plans (read from
+    /// the run directory, where the launcher planned them).
+    pub fn setup(&self) -> Result<Setup<'_>, ProcessError> {
+        Ok(Setup::new(&self.scenario, &self.catalog)?)
     }
 
     /// The run's coordinates and inputs.

@@ -81,7 +81,7 @@ impl Shell for SlowShell {
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
         Ok(SlowShell {
-            task: SlowTask::from_scenario(&s.scenario)?,
+            task: SlowTask::new(&s.setup()?)?,
             state_in: s.link()?,
             plan_out: s.writer()?,
             corruptor: Corruptor::for_channel(&s.scenario, "plan"),

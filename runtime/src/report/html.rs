@@ -8,6 +8,7 @@
 
 use super::plots::{drawn_series, legend_html, render, Line, Mark, Plot, Stroke};
 use crate::recording::RunSeries;
+use crate::section::ExperimentSection;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -155,184 +156,15 @@ fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
     }
 }
 
-/// Seed 002's figures: every chain state with its equilibrium, v, the motor torques and the
-/// Lyapunov function on a log axis.
-fn seed002_figures(
-    figs: &mut Figures,
+/// The page for the report `r` of the run in `dir`, with its recording `series` and the
+/// experiments' sections.
+pub fn page(
+    r: &Value,
     info: &super::RunInfo<'_>,
-    st: &[crate::recording::series::StateSample],
-    tl: &[crate::recording::series::TelemetrySample],
-) {
-    use super::seed002::{chain_state, STATE_NAMES};
-    let Some(lyapunov) = info.lyapunov else {
-        return;
-    };
-    let eq = super::seed002::equilibrium(info);
-    if eq.len() < 4 {
-        return;
-    }
-    let eq_x = chain_state(&eq, &[0.0; 4]);
-    for (i, name) in STATE_NAMES.iter().enumerate() {
-        let x: Vec<(f64, f64)> = st
-            .iter()
-            .filter(|x| x.q.len() >= 4 && x.qd.len() >= 4)
-            .map(|x| (x.t, chain_state(&x.q, &x.qd)[i]))
-            .collect();
-        let e: Vec<(f64, f64)> = x.iter().map(|(t, _)| (*t, eq_x[i])).collect();
-        let unit = if name.starts_with("qd") {
-            "rad/s"
-        } else {
-            "rad"
-        };
-        figs.add(
-            &format!("seed002-x{}", i + 1),
-            &plot(
-                &format!("x{} = {name} and its equilibrium", i + 1),
-                unit,
-                vec![line(*name, x), line("equilibrium", e)],
-            ),
-            "Chain state (the report's order) against the equilibrium it converges to.",
-        );
-    }
-    let v: Vec<(f64, f64)> = tl
-        .iter()
-        .filter_map(|x| Some((x.t, *x.v.first()?)))
-        .collect();
-    figs.add(
-        "seed002-v",
-        &plot("Chain input v = q̈_m1", "rad/s²", vec![line("v", v)]),
-        "The backstepping law's input to the chain of integrators.",
-    );
-    let tau = (0..2)
-        .map(|j| {
-            line(
-                format!("τ{} (motor {})", j + 1, j + 1),
-                st.iter()
-                    .filter_map(|x| Some((x.t, *x.tau.get(j)?)))
-                    .collect(),
-            )
-        })
-        .collect();
-    figs.add(
-        "seed002-tau",
-        &plot("Motor torques (applied)", "N·m", tau),
-        "What the plant applied over each period, after its saturation.",
-    );
-    let mut p = plot(
-        "Lyapunov function V = ½ Σ e²",
-        "V",
-        vec![line("V", super::seed002::lyapunov_series(lyapunov, st))],
-    );
-    p.log_y = true;
-    figs.add(
-        "seed002-lyapunov",
-        &p,
-        "The design's V along the sampled run, log axis: a straight line is exponential decay.",
-    );
-}
-
-/// Seed 004's figures: the platform pose the forward model finds from the recorded legs,
-/// against the reference pose, per coordinate, and its error.
-fn seed004_figures(
-    figs: &mut Figures,
-    info: &super::RunInfo<'_>,
-    st: &[crate::recording::series::StateSample],
-) {
-    let Some(view) = info.platform else {
-        return;
-    };
-    let series = super::seed004::pose_series(view, st);
-    let names = ["α", "λ", "Z_o"];
-    let units = ["rad", "rad", "m"];
-    for k in 0..3 {
-        let pose: Vec<(f64, f64)> = series.iter().map(|(t, p, _)| (*t, p[k])).collect();
-        let reference: Vec<(f64, f64)> = series.iter().map(|(t, _, r)| (*t, r[k])).collect();
-        figs.add(
-            &format!("seed004-{}", super::seed004::POSE[k]),
-            &plot(
-                &format!("Platform {} (forward model of the legs) and its reference", names[k]),
-                units[k],
-                vec![line(names[k], pose), line("reference", reference)],
-            ),
-            "The pose from the recorded leg lengths: every root of the t2 polynomial, the solution nearest the previous pose.",
-        );
-    }
-    let errors = (0..3)
-        .map(|k| {
-            line(
-                format!("{} ({})", names[k], units[k]),
-                series.iter().map(|(t, p, r)| (*t, p[k] - r[k])).collect(),
-            )
-        })
-        .collect();
-    figs.add(
-        "seed004-pose-error",
-        &plot("Platform pose error (pose − reference)", "rad, m", errors),
-        "What the leg tracking errors make of the platform's pose.",
-    );
-}
-
-/// Seed 001's figures (the paper's Fig. 4 a–d for this run, and the tip's distance from the
-/// docking path): the flexible robot's deviations from its planned maneuver.
-fn seed001_figures(
-    figs: &mut Figures,
-    info: &super::RunInfo<'_>,
-    st: &[crate::recording::series::StateSample],
-) {
-    let Some(view) = info.space_robot else {
-        return;
-    };
-    let series = super::seed001::series(view, st);
-    let col = |i: usize| -> Vec<(f64, f64)> { series.iter().map(|(t, d)| (*t, d[i])).collect() };
-    // (figure id, title, unit, its lines: name and column)
-    type Panel<'a> = (&'a str, &'a str, &'a str, Vec<(&'a str, usize)>);
-    let panels: [Panel; 5] = [
-        (
-            "seed001-translation",
-            "Fig. 4a: perturbation of the platform's translation",
-            "m",
-            vec![("|Δ(x0, y0)|", 0)],
-        ),
-        (
-            "seed001-rotation-0-1",
-            "Fig. 4b: perturbation of θ1 (θ0 ≡ 0)",
-            "rad",
-            vec![("Δθ1", 1)],
-        ),
-        (
-            "seed001-rotation-2-3",
-            "Fig. 4c: perturbations of θ2 and θ3",
-            "rad",
-            vec![("Δθ2", 2), ("Δθ3", 3)],
-        ),
-        (
-            "seed001-tip-elastic",
-            "Fig. 4d: tip elastic displacements of arms 1 and 2",
-            "m",
-            vec![("arm 1", 4), ("arm 2", 5)],
-        ),
-        (
-            "seed001-tip-path",
-            "Payload tip's distance from the docking path",
-            "m",
-            vec![("|tip − r(t)|", 6)],
-        ),
-    ];
-    for (id, title, unit, lines) in panels {
-        figs.add(
-            id,
-            &plot(
-                title,
-                unit,
-                lines.into_iter().map(|(n, i)| line(n, col(i))).collect(),
-            ),
-            "From the recorded plant states against the planned maneuver (modal coordinates: 0).",
-        );
-    }
-}
-
-/// The page for the report `r` of the run in `dir`, with its recording `series`.
-pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path) -> String {
+    series: &RunSeries,
+    dir: &Path,
+    sections: &[ExperimentSection],
+) -> String {
     let s = info.scenario;
     let name = r["scenario"].as_str().unwrap_or("?");
     let mut body = String::new();
@@ -506,14 +338,17 @@ pub fn page(r: &Value, info: &super::RunInfo<'_>, series: &RunSeries, dir: &Path
         &plot("Tracking error q − q_ref", "rad", errors),
         "Per joint, against the reference.",
     );
-    let backstepping = info.lyapunov.is_some();
-    if backstepping {
-        seed002_figures(&mut figs, info, st, tl);
+    for f in sections.iter().flat_map(|x| &x.figures) {
+        figs.add_sized(&f.id, &f.plot, &f.caption, f.height.unwrap_or(HEIGHT));
     }
-    seed004_figures(&mut figs, info, st);
-    seed001_figures(&mut figs, info, st);
+    let replaced = |id: &str| {
+        sections
+            .iter()
+            .flat_map(|x| x.replaces)
+            .any(|prefix| id.starts_with(prefix))
+    };
     let slow_period_s = s.slow.timing.period_ns() as f64 * 1e-9;
-    for i in (0..dof).filter(|_| !backstepping) {
+    for i in (0..dof).filter(|_| !replaced("inputs")) {
         let v: Vec<(f64, f64)> = tl
             .iter()
             .filter_map(|x| Some((x.t, *x.v.get(i)?)))

@@ -10,9 +10,6 @@ pub mod plots;
 pub mod rebuild;
 pub mod recorded;
 mod run_stats;
-pub mod seed001;
-pub mod seed002;
-pub mod seed004;
 pub mod verdicts;
 
 pub use run_stats::RunStats;
@@ -20,6 +17,7 @@ pub use run_stats::RunStats;
 use crate::config::{ClockMode, Scenario};
 use crate::layout;
 use crate::recording::RunSeries;
+use crate::section::ExperimentSection;
 use crate::wire::Role;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -125,7 +123,9 @@ pub struct Reports {
 pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportError> {
     let stats = RunStats::load(dir);
     let stats_problems = stats_problems(&stats, info.record);
-    let mut r = assemble(dir, info, &stats);
+    let series = RunSeries::load(dir);
+    let sections = (info.sections)(&series);
+    let mut r = assemble(dir, info, &stats, &series, &sections);
     let failed_faults: Vec<String> = r["faults"]
         .as_array()
         .map(|a| {
@@ -162,9 +162,11 @@ pub fn write_reports(dir: &Path, info: &RunInfo<'_>) -> Result<Reports, ReportEr
         layout::REPORT_JSON,
         serde_json::to_string_pretty(&r).unwrap_or_default(),
     )?;
-    write(layout::REPORT_MD, markdown(&r))?;
-    let series = RunSeries::load(dir);
-    write(layout::REPORT_HTML, html::page(&r, info, &series, dir))?;
+    write(layout::REPORT_MD, markdown(&r, &sections))?;
+    write(
+        layout::REPORT_HTML,
+        html::page(&r, info, &series, dir, &sections),
+    )?;
     Ok(Reports {
         json: r,
         failed_faults,
@@ -199,6 +201,10 @@ fn stats_problems(stats: &RunStats, record: &RunRecord) -> Vec<String> {
 /// scenario's (the task layer evaluates it); the report only reads it.
 pub type ReferenceFn<'a> = &'a dyn Fn(usize, f64) -> f64;
 
+/// The experiments' sections of a run from its recording: the launcher hands the function in
+/// (what an experiment computes is its own; the report writes what it gets).
+pub type SectionsFn<'a> = &'a dyn Fn(&RunSeries) -> Vec<ExperimentSection>;
+
 /// What a report is assembled from.
 pub struct RunInfo<'a> {
     /// The scenario.
@@ -207,19 +213,9 @@ pub struct RunInfo<'a> {
     pub record: &'a RunRecord,
     /// The reference the run tracks.
     pub reference: ReferenceFn<'a>,
-    /// The fast-loop law's Lyapunov function at a measured state (q, q̇), for a law that has
-    /// one (seed 002's backstepping); the launcher builds it from the scenario.
-    pub lyapunov: Option<LyapunovFn<'a>>,
-    /// A parallel manipulator's forward model and reference pose (seed 004); the launcher
-    /// builds them from the scenario.
-    pub platform: Option<&'a seed004::PlatformView>,
-    /// The flexible space robot's deviations from its maneuver (seed 001); the launcher
-    /// builds them from the scenario.
-    pub space_robot: Option<&'a seed001::SpaceRobotView>,
+    /// The experiments' sections.
+    pub sections: SectionsFn<'a>,
 }
-
-/// A law's Lyapunov function at a measured state (q, q̇).
-pub type LyapunovFn<'a> = &'a dyn Fn(&[f64], &[f64]) -> f64;
 
 fn kernel() -> String {
     std::fs::read_to_string("/proc/sys/kernel/osrelease")
@@ -274,8 +270,15 @@ fn percentiles(v: &Value) -> Value {
     Value::Object(m)
 }
 
-/// Build `report.json` for the run in `dir` from its statistics.
-pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
+/// Build `report.json` for the run in `dir` from its statistics, its recording and the
+/// experiments' sections.
+pub fn assemble(
+    dir: &Path,
+    info: &RunInfo<'_>,
+    stats: &RunStats,
+    series: &RunSeries,
+    sections: &[ExperimentSection],
+) -> Value {
     let s = info.scenario;
     let mut envelopes = Vec::new();
     let mut loops = Map::new();
@@ -335,16 +338,8 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         envelopes.push(st);
     }
     let fast = stats.fast.as_ref().map(|f| &f.results);
-    // The recording is read where the verdicts need it, or where it must stand in for the
-    // fast loop's missing statistics.
-    let needs_series = !s.faults.is_empty()
-        || fast.is_none()
-        || info.lyapunov.is_some()
-        || info.platform.is_some()
-        || info.space_robot.is_some();
-    let series = needs_series.then(|| RunSeries::load(dir));
-    let faults = match (&series, s.faults.is_empty()) {
-        (Some(series), false) => json!(evaluate(&Evidence {
+    let faults = match s.faults.is_empty() {
+        false => json!(evaluate(&Evidence {
             scenario: s,
             series,
             stats,
@@ -361,7 +356,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             t["source"] = json!("fast loop");
             t
         }
-        None => match series.as_ref().and_then(recorded::tracking) {
+        None => match recorded::tracking(series) {
             Some(tr) => {
                 let mut t = json!(tr);
                 t["source"] = json!("recording");
@@ -373,7 +368,7 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
     let value = |v: Option<Value>| v.unwrap_or(Value::Null);
     let plant = stats.plant.as_ref().map(|p| &p.results);
     let slow = stats.slow.as_ref().map(|f| &f.results);
-    json!({
+    let mut r = json!({
         "schema": REPORT_SCHEMA,
         "scenario": s.scenario.name,
         "description": s.scenario.description,
@@ -402,18 +397,6 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
             "step_us": f.law_step_us,
             "sigma_abs_max": f.sigma_abs_max,
         }))),
-        "seed002": series
-            .as_ref()
-            .map(|x| seed002::section(info, &x.states, &x.telemetry))
-            .unwrap_or(Value::Null),
-        "seed004": series
-            .as_ref()
-            .map(|x| seed004::section(info, &x.states))
-            .unwrap_or(Value::Null),
-        "seed001": series
-            .as_ref()
-            .map(|x| seed001::section(info, &x.states))
-            .unwrap_or(Value::Null),
         "plant": value(plant.map(|p| json!(p))),
         "fast": value(fast.map(|p| json!(p))),
         "slow": value(slow.map(|p| json!(p))),
@@ -424,7 +407,11 @@ pub fn assemble(dir: &Path, info: &RunInfo<'_>, stats: &RunStats) -> Value {
         "processes": processes,
         "faults": faults,
         "fault_actions": info.record.applied_faults,
-    })
+    });
+    for section in sections {
+        r[section.key] = section.value.clone();
+    }
+    r
 }
 
 /// The recording's size on disk: every segment, in bytes and per simulated second.
@@ -473,7 +460,7 @@ fn per_joint(v: &Value, digits: usize) -> String {
 
 /// The tables a person reads, from `report.json`: scenario, machine and what was granted,
 /// tracking per joint, constraints, loops with percentiles and miss rates, MPC, plant.
-pub fn markdown(r: &Value) -> String {
+pub fn markdown(r: &Value, sections: &[ExperimentSection]) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
     let _ = writeln!(
@@ -588,20 +575,8 @@ pub fn markdown(r: &Value) -> String {
         let _ = writeln!(o, "\n## MPC\n\n| | |\n|---|---|\n| solve, all joints (µs) | mean {} · p50 {} · p99 {} · max {} |\n| iterations | mean {} · max {} |\n| status | {} |\n| joint solves: unconstrained minimiser · Clarabel | {} · {} |\n| fallback plans | {} |",
             num(&s["mean"], 1), num(&s["p50"], 1), num(&s["p99"], 1), num(&s["max"], 1), num(&mpc["iterations"]["mean"], 2), mpc["iterations"]["max"], mpc["status"], mpc["unconstrained_solves"], mpc["interior_point_solves"], mpc["fallback_plans"]);
     }
-    let p4 = &r["seed004"];
-    if p4["pose_error_rms"].is_array() {
-        let _ = writeln!(o, "\n## Platform pose (seed 004: forward model of the recorded legs)\n\n| | α (rad) | λ (rad) | Z_o (m) |\n|---|---|---|---|\n| RMS error | {} | {} | {} |\n| max error | {} | {} | {} |\n\nLeg RMS error (m): {}. Forward solve (all roots, nearest): mean {} µs, max {} µs; {} states without an assembly.",
-            num(&p4["pose_error_rms"][0], 5), num(&p4["pose_error_rms"][1], 5), num(&p4["pose_error_rms"][2], 5),
-            num(&p4["pose_error_max"][0], 5), num(&p4["pose_error_max"][1], 5), num(&p4["pose_error_max"][2], 5),
-            per_joint(&p4["leg_error_rms"], 6), num(&p4["forward_solve_us"]["mean"], 1), num(&p4["forward_solve_us"]["max"], 1), p4["forward_failures"]);
-    }
-    let p1 = &r["seed001"];
-    if p1["perturbations"].is_object() {
-        let p = &p1["perturbations"];
-        let row = |k: &str| format!("{} ({})", num(&p[k]["peak"], 6), num(&p[k]["rms"], 6));
-        let _ = writeln!(o, "\n## Deviation from the maneuver (seed 001)\n\n| | peak (RMS) |\n|---|---|\n| platform translation (m) | {} |\n| θ1 (rad) | {} |\n| θ2, θ3 (rad) | {} |\n| arm 1 tip elastic displacement (m) | {} |\n| arm 2 tip elastic displacement (m) | {} |\n| payload tip off the docking path (m) | {} ({}) |",
-            row("translation"), row("rotation_0_1"), row("rotation_2_3"), row("tip_elastic_arm1"), row("tip_elastic_arm2"),
-            num(&p1["tip_path_error"]["max"], 6), num(&p1["tip_path_error"]["rms"], 6));
+    for section in sections {
+        o.push_str(&section.markdown);
     }
     let pc = &r["plant"]["counters"];
     if pc.is_object() {

@@ -3,7 +3,9 @@
 //! this writes them back and renders the reports again, from the same code as at the end of a
 //! run.
 
-use super::{write_reports, Reports, RunInfo, RunRecord};
+#[cfg(doc)]
+use super::write_reports;
+use super::{ReportError, Reports, RunRecord};
 use crate::config::Scenario;
 use crate::layout::{report_inputs, segments, CONFIG_FILE, PIDS_FILE, RUN_RECORD_FILE};
 use crate::recording::read_attachments;
@@ -39,17 +41,11 @@ pub enum RebuildError {
     },
 }
 
-/// The reference trajectory of a scenario, as the report reads it (joint, t → q_ref). The caller
-/// gives it: evaluating a scenario's reference is the task layer's part.
-pub type ReferenceOf = dyn Fn(&Scenario) -> Box<dyn Fn(usize, f64) -> f64>;
-
-/// The fast-loop law's Lyapunov function of a scenario, at a measured state (q, q̇), for a law
-/// that has one; the caller gives it, as it gives the reference.
-pub type LyapunovOf = dyn Fn(&Scenario) -> Option<Box<dyn Fn(&[f64], &[f64]) -> f64>>;
-/// A parallel manipulator's view of a scenario (seed 004), `None` for another robot.
-pub type PlatformOf = dyn Fn(&Scenario) -> Option<super::seed004::PlatformView>;
-/// The space robot's view of a scenario (seed 001), `None` for another robot.
-pub type SpaceRobotOf = dyn Fn(&Scenario) -> Option<super::seed001::SpaceRobotView>;
+/// Writes the reports of a rebuilt run into a directory: the caller builds what the report is
+/// handed (the reference, the experiments' sections: the task layer's and the experiments'
+/// part) from the recorded scenario and calls [`write_reports`], as the launcher does at the
+/// end of a run.
+pub type WriteReports = dyn Fn(&Path, &Scenario, &RunRecord) -> Result<Reports, ReportError>;
 
 /// Copy the log segments of `from` into `to` (created) and rebuild there, or rebuild in place
 /// when the two are the same. Returns the reports written into `to`.
@@ -59,14 +55,7 @@ pub type SpaceRobotOf = dyn Fn(&Scenario) -> Option<super::seed001::SpaceRobotVi
 /// logger or launcher that did not end normally) is taken from the run directory `from`, and
 /// the launcher's own `run.json` there is preferred, being its last word on the run. When no
 /// record of the launcher is found at all, the run is rebuilt as incomplete, with the reason.
-pub fn rebuild(
-    from: &Path,
-    to: &Path,
-    reference_of: &ReferenceOf,
-    lyapunov_of: &LyapunovOf,
-    platform_of: &PlatformOf,
-    space_robot_of: &SpaceRobotOf,
-) -> Result<Reports, RebuildError> {
+pub fn rebuild(from: &Path, to: &Path, write: &WriteReports) -> Result<Reports, RebuildError> {
     let segs = segments(from);
     if segs.is_empty() {
         return Err(RebuildError::NoRecording(from.display().to_string()));
@@ -154,22 +143,7 @@ pub fn rebuild(
             crate::layout::file_in(to, Path::new(name)).map_err(|e| io(&to.join(name), e))?;
         crate::layout::write_file(&path, data).map_err(|e| io(&path, e))?;
     }
-    let reference = reference_of(&scenario);
-    let lyapunov = lyapunov_of(&scenario);
-    let platform = platform_of(&scenario);
-    let space_robot = space_robot_of(&scenario);
-    write_reports(
-        to,
-        &RunInfo {
-            scenario: &scenario,
-            record: &record,
-            reference: &*reference,
-            lyapunov: lyapunov.as_deref(),
-            platform: platform.as_ref(),
-            space_robot: space_robot.as_ref(),
-        },
-    )
-    .map_err(|e| RebuildError::Io {
+    write(to, &scenario, &record).map_err(|e| RebuildError::Io {
         path: e.path,
         reason: e.reason,
     })

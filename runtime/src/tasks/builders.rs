@@ -1,18 +1,13 @@
-//! The builders the model table names: from a config section's plain data to a model's plain
-//! numbers, one function per model (and one for its perturbed parameters where the model has
-//! published ranges).
+//! The builders of the runtime's own models: from a config section's plain data to a model's
+//! plain numbers, one function per model (and one for its perturbed parameters where the model
+//! has published ranges).
 
 use crate::config::{
-    ChainSection, ConfigError, DhConvention as DhName, ElasticSection, JointKind as JointName,
-    ModelSpec, ParallelSection,
+    ChainSection, ConfigError, DhConvention as DhName, JointKind as JointName, ModelSpec,
 };
-use crate::model::parallel::{Geometry, LegPlantParams, ParallelLegs, Pose};
 use crate::model::serial_chain::{DhConvention, JointKind, LinkSpec};
 use crate::model::Manipulator as _;
-use crate::model::{
-    DoubleIntegrator, ElasticJoint, ElasticJointParams, Model, Puma560, Puma560Params, SerialChain,
-    AKB_UNCERTAINTY,
-};
+use crate::model::{DoubleIntegrator, Model, Puma560, Puma560Params, SerialChain, AKB_UNCERTAINTY};
 use crate::rng::SplitMix64;
 
 /// Random stream ids, so each use of the scenario seed draws independent numbers.
@@ -182,155 +177,6 @@ pub fn serial_chain_perturbed(
         }
     }
     Ok(Box::new(chain(&table, "robot")?))
-}
-
-/// The parameters of an `[elastic]` section; errors name `<section>.elastic`.
-pub fn elastic_params(spec: &ModelSpec, section: &str) -> Result<ElasticJointParams, ConfigError> {
-    let e: &ElasticSection = spec.elastic.as_ref().ok_or_else(|| {
-        ConfigError::missing(
-            format!("{section}.elastic"),
-            "model = \"elastic_joint\" needs [elastic] with p (7 values) and k (2 values)",
-        )
-    })?;
-    let field = |name: &str| format!("{section}.elastic.{name}");
-    let p: [f64; 7] = e.p.as_slice().try_into().map_err(|_| {
-        ConfigError::invalid(field("p"), format!("{:?}", e.p), "needs 7 values, p1..p7")
-    })?;
-    let k: [f64; 2] = e.k.as_slice().try_into().map_err(|_| {
-        ConfigError::invalid(
-            field("k"),
-            format!("{:?}", e.k),
-            "needs 2 values, K1 and K2",
-        )
-    })?;
-    let params = ElasticJointParams { p, k };
-    match params.invalid() {
-        Some(why) => Err(ConfigError::invalid(
-            format!("{section}.elastic"),
-            format!("p = {:?}, k = {:?}", e.p, e.k),
-            why,
-        )),
-        None => Ok(params),
-    }
-}
-
-/// `elastic_joint`: seed 002's two-link arm with elastic joints (4 coordinates, 2 motors).
-pub fn elastic_joint(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
-    Ok(Box::new(ElasticJoint::new(elastic_params(spec, section)?)))
-}
-
-/// `elastic_joint` with each of p1..p7, K1, K2 scaled by 1 ± scale·10 % (uniform).
-pub fn elastic_joint_perturbed(
-    spec: &ModelSpec,
-    scale: f64,
-    rng: &mut SplitMix64,
-) -> Result<Model, ConfigError> {
-    let mut params = elastic_params(spec, "robot")?;
-    for x in params.p.iter_mut().chain(params.k.iter_mut()) {
-        *x *= 1.0 + scale * 0.1 * rng.symmetric();
-    }
-    if let Some(why) = params.invalid() {
-        return Err(ConfigError::invalid(
-            "robot.uncertainty.scale",
-            scale,
-            format!("the perturbed elastic-joint parameters make no arm: {why}"),
-        ));
-    }
-    Ok(Box::new(ElasticJoint::new(params)))
-}
-
-/// The parameters of a `[parallel]` section; errors name `<section>.parallel.<field>`.
-pub fn parallel_params(spec: &ModelSpec, section: &str) -> Result<LegPlantParams, ConfigError> {
-    let p: &ParallelSection = spec.parallel.as_ref().ok_or_else(|| {
-        ConfigError::missing(
-            format!("{section}.parallel"),
-            "model = \"parallel_legs\" needs [parallel] with base, platform, platform_mass, \
-             platform_inertia (3 values), leg_mass and home ([alpha, lambda, zo])",
-        )
-    })?;
-    let field = |name: &str| format!("{section}.parallel.{name}");
-    for (name, v) in [
-        ("base", p.base),
-        ("platform", p.platform),
-        ("platform_mass", p.platform_mass),
-        ("leg_mass", p.leg_mass),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(ConfigError::invalid(
-                field(name),
-                v,
-                "must be a positive finite number",
-            ));
-        }
-    }
-    let inertia: [f64; 3] = p.platform_inertia.as_slice().try_into().map_err(|_| {
-        ConfigError::invalid(
-            field("platform_inertia"),
-            format!("{:?}", p.platform_inertia),
-            "needs 3 values, [I_x, I_y, I_z] about O' in the platform frame",
-        )
-    })?;
-    if let Some(x) = inertia.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-        return Err(ConfigError::invalid(
-            field("platform_inertia"),
-            format!("{:?}", p.platform_inertia),
-            format!("{x} is not a positive finite inertia"),
-        ));
-    }
-    let home: [f64; 3] = p.home.as_slice().try_into().map_err(|_| {
-        ConfigError::invalid(
-            field("home"),
-            format!("{:?}", p.home),
-            "needs 3 values, [alpha, lambda, zo]",
-        )
-    })?;
-    let geometry = Geometry::new(p.base, p.platform).map_err(|e| {
-        ConfigError::invalid(
-            format!("{section}.parallel"),
-            format!("base {}, platform {}", p.base, p.platform),
-            e.to_string(),
-        )
-    })?;
-    let home = Pose::from_array(home);
-    geometry
-        .inverse(&home)
-        .map_err(|e| ConfigError::invalid(field("home"), format!("{:?}", p.home), e.to_string()))?;
-    Ok(LegPlantParams {
-        geometry,
-        platform_mass: p.platform_mass,
-        platform_inertia: inertia,
-        leg_mass: p.leg_mass,
-        gravity: 9.81,
-        home,
-    })
-}
-
-/// `parallel_legs`: seed 004's parallel manipulator in its leg lengths (3 lead-screw legs).
-pub fn parallel_legs(spec: &ModelSpec, section: &str) -> Result<Model, ConfigError> {
-    Ok(Box::new(ParallelLegs::new(parallel_params(spec, section)?)))
-}
-
-/// `parallel_legs` with the platform's mass and inertias and the legs' mass scaled by
-/// 1 ± scale·10 % (uniform); the geometry is the robot's as built.
-pub fn parallel_legs_perturbed(
-    spec: &ModelSpec,
-    scale: f64,
-    rng: &mut SplitMix64,
-) -> Result<Model, ConfigError> {
-    let mut p = parallel_params(spec, "robot")?;
-    p.platform_mass *= 1.0 + scale * 0.1 * rng.symmetric();
-    for x in p.platform_inertia.iter_mut() {
-        *x *= 1.0 + scale * 0.1 * rng.symmetric();
-    }
-    p.leg_mass *= 1.0 + scale * 0.1 * rng.symmetric();
-    if !(p.platform_mass > 0.0 && p.leg_mass > 0.0 && p.platform_inertia.iter().all(|x| *x > 0.0)) {
-        return Err(ConfigError::invalid(
-            "robot.uncertainty.scale",
-            scale,
-            "the perturbed masses of the parallel manipulator are not all positive",
-        ));
-    }
-    Ok(Box::new(ParallelLegs::new(p)))
 }
 
 #[cfg(test)]

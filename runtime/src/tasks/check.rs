@@ -1,50 +1,32 @@
 //! The check a launcher makes before it starts any process: every task of the scenario built
-//! once, as each process will build it.
+//! once, as each process will build it, and the checks of the plug-in sets it uses.
 
-use super::{models, registry, FastTask, PlantTask, SlowTask};
-use crate::config::{ConfigError, FaultKind, Scenario};
+use super::{FastTask, PlantTask, Setup, SlowTask};
+use crate::config::{ConfigError, FaultKind};
 
 /// Build every task of a scenario once, as each process will: the check a launcher makes
 /// before it starts any process, so that a scenario naming an unknown law, missing a table a
-/// plug-in needs, or with parameters a plug-in rejects stops there, named.
-pub fn check(s: &Scenario) -> Result<(), ConfigError> {
+/// plug-in needs, or with parameters a plug-in rejects stops there, named. (The setup has
+/// checked the plug-in sections and made the plans already.)
+pub fn check(setup: &Setup<'_>) -> Result<(), ConfigError> {
+    let s = setup.scenario;
+    let catalog = setup.catalog;
     // Names first: an unknown one is the error to report, not what a known one then misses.
-    models::model(&s.robot.model, "robot")?;
+    catalog.model(&s.robot.model, "robot")?;
     if let Some(n) = &s.nominal {
-        models::model(&n.model, "nominal")?;
+        catalog.model(&n.model, "nominal")?;
     }
-    registry::law(&s.fast.law)?;
-    registry::planner(&s.slow.planner)?;
-    if let (crate::config::ReferenceKind::Equilibrium, Some(e)) =
-        (s.slow.reference, &s.slow.equilibrium)
-    {
-        super::reference::equilibrium(s, &e.links)?;
-    }
-    if s.slow.reference == crate::config::ReferenceKind::Platform {
-        super::reference::platform(s)?;
-    }
-    if s.slow.reference == crate::config::ReferenceKind::Maneuver {
-        let m = super::space_robot::schedule_of(s)?;
-        let first = &m.samples[0];
-        for (field, have, want) in [
-            ("robot.q0", s.robot.q0.clone(), first.q),
-            ("robot.qd0", s.qd0(), first.qd),
-        ] {
-            let off = have.len() < 5
-                || (0..5).any(|i| (have[i] - want[i]).abs() > 1e-6)
-                || have[5..].iter().any(|z| *z != 0.0);
-            if off {
-                return Err(ConfigError::invalid(
-                    field,
-                    format!("{have:?}"),
-                    format!("must be the planned maneuver's start, {want:?}, with the modes at rest (10 zeros)"),
-                ));
-            }
+    setup.law_entry()?;
+    setup.planner_entry()?;
+    setup.reference_entry()?;
+    let mut plant = PlantTask::new(setup)?;
+    FastTask::new(setup)?;
+    SlowTask::new(setup)?;
+    for set in catalog.used_by(s) {
+        if let Some(check) = set.check {
+            check(setup)?;
         }
     }
-    let mut plant = PlantTask::from_scenario(s)?;
-    FastTask::from_scenario(s)?;
-    SlowTask::from_scenario(s)?;
     for (i, f) in s.faults.iter().enumerate() {
         if f.kind == FaultKind::Payload && !plant.set_payload(s.robot.payload_kg) {
             return Err(ConfigError::invalid(
@@ -63,6 +45,8 @@ pub fn check(s: &Scenario) -> Result<(), ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Scenario;
+    use crate::tasks::Catalog;
 
     fn base() -> String {
         std::fs::read_to_string(concat!(
@@ -73,19 +57,9 @@ mod tests {
     }
 
     fn check_text(text: &str) -> Result<(), ConfigError> {
-        check(&Scenario::from_toml(text)?)
-    }
-
-    #[test]
-    fn every_shipped_scenario_builds_its_tasks() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../config");
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.extension().is_some_and(|x| x == "toml") {
-                let s = Scenario::load(&p).unwrap();
-                check(&s).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            }
-        }
+        let s = Scenario::from_toml(text)?;
+        let catalog = Catalog::core();
+        check(&Setup::new(&s, &catalog)?)
     }
 
     #[test]

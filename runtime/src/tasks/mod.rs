@@ -5,12 +5,14 @@
 //! tick over input and output that the caller preallocates. The runtime owns the loop, the
 //! clock and the transport; a task sees none of them.
 //!
-//! What plugs in by name:
-//! - a fast-loop [`Law`] (`fast.law`): one file in [`laws`], one line in [`registry::LAWS`];
-//! - a slow-loop [`Planner`] (`slow.planner`): one file in [`planners`], one line in
-//!   [`registry::PLANNERS`];
-//! - a plant model (`robot.model`): a [`crate::model::Manipulator`] in `model/`, its builder in
-//!   [`builders`], one line in [`models::MODELS`].
+//! What plugs in by name, through the [`Catalog`] every constructor gets in its [`Setup`]:
+//! - a fast-loop [`Law`] (`fast.law`), a slow-loop [`Planner`] (`slow.planner`), a reference
+//!   (`slow.reference`, a [`crate::control::JointReference`]) and a plant model (`robot.model`,
+//!   a [`crate::model::Manipulator`]): the runtime's own in [`registry::CORE`], an
+//!   experiment's in its own folder;
+//! - a plug-in's own config section (`[fast.<law>]`, ...), parsed by the plug-in
+//!   ([`crate::config::PluginSections`]);
+//! - an offline planning step ([`catalog::PlanStep`]), run once per setup.
 //!
 //! Each role has one task that holds its plug-in and the role's control policy, so that a
 //! process and the in-process simulation ([`crate::sim`]) run the same code: [`PlantTask`]
@@ -19,6 +21,7 @@
 //! statistics) and [`SlowTask`] (the reference and the planner).
 
 pub mod builders;
+pub mod catalog;
 mod check;
 pub mod fast;
 pub mod laws;
@@ -28,17 +31,17 @@ pub mod plant;
 pub mod reference;
 pub mod registry;
 pub mod scene;
-pub mod schedule_file;
+mod setup;
 pub mod slow;
-pub mod space_robot;
 mod tracking;
 
+pub use catalog::{Catalog, PluginSet};
 pub use check::check;
 pub use fast::{FastEvents, FastTask};
 pub use laws::{Law, LawInput, LawOutput};
 pub use planners::Planner;
 pub use plant::{Diverged, EnergyBalance, PlantTask};
-pub use reference::reference;
+pub use setup::{Plans, Setup};
 pub use slow::SlowTask;
 pub use tracking::TrackingStats;
 

@@ -3,7 +3,7 @@
 //! when commands stop (brake within the torque limit, then hold the position), joint-limit
 //! flags, and the measured state.
 
-use super::{models, Fingerprint};
+use super::{models, Fingerprint, Setup};
 use crate::config::{ConfigError, Scenario, SensorSpec};
 use crate::control::SafeStop;
 use crate::model::bounds::over_box;
@@ -84,8 +84,12 @@ impl core::fmt::Debug for PlantTask {
 
 impl PlantTask {
     /// The plant of a (validated) scenario, at tick 0 in its initial state.
-    pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
-        Self::with_physics(s, models::physics(s)?, models::nominal(s)?)
+    pub fn new(setup: &Setup<'_>) -> Result<Self, ConfigError> {
+        Self::with_physics(
+            setup.scenario,
+            models::physics(setup)?,
+            models::nominal(setup)?,
+        )
     }
 
     /// The plant of a scenario around given physics and nominal model (the scenario gives the
@@ -567,6 +571,7 @@ fn safe_stop(
 mod tests {
     use super::*;
     use crate::model::Manipulator;
+    use crate::tasks::Catalog;
 
     fn scenario() -> Scenario {
         Scenario::load(std::path::Path::new(concat!(
@@ -595,7 +600,7 @@ mod tests {
     #[test]
     fn without_commands_the_watchdog_holds_the_arm_and_releases_on_a_fresh_one() {
         let s = scenario();
-        let mut p = PlantTask::from_scenario(&s).unwrap();
+        let mut p = PlantTask::new(&Setup::new(&s, &Catalog::core()).unwrap()).unwrap();
         p.advance(1000).unwrap();
         assert!(p.watchdog_active());
         assert_eq!(p.counters().watchdog_engagements, 1);
@@ -620,7 +625,7 @@ mod tests {
     #[test]
     fn a_command_older_than_the_watchdog_time_is_not_applied() {
         let s = scenario();
-        let mut p = PlantTask::from_scenario(&s).unwrap();
+        let mut p = PlantTask::new(&Setup::new(&s, &Catalog::core()).unwrap()).unwrap();
         drive(&mut p, &command(0, [0.0, 0.0, 0.0]), 5); // ages 0..4 ticks: fresh (5 ms)
         assert!(!p.watchdog_active());
         p.advance(2).unwrap(); // 5 ms old, then 6: stale
@@ -631,7 +636,7 @@ mod tests {
     #[test]
     fn holds_frozen_sensor_and_older_commands_are_not_adopted() {
         let s = scenario();
-        let mut p = PlantTask::from_scenario(&s).unwrap();
+        let mut p = PlantTask::new(&Setup::new(&s, &Catalog::core()).unwrap()).unwrap();
         assert!(p.accept(&command(5, [1.0, 0.0, 0.0])));
         let mut older = command(4, [2.0, 0.0, 0.0]);
         assert!(!p.accept(&older), "older than the one held");
@@ -647,7 +652,7 @@ mod tests {
     #[test]
     fn torques_are_saturated_and_counted_and_non_finite_ones_never_applied() {
         let s = scenario();
-        let mut p = PlantTask::from_scenario(&s).unwrap();
+        let mut p = PlantTask::new(&Setup::new(&s, &Catalog::core()).unwrap()).unwrap();
         drive(&mut p, &command(0, [1e4, 0.0, -1e4]), 1);
         let st = p.state();
         assert_eq!(st.tau_applied[0], 600.0);
@@ -666,7 +671,7 @@ mod tests {
     fn leaving_the_joint_limits_is_flagged_and_counted_and_the_run_goes_on() {
         let mut s = scenario();
         s.robot.q_max[2] = 0.05;
-        let mut p = PlantTask::from_scenario(&s).unwrap();
+        let mut p = PlantTask::new(&Setup::new(&s, &Catalog::core()).unwrap()).unwrap();
         // Push joint 3 up against gravity for 0.3 s.
         for k in 0..300 {
             drive(&mut p, &command(k, [0.0, -40.0, 80.0]), 1);
@@ -812,7 +817,7 @@ mod tests {
     fn the_same_seed_gives_the_same_plant_and_another_seed_another() {
         let s = scenario();
         let run = |s: &Scenario| {
-            let mut p = PlantTask::from_scenario(s).unwrap();
+            let mut p = PlantTask::new(&Setup::new(s, &Catalog::core()).unwrap()).unwrap();
             for k in 0..100 {
                 drive(&mut p, &command(k, [0.0, -37.0, 0.0]), 1);
             }

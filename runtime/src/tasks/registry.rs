@@ -1,100 +1,104 @@
-//! The task registry: which name in a scenario builds which law, planner and model. Adding a
-//! law or a planner is its file, one line here, and its config section; adding a model is its
-//! file in `model/`, its builder, and one line in [`MODELS`].
-//!
-//! ```
-//! use cadence::tasks::registry;
-//! assert!(registry::law("ism_mpc").is_ok());
-//! let err = registry::law("lqr").err().map(|e| e.to_string()).unwrap_or_default();
-//! assert!(err.contains("fast.law") && err.contains("ism_mpc"));
-//! ```
+//! The runtime's own plug-ins, the first set of every [`Catalog`]: the models, laws, planners
+//! and references of the reference design and its comparisons. Adding one of these is its file
+//! and one line here; an experiment registers its own in its folder (`cadence::experiments`).
 
-use super::laws::{self, Law};
-use super::planners::{self, Planner};
-use crate::config::{ConfigError, Scenario};
+use super::catalog::{LawEntry, ModelEntry, PlannerEntry, PluginSet, ReferenceEntry};
+use super::{builders, laws, planners, reference};
 
-pub use super::models::{model, ModelBuilder, ModelEntry, PerturbedBuilder, MODELS};
+#[cfg(doc)]
+use super::Catalog;
 
-/// A fast-loop law by name (`fast.law`).
-pub struct LawEntry {
-    /// The name a scenario gives.
-    pub name: &'static str,
-    /// What it is, in one line.
-    pub about: &'static str,
-    /// Its constructor from the scenario (it reads its own section).
-    pub build: fn(&Scenario) -> Result<Box<dyn Law>, ConfigError>,
-}
+/// The runtime's own set.
+pub const CORE: PluginSet = PluginSet {
+    name: "core",
+    models: MODELS,
+    laws: LAWS,
+    planners: PLANNERS,
+    references: REFERENCES,
+    ..PluginSet::EMPTY
+};
 
-/// A slow-loop planner by name (`slow.planner`).
-pub struct PlannerEntry {
-    /// The name a scenario gives.
-    pub name: &'static str,
-    /// What it is, in one line.
-    pub about: &'static str,
-    /// Its constructor from the scenario (it reads its own section).
-    pub build: fn(&Scenario) -> Result<Box<dyn Planner>, ConfigError>,
-}
+/// The runtime's own models.
+pub const MODELS: &[ModelEntry] = &[
+    ModelEntry {
+        name: "double_integrator",
+        about: "n decoupled double integrators m_i q̈_i = τ_i (inertia)",
+        build: builders::double_integrator,
+        perturbed: None,
+        section: None,
+    },
+    ModelEntry {
+        name: "puma560_3dof",
+        about: "closed-form PUMA 560, joints 1–3 (AKB)",
+        build: builders::puma560,
+        perturbed: Some(builders::puma560_perturbed),
+        section: None,
+    },
+    ModelEntry {
+        name: "serial_chain",
+        about: "a serial chain from a D-H table, RNEA/CRBA (chain or chain_file)",
+        build: builders::serial_chain,
+        perturbed: Some(builders::serial_chain_perturbed),
+        section: None,
+    },
+];
 
-/// Every fast-loop law.
+/// The runtime's own fast-loop laws.
 pub const LAWS: &[LawEntry] = &[
     LawEntry {
         name: "pd",
         about: "computed-torque PID on the plan ([fast.pd])",
         build: laws::pd::build,
+        section: None,
     },
     LawEntry {
         name: "ism_mpc",
         about: "inverse dynamics + integral sliding mode, v = u_MPC + u_ISM ([fast.ism])",
         build: laws::ism_mpc::build,
-    },
-    LawEntry {
-        name: "backstepping",
-        about: "backstepping on the elastic-joint arm's chain form ([fast.backstepping])",
-        build: laws::backstepping::build,
-    },
-    LawEntry {
-        name: "tvlqr",
-        about: "seed 001's perturbation controller, Q0 + u_o − G(t) x along the maneuver ([fast.tvlqr])",
-        build: laws::tvlqr::build,
+        section: None,
     },
     LawEntry {
         name: "open_loop",
         about: "torque sinusoids ([fast.open_loop])",
         build: laws::open_loop::build,
+        section: None,
     },
 ];
 
-/// Every slow-loop planner.
+/// The runtime's own slow-loop planners.
 pub const PLANNERS: &[PlannerEntry] = &[
     PlannerEntry {
         name: "reference",
-        about: "the reference itself ([slow.quintic] or [slow.sinusoid])",
+        about: "the reference itself",
         build: planners::reference::build,
+        section: None,
     },
     PlannerEntry {
         name: "quintic",
-        about: "the quintic reference itself (older name of reference)",
+        about: "the reference itself (older name of reference)",
         build: planners::reference::build,
+        section: None,
     },
     PlannerEntry {
         name: "mpc",
         about: "per-joint constrained MPC on Clarabel ([slow.mpc], [constraints])",
         build: planners::mpc::build,
+        section: None,
     },
 ];
 
-/// The law `name`, or an error naming `fast.law` and the laws there are.
-pub fn law(name: &str) -> Result<&'static LawEntry, ConfigError> {
-    LAWS.iter().find(|e| e.name == name).ok_or_else(|| {
-        let known: Vec<&str> = LAWS.iter().map(|e| e.name).collect();
-        ConfigError::unknown_name("fast.law", name, &known)
-    })
-}
-
-/// The planner `name`, or an error naming `slow.planner` and the planners there are.
-pub fn planner(name: &str) -> Result<&'static PlannerEntry, ConfigError> {
-    PLANNERS.iter().find(|e| e.name == name).ok_or_else(|| {
-        let known: Vec<&str> = PLANNERS.iter().map(|e| e.name).collect();
-        ConfigError::unknown_name("slow.planner", name, &known)
-    })
-}
+/// The runtime's own references.
+pub const REFERENCES: &[ReferenceEntry] = &[
+    ReferenceEntry {
+        name: "quintic",
+        about: "a rest-to-rest quintic from robot.q0 to a goal, then a hold ([slow.quintic])",
+        build: reference::quintic,
+        section: None,
+    },
+    ReferenceEntry {
+        name: "sinusoid",
+        about: "offset + amplitude sin(omega t + phase) per joint ([slow.sinusoid])",
+        build: reference::sinusoid,
+        section: None,
+    },
+];

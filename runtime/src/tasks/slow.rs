@@ -2,9 +2,9 @@
 //! scenario's reference, made by the planner `slow.planner` names.
 
 use super::planners::Planner;
-use super::{reference, registry, Tick};
-use crate::config::{ConfigError, Scenario};
-use crate::control::Reference;
+use super::{Setup, Tick};
+use crate::config::ConfigError;
+use crate::control::JointReference;
 use crate::stats::MpcReport;
 use crate::wire::{JointState, Plan};
 
@@ -14,7 +14,7 @@ pub struct SlowTask {
     steps: usize,
     step_ns: u64,
     planner_name: String,
-    trajectory: Reference,
+    trajectory: Box<dyn JointReference>,
     planner: Box<dyn Planner>,
     plans: u64,
 }
@@ -32,14 +32,15 @@ impl core::fmt::Debug for SlowTask {
 
 impl SlowTask {
     /// The slow loop of a (validated) scenario.
-    pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
-        let planner = (registry::planner(&s.slow.planner)?.build)(s)?;
+    pub fn new(setup: &Setup<'_>) -> Result<Self, ConfigError> {
+        let s = setup.scenario;
+        let planner = setup.planner()?;
         Ok(SlowTask {
             dof: s.robot.dof,
             steps: s.slow.plan_steps,
             step_ns: s.slow.plan_step_ns(),
             planner_name: s.slow.planner.clone(),
-            trajectory: reference(s),
+            trajectory: setup.reference()?,
             planner,
             plans: 0,
         })

@@ -10,8 +10,8 @@ pub use frozen::{FrozenSensorMonitor, FROZEN_AFTER};
 pub use plan_follower::PlanFollower;
 
 use super::laws::{Law, LawInput, LawOutput};
-use super::{registry, Tick, TrackingStats};
-use crate::config::{ConfigError, Scenario};
+use super::{Setup, Tick, TrackingStats};
+use crate::config::ConfigError;
 use crate::control::ReferencePoint;
 use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
 use crate::stats::{FastResults, Violations};
@@ -68,8 +68,9 @@ impl core::fmt::Debug for FastTask {
 
 impl FastTask {
     /// The fast loop of a (validated) scenario, with the law `fast.law` names.
-    pub fn from_scenario(s: &Scenario) -> Result<Self, ConfigError> {
-        let law = (registry::law(&s.fast.law)?.build)(s)?;
+    pub fn new(setup: &Setup<'_>) -> Result<Self, ConfigError> {
+        let s = setup.scenario;
+        let law = setup.law()?;
         Ok(FastTask {
             dof: s.robot.dof,
             inputs: s.robot.inputs(),

@@ -5,7 +5,7 @@
 //! reference.
 
 use super::{LawInput, LawOutput};
-use crate::config::{rules, ConfigError, Scenario};
+use crate::config::{rules, ConfigError};
 use crate::control::inverse_dynamics_torque;
 use crate::control::ism::IntegralSlidingMode;
 use crate::control::lqr::LqDesign;
@@ -13,7 +13,7 @@ use crate::control::mpc::terminal_law;
 use crate::dims::MAX_DOF;
 use crate::model::linalg::{JointVec, ZERO_VEC};
 use crate::model::Model;
-use crate::tasks::{models, Task, Tick};
+use crate::tasks::{models, Setup, Task, Tick};
 
 /// The ISM + MPC inner law.
 pub struct IsmMpcLaw {
@@ -27,7 +27,8 @@ pub struct IsmMpcLaw {
 
 /// Build from `[fast.ism]`, the MPC's weights of `[slow.mpc]` (its terminal law) and the
 /// nominal model.
-pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn super::Law>, ConfigError> {
+    let s = setup.scenario;
     let m = s.fast.ism.as_ref().ok_or_else(|| {
         ConfigError::missing("fast.ism", "law = \"ism_mpc\" needs a [fast.ism] table")
     })?;
@@ -41,7 +42,7 @@ pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
     let mpc = s.slow.mpc.as_ref().ok_or_else(|| {
         ConfigError::missing("slow.mpc", "the terminal law uses the MPC's weights")
     })?;
-    let nominal = models::nominal(s)?;
+    let nominal = models::nominal(setup)?;
     if nominal.input_matrix().is_some() {
         return Err(ConfigError::invalid(
             "fast.law",

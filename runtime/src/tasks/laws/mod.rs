@@ -1,13 +1,11 @@
-//! Fast-loop control laws, each a [`Law`] registered by name (`fast.law`) in
-//! [`super::registry::LAWS`]. A law gets the measured state and the reference point the fast
+//! Fast-loop control laws, each a [`Law`] registered by name (`fast.law`) in a catalog's set
+//! (the runtime's own in [`super::registry::LAWS`]). A law gets the measured state and the reference point the fast
 //! task picked for now (from the plan, or the held point when no plan covers the instant), and
 //! writes the actuator inputs.
 
-pub mod backstepping;
 pub mod ism_mpc;
 pub mod open_loop;
 pub mod pd;
-pub mod tvlqr;
 
 use super::Task;
 use crate::control::ReferencePoint;

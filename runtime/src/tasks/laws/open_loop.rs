@@ -2,10 +2,10 @@
 //! the plant's own response (and its energy books) is what such a run shows.
 
 use super::{LawInput, LawOutput};
-use crate::config::{ConfigError, Scenario};
+use crate::config::ConfigError;
 use crate::control::Sinusoid;
 use crate::model::Model;
-use crate::tasks::{models, Task, Tick};
+use crate::tasks::{models, Setup, Task, Tick};
 
 /// The open-loop torque law.
 pub struct OpenLoopLaw {
@@ -15,7 +15,8 @@ pub struct OpenLoopLaw {
 }
 
 /// Build from `[fast.open_loop]`.
-pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn super::Law>, ConfigError> {
+    let s = setup.scenario;
     let m = s.fast.open_loop.as_ref().ok_or_else(|| {
         ConfigError::missing(
             "fast.open_loop",
@@ -23,7 +24,7 @@ pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
         )
     })?;
     let gravity = if m.gravity_compensation {
-        let nominal = models::nominal(s)?;
+        let nominal = models::nominal(setup)?;
         if nominal.input_matrix().is_some() {
             return Err(ConfigError::invalid(
                 "fast.open_loop.gravity_compensation",

@@ -2,10 +2,10 @@
 //! model. Its fallback holds the last planned reference with the error integral frozen.
 
 use super::{LawInput, LawOutput};
-use crate::config::{ConfigError, Scenario};
+use crate::config::ConfigError;
 use crate::control::{inverse_dynamics_torque, ComputedTorquePd};
 use crate::model::Model;
-use crate::tasks::{models, Task, Tick};
+use crate::tasks::{models, Setup, Task, Tick};
 
 /// The computed-torque PID law.
 pub struct PdLaw {
@@ -14,14 +14,15 @@ pub struct PdLaw {
 }
 
 /// Build from `[fast.pd]` and the nominal model.
-pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn super::Law>, ConfigError> {
+    let s = setup.scenario;
     let g =
         s.fast.pd.as_ref().ok_or_else(|| {
             ConfigError::missing("fast.pd", "law = \"pd\" needs a [fast.pd] table")
         })?;
     Ok(Box::new(PdLaw {
         pd: ComputedTorquePd::new(&g.kp, &g.kd, &g.ki),
-        nominal: models::nominal(s)?,
+        nominal: models::nominal(setup)?,
     }))
 }
 

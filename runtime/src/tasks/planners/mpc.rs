@@ -4,12 +4,12 @@
 //! largest the bounds allow along the whole reference.
 
 use super::Planner;
-use crate::config::{rules, ClockMode, ConfigError, Scenario};
+use crate::config::{rules, ClockMode, ConfigError};
 use crate::control::lqr::{LqDesign, TerminalLevel as Level};
 use crate::control::mpc::{JointBounds, JointMpc, MpcSolverSettings, MpcStatus, SolvePath};
-use crate::control::Reference;
+use crate::control::JointReference;
 use crate::stats::{IterationStats, MpcReport, TerminalLevel};
-use crate::tasks::{reference, Task, Tick};
+use crate::tasks::{Setup, Task, Tick};
 use crate::wire::{plan_status, JointState, Plan, MAX_PLAN_STEPS};
 
 /// One MPC per joint and the account of their solves.
@@ -32,7 +32,12 @@ fn err(field: &str, e: impl std::fmt::Display) -> ConfigError {
 
 /// What the reference itself uses of each bound of joint `i` over the run and one horizon
 /// beyond: (|q_ref| max, |q̇_ref| max, |u_ref| max with u_ref the velocity change per step).
-fn reference_extremes(trajectory: &Reference, i: usize, end_s: f64, t: f64) -> (f64, f64, f64) {
+fn reference_extremes(
+    trajectory: &dyn JointReference,
+    i: usize,
+    end_s: f64,
+    t: f64,
+) -> (f64, f64, f64) {
     let (mut q_max, mut qd_max, mut u_max) = (0.0f64, 0.0f64, 0.0f64);
     let mut tk = 0.0;
     while tk <= end_s {
@@ -47,7 +52,8 @@ fn reference_extremes(trajectory: &Reference, i: usize, end_s: f64, t: f64) -> (
 }
 
 /// Build from `[slow.mpc]` and `[constraints]`.
-pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn Planner>, ConfigError> {
+    let s = setup.scenario;
     let mpc = s.slow.mpc.as_ref().ok_or_else(|| {
         ConfigError::missing("slow.mpc", "planner = \"mpc\" needs a [slow.mpc] table")
     })?;
@@ -57,12 +63,6 @@ pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
             "planner = \"mpc\" needs [constraints] (q_max, qd_max, v_max)",
         )
     })?;
-    if s.slow.reference == crate::config::ReferenceKind::Quintic && s.slow.quintic.is_none() {
-        return Err(ConfigError::missing(
-            "slow.quintic",
-            "planner = \"mpc\" tracks a [slow.quintic] reference",
-        ));
-    }
     if s.slow.plan_step_us != s.slow.timing.period_us {
         return Err(ConfigError::invalid(
             "slow.plan_step_us",
@@ -103,12 +103,12 @@ pub fn build(s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
         unconstrained_shortcut: st.unconstrained_shortcut,
         polish: st.polish,
     };
-    let trajectory = reference(s);
+    let trajectory = setup.reference()?;
     let end_s = s.scenario.duration_s + s.slow.plan_steps as f64 * t;
     let mut joints = Vec::with_capacity(dof);
     let mut levels = Vec::with_capacity(dof);
     for i in 0..dof {
-        let (q_ref_max, qd_ref_max, u_ref_max) = reference_extremes(&trajectory, i, end_s, t);
+        let (q_ref_max, qd_ref_max, u_ref_max) = reference_extremes(&*trajectory, i, end_s, t);
         let u_max = rules::mpc_input_bound(s, i);
         let level = lq.terminal_level(
             u_max,

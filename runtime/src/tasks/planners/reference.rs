@@ -1,8 +1,8 @@
 //! `reference` (and its older name `quintic`): the plan is the reference itself.
 
 use super::Planner;
-use crate::config::{ConfigError, Scenario};
-use crate::tasks::{Task, Tick};
+use crate::config::ConfigError;
+use crate::tasks::{Setup, Task, Tick};
 use crate::wire::{JointState, Plan};
 
 /// Publishes the reference as the plan.
@@ -10,7 +10,7 @@ use crate::wire::{JointState, Plan};
 pub struct ReferencePlanner;
 
 /// Build (it needs nothing beyond the reference).
-pub fn build(_s: &Scenario) -> Result<Box<dyn Planner>, ConfigError> {
+pub fn build(_setup: &Setup<'_>) -> Result<Box<dyn Planner>, ConfigError> {
     Ok(Box::new(ReferencePlanner))
 }
 

@@ -1,14 +1,20 @@
 //! `report.json → seed004`: how the parallel manipulator's platform followed its pose
 //! reference, from the recording. Each recorded leg-length triple is turned into the platform
 //! pose by the forward model (every root of the t2 polynomial, then the solution nearest the
-//! previous pose: the continuity choice), by a function the launcher hands in as it hands in
-//! the reference (the report evaluates no kinematics itself).
+//! previous pose: the continuity choice), with the table and the plots of the pose against
+//! its reference.
 
-use super::RunInfo;
-use crate::recording::series::StateSample;
-use serde::Serialize;
-use serde_json::{json, Value};
+use crate::experiments::RecordedRun;
+use crate::figure::{Figure, Line, Plot};
+use crate::model::parallel::{forward_all, nearest, Pose};
+use crate::samples::StateSample;
+use crate::section::{number, ExperimentSection};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
 use std::time::Instant;
+
+/// The section's key in `report.json`.
+pub const KEY: &str = "seed004";
 
 /// The forward model with the continuity choice: the pose (α, λ, Z_o) of leg lengths nearest
 /// a pose, or `None` where the legs have no assembly.
@@ -16,7 +22,7 @@ pub type ForwardFn = dyn Fn(&[f64], [f64; 3]) -> Option<[f64; 3]>;
 /// The reference pose (α, λ, Z_o) at a time, s.
 pub type ReferencePoseFn = dyn Fn(f64) -> [f64; 3];
 
-/// What the report needs of a parallel manipulator, built by the launcher.
+/// What the section needs of a parallel manipulator.
 pub struct PlatformView {
     /// The forward model.
     pub forward: Box<ForwardFn>,
@@ -28,7 +34,7 @@ pub struct PlatformView {
 pub const POSE: [&str; 3] = ["alpha", "lambda", "zo"];
 
 /// Mean and largest time of one forward solve, µs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolveTime {
     /// Mean, µs.
     pub mean: f64,
@@ -37,10 +43,10 @@ pub struct SolveTime {
 }
 
 /// The section.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Seed004 {
     /// The pose coordinates of the error vectors (rad, rad, m).
-    pub pose_coordinates: [&'static str; 3],
+    pub pose_coordinates: [String; 3],
     /// RMS of pose − reference pose over the recorded states.
     pub pose_error_rms: [f64; 3],
     /// Largest |pose − reference pose|.
@@ -113,7 +119,7 @@ pub fn summarize(
     let rms = |x: f64| (x / n as f64).sqrt();
     let pose_error_rms = sq.map(rms);
     Some(Seed004 {
-        pose_coordinates: POSE,
+        pose_coordinates: POSE.map(String::from),
         pose_error_rms,
         pose_error_max: max,
         angle_error_rms_deg: [
@@ -130,15 +136,94 @@ pub fn summarize(
     })
 }
 
-/// `report.json → seed004`: `null` for a run that is not of a parallel manipulator.
-pub fn section(info: &RunInfo<'_>, states: &[StateSample]) -> Value {
-    let Some(view) = info.platform else {
-        return Value::Null;
+/// The view of a run that tracks the platform: the forward model of its nominal geometry
+/// (every root of the t2 polynomial, the solution nearest the given pose) and the reference
+/// pose.
+pub fn view(run: &RecordedRun<'_>) -> Option<PlatformView> {
+    let r = super::reference::platform(run.setup).ok()?;
+    let spec = run.setup.scenario.nominal_model();
+    let g = super::model::params(&spec, run.setup.nominal_section())
+        .ok()?
+        .geometry;
+    let forward = move |legs: &[f64], near: [f64; 3]| {
+        let legs: [f64; 3] = legs.get(..3)?.try_into().ok()?;
+        let found = forward_all(&g, legs).ok()?;
+        let k = nearest(&found.solutions, &Pose::from_array(near))?;
+        Some(found.solutions[k].pose.as_array())
     };
-    match summarize(view, info.reference, states) {
-        Some(x) => json!(x),
-        None => json!({ "error": "no recorded plant state had leg lengths with an assembly" }),
+    Some(PlatformView {
+        forward: Box::new(forward),
+        reference: Box::new(move |t| r.pose(t).0),
+    })
+}
+
+/// `report.json → seed004` of a run that tracks the platform, its table and plots.
+pub fn section(run: &RecordedRun<'_>) -> Option<ExperimentSection> {
+    if run.setup.scenario.slow.reference != "platform" {
+        return None;
     }
+    let view = view(run)?;
+    let reference = |i: usize, t: f64| run.reference.sample(i, t).0;
+    let (value, markdown) = match summarize(&view, &reference, run.states) {
+        Some(x) => (serde_json::to_value(&x).unwrap_or_default(), markdown(&x)),
+        None => (
+            serde_json::json!({ "error": "no recorded plant state had leg lengths with an assembly" }),
+            String::new(),
+        ),
+    };
+    Some(ExperimentSection {
+        key: KEY,
+        value,
+        markdown,
+        figures: figures(&view, run.states),
+        replaces: &[],
+    })
+}
+
+fn markdown(p: &Seed004) -> String {
+    let legs: Vec<String> = p.leg_error_rms.iter().map(|x| number(*x, 6)).collect();
+    let mut o = String::new();
+    let _ = writeln!(o, "\n## Platform pose (seed 004: forward model of the recorded legs)\n\n| | α (rad) | λ (rad) | Z_o (m) |\n|---|---|---|---|\n| RMS error | {} | {} | {} |\n| max error | {} | {} | {} |\n\nLeg RMS error (m): {}. Forward solve (all roots, nearest): mean {} µs, max {} µs; {} states without an assembly.",
+        number(p.pose_error_rms[0], 5), number(p.pose_error_rms[1], 5), number(p.pose_error_rms[2], 5),
+        number(p.pose_error_max[0], 5), number(p.pose_error_max[1], 5), number(p.pose_error_max[2], 5),
+        legs.join(" / "), number(p.forward_solve_us.mean, 1), number(p.forward_solve_us.max, 1), p.forward_failures);
+    o
+}
+
+/// Seed 004's figures: the platform pose the forward model finds from the recorded legs,
+/// against the reference pose, per coordinate, and its error.
+fn figures(view: &PlatformView, st: &[StateSample]) -> Vec<Figure> {
+    let series = pose_series(view, st);
+    let names = ["α", "λ", "Z_o"];
+    let units = ["rad", "rad", "m"];
+    let mut figs = Vec::new();
+    for k in 0..3 {
+        let pose: Vec<(f64, f64)> = series.iter().map(|(t, p, _)| (*t, p[k])).collect();
+        let reference: Vec<(f64, f64)> = series.iter().map(|(t, _, r)| (*t, r[k])).collect();
+        figs.push(Figure::new(
+            format!("seed004-{}", POSE[k]),
+            Plot::over_time(
+                format!("Platform {} (forward model of the legs) and its reference", names[k]),
+                units[k],
+                vec![Line::new(names[k], pose), Line::new("reference", reference)],
+            ),
+            "The pose from the recorded leg lengths: every root of the t2 polynomial, the solution nearest the previous pose.",
+        ));
+    }
+    let errors = (0..3)
+        .map(|k| {
+            Line::new(
+                format!("{} ({})", names[k], units[k]),
+                series.iter().map(|(t, p, r)| (*t, p[k] - r[k])).collect(),
+            )
+        })
+        .collect();
+    figs.push(Figure::new(
+        "seed004-pose-error",
+        Plot::over_time("Platform pose error (pose − reference)", "rad, m", errors),
+        "What the leg tracking errors make of the platform's pose.",
+    ));
+    figs
 }
 
 #[cfg(test)]

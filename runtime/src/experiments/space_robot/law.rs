@@ -5,28 +5,28 @@
 //! "uncontrolled"). Past the schedule's end the inputs are 0 (the robot coasts). Its output:
 //! the inputs, x's displacement part in `aux_a` (15) and u_o + u_c in `aux_b`.
 
-use super::{LawInput, LawOutput};
-use crate::config::{ConfigError, Scenario};
+use super::config::tvlqr_section;
+use super::schedule;
+use crate::config::ConfigError;
 use crate::control::tvlqr::Schedule;
 use crate::model::space_robot::rigid::RIGID_DOF;
 use crate::model::space_robot::DOF;
-use crate::tasks::{space_robot, Task, Tick};
+use crate::tasks::laws::{Law, LawInput, LawOutput};
+use crate::tasks::{Setup, Task, Tick};
+use std::sync::Arc;
 
 /// The perturbation controller.
 pub struct TvlqrLaw {
-    schedule: &'static Schedule,
+    schedule: Arc<Schedule>,
     feedback: bool,
     open_loop: bool,
 }
 
-/// Build from `[fast.tvlqr]`: the schedule file the launcher planned, or a plan made here.
-pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
-    let t = s.fast.tvlqr.as_ref().ok_or_else(|| {
-        ConfigError::missing(
-            "fast.tvlqr",
-            "law = \"tvlqr\" needs a [fast.tvlqr] table (case)",
-        )
-    })?;
+/// Build from `[fast.tvlqr]` and the setup's schedule (the file the launcher planned, or a
+/// plan made for this setup).
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn Law>, ConfigError> {
+    let s = setup.scenario;
+    let t = tvlqr_section(&s.fast.plugins)?;
     if s.robot.model != "space_robot" {
         return Err(ConfigError::invalid(
             "robot.model",
@@ -35,7 +35,7 @@ pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
         ));
     }
     Ok(Box::new(TvlqrLaw {
-        schedule: space_robot::schedule_of(s)?,
+        schedule: schedule::of(setup)?,
         feedback: t.feedback,
         open_loop: t.open_loop,
     }))

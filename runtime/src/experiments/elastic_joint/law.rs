@@ -5,31 +5,25 @@
 //! chain input and the triangulating motor-2 acceleration), the errors `e1..e8` in `aux_a` and
 //! `V = ½ Σ e²` in `aux_b[0]`.
 
-use super::{LawInput, LawOutput};
-use crate::config::{ConfigError, Scenario};
-use crate::control::backstepping::{Backstepping, BacksteppingGains, ChainForm, STATES};
+use super::config::backstepping;
+use super::model;
+use crate::config::ConfigError;
+use crate::control::backstepping::{lyapunov, Backstepping, BacksteppingGains, ChainForm, STATES};
 use crate::model::ElasticJoint;
-use crate::tasks::{builders, Task, Tick};
+use crate::tasks::laws::{Law, LawInput, LawOutput};
+use crate::tasks::{Setup, Task, Tick};
 
 /// The backstepping law.
 pub struct BacksteppingLaw {
     law: Backstepping,
 }
 
-/// The law of a scenario: `[fast.backstepping]` on the nominal elastic-joint model.
-pub fn law_of(s: &Scenario) -> Result<Backstepping, ConfigError> {
-    let section = s.fast.backstepping.as_ref().ok_or_else(|| {
-        ConfigError::missing(
-            "fast.backstepping",
-            "law = \"backstepping\" needs a [fast.backstepping] table (omega)",
-        )
-    })?;
+/// The law of a setup: `[fast.backstepping]` on the nominal elastic-joint model.
+pub fn law_of(setup: &Setup<'_>) -> Result<Backstepping, ConfigError> {
+    let s = setup.scenario;
+    let section = backstepping(&s.fast.plugins)?;
     let spec = s.nominal_model();
-    let where_ = if s.nominal.is_some() {
-        "nominal"
-    } else {
-        "robot"
-    };
+    let where_ = setup.nominal_section();
     if spec.model != "elastic_joint" {
         return Err(ConfigError::invalid(
             format!("{where_}.model"),
@@ -37,7 +31,7 @@ pub fn law_of(s: &Scenario) -> Result<Backstepping, ConfigError> {
             "law = \"backstepping\" works on the chain form of model = \"elastic_joint\"",
         ));
     }
-    let params = builders::elastic_params(&spec, where_)?;
+    let params = model::params(&spec, where_)?;
     let chain = ChainForm::new(ElasticJoint::new(params))
         .map_err(|e| ConfigError::invalid(format!("{where_}.elastic"), "", e.to_string()))?;
     Ok(Backstepping::new(
@@ -47,8 +41,10 @@ pub fn law_of(s: &Scenario) -> Result<Backstepping, ConfigError> {
 }
 
 /// Build from `[fast.backstepping]` and the nominal model.
-pub fn build(s: &Scenario) -> Result<Box<dyn super::Law>, ConfigError> {
-    Ok(Box::new(BacksteppingLaw { law: law_of(s)? }))
+pub fn build(setup: &Setup<'_>) -> Result<Box<dyn Law>, ConfigError> {
+    Ok(Box::new(BacksteppingLaw {
+        law: law_of(setup)?,
+    }))
 }
 
 impl Task for BacksteppingLaw {
@@ -66,23 +62,27 @@ impl Task for BacksteppingLaw {
     }
 }
 
-/// A function of a measured state (q, q̇).
-pub type StateFunction = dyn Fn(&[f64], &[f64]) -> f64;
+/// The law's Lyapunov function at measured states (q, q̇), with the set point of link 1 `r`.
+pub struct LyapunovOf {
+    law: Backstepping,
+    r: f64,
+}
 
-/// The law's Lyapunov function of a backstepping scenario at a measured state (q, q̇), with
-/// the set point of link 1 its reference holds at t = 0; `None` for another law or one that
-/// does not build.
-pub fn lyapunov_of(s: &Scenario) -> Option<Box<StateFunction>> {
-    if s.fast.law != "backstepping" {
-        return None;
+impl LyapunovOf {
+    /// The law of `setup`, regulating link 1 to `r`.
+    pub fn new(setup: &Setup<'_>, r: f64) -> Result<LyapunovOf, ConfigError> {
+        Ok(LyapunovOf {
+            law: law_of(setup)?,
+            r,
+        })
     }
-    let law = law_of(s).ok()?;
-    let r = crate::tasks::reference(s).sample(0, 0.0).0;
-    Some(Box::new(move |q: &[f64], qd: &[f64]| {
+
+    /// V at (q, q̇); NaN for a state without four coordinates.
+    pub fn at(&self, q: &[f64], qd: &[f64]) -> f64 {
         if q.len() < 4 || qd.len() < 4 {
             return f64::NAN;
         }
-        let x = law.chain_state(q, qd, r);
-        crate::control::backstepping::lyapunov(&law.errors(&x))
-    }))
+        let x = self.law.chain_state(q, qd, self.r);
+        lyapunov(&self.law.errors(&x))
+    }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use cadence_processes::sweep::is_timing;
+use cadence_processes::batch::sweep::is_timing;
 use common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};

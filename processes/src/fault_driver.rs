@@ -4,7 +4,6 @@
 
 use cadence::config::{FaultKind, Scenario};
 use cadence::wire::Role;
-use serde::Serialize;
 
 /// One thing the launcher does to the run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,23 +31,6 @@ pub struct Scheduled {
     pub action: Action,
     /// Fault index in the plan.
     pub index: usize,
-}
-
-/// When an action was carried out.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Applied {
-    /// Fault index in the plan.
-    pub index: usize,
-    /// What was done (`kill`, `restart`, `stop`, `cont`, `load_on`, `load_off`).
-    pub action: &'static str,
-    /// Simulated time planned, s.
-    pub planned_s: f64,
-    /// Simulated time it was carried out (the newest state the launcher had seen), s.
-    pub sim_s: f64,
-    /// The pid acted on or started.
-    pub pid: u32,
-    /// Wall-clock time it was carried out, ns since the Unix epoch (the log's time base).
-    pub wall_ns: u64,
 }
 
 impl Action {

@@ -2,13 +2,13 @@
 //! supervises them, stops all of them by PID when one fails or on Ctrl-C/SIGTERM, cleans the
 //! run's shared memory, and writes the report.
 
-use crate::fault_driver::{schedule, Action, Applied, Scheduled};
+use crate::fault_driver::{schedule, Action, Scheduled};
 use crate::guard::Guard;
 use cadence::channels::{self, Endpoint, ReaderDepth};
 use cadence::config::{ClockMode, Scenario, SlowRelease};
 use cadence::layout;
 use cadence::process::{install_signal_handlers, stop_signalled};
-use cadence::report::{ProcessExit, RunRecord};
+use cadence::report::{AppliedFault, ProcessExit, Report, RunRecord};
 use cadence::tasks::{Plans, Setup};
 use cadence::time::monotonic_ns;
 use cadence::wire::{
@@ -752,7 +752,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
 
     let mut started_ns = monotonic_ns();
     let mut past_exits: Vec<ProcessExit> = Vec::new();
-    let mut applied: Vec<Applied> = Vec::new();
+    let mut applied: Vec<AppliedFault> = Vec::new();
     let mut control_wall_s = None;
     if problems.is_empty() && !interrupted {
         // The epoch lies a little ahead so every process is asleep waiting for it. A
@@ -918,7 +918,7 @@ pub fn run(req: &RunRequest) -> Result<(RunOutcome, PathBuf), LaunchError> {
         exits,
         complete,
         problems: problems.clone(),
-        applied_faults: serde_json::to_value(&applied).unwrap_or_default(),
+        applied_faults: applied,
         remote_roles: remote.clone(),
     };
     if interrupted {
@@ -1026,7 +1026,7 @@ struct Supervision<'a> {
     /// Exits of processes that were restarted.
     past_exits: Vec<ProcessExit>,
     /// Fault actions carried out.
-    applied: Vec<Applied>,
+    applied: Vec<AppliedFault>,
     /// Busy processes of cpu_load faults, by core.
     burners: Vec<(usize, Child)>,
     /// Wall-clock seconds from the start until the control processes had ended.
@@ -1113,9 +1113,9 @@ impl Supervision<'_> {
             sim_ns as f64 * 1e-9,
             a.at_ns as f64 * 1e-9
         );
-        self.applied.push(Applied {
+        self.applied.push(AppliedFault {
             index: a.index,
-            action: a.action.name(),
+            action: a.action.name().into(),
             planned_s: a.at_ns as f64 * 1e-9,
             sim_s: sim_ns as f64 * 1e-9,
             pid,
@@ -1237,7 +1237,7 @@ fn supervise(
                         exits,
                         complete: problems.is_empty(),
                         problems: problems.clone(),
-                        applied_faults: serde_json::to_value(&ctx.applied).unwrap_or_default(),
+                        applied_faults: ctx.applied.clone(),
                         remote_roles: ctx.req.split.remote(),
                     },
                 ) {
@@ -1276,45 +1276,51 @@ fn supervise(
     }
 }
 
-fn print_summary(r: &serde_json::Value) {
-    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+fn print_summary(r: &Report) {
     say!(
         "cadence: scenario '{}', clock {}, complete: {}",
-        r["scenario"].as_str().unwrap_or("?"),
-        r["clock"].as_str().unwrap_or("?"),
-        r["complete"]
+        r.scenario,
+        r.clock.name(),
+        r.complete
     );
-    let m = &r["machine"];
-    for key in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
-        if m[key]["status"] == "refused" {
+    let m = &r.machine;
+    for (key, g) in [
+        ("sched_fifo", &m.sched_fifo),
+        ("mlockall", &m.mlockall),
+        ("cpu_dma_latency", &m.cpu_dma_latency),
+        ("pinning", &m.pinning),
+    ] {
+        if let cadence::report::GrantSummary::Refused { refusals } = g {
+            let why: Vec<String> = refusals
+                .iter()
+                .map(|x| format!("{}: errno {} {}", x.role, x.errno, x.error))
+                .collect();
             say!(
                 "cadence: WARNING: {key} was REFUSED ({}); timing figures are not representative",
-                m[key]["refusals"]
+                why.join("; ")
             );
         }
     }
-    if let Some(loops) = r["loops"].as_object() {
-        for (name, l) in loops {
-            say!(
-                "cadence:   {name:<6} {:>6} cycles, {:>4} misses, {:>4} overruns, wake-up p99 {:>8.1} µs, compute p99 {:>8.1} µs ({})",
-                l["cycles"],
-                l["deadline_misses"],
-                l["overruns"],
-                f(&l["wakeup_latency_us"]["p99"]),
-                f(&l["compute_us"]["p99"]),
-                l["policy"].as_str().unwrap_or("?")
-            );
-        }
-    }
-    let c = &r["plant"]["counters"];
-    if c.is_object() {
+    for (name, l) in &r.loops {
         say!(
-            "cadence:   plant: {} saturated periods, watchdog {} periods ({} engagements), outside joint limits {} periods",
-            c["saturations"], c["watchdog_periods"], c["watchdog_engagements"], c["limit_periods"]
+            "cadence:   {name:<6} {:>6} cycles, {:>4} misses, {:>4} overruns, wake-up p99 {:>8.1} µs, compute p99 {:>8.1} µs ({})",
+            l.cycles,
+            l.deadline_misses,
+            l.overruns,
+            l.wakeup_latency_us.p99,
+            l.compute_us.p99,
+            l.policy
         );
     }
-    if let Some(rms) = r["tracking"]["rms_error"].as_array() {
-        let v: Vec<String> = rms.iter().map(|x| format!("{:.3e}", f(x))).collect();
+    if let Some(p) = &r.plant {
+        let c = &p.counters;
+        say!(
+            "cadence:   plant: {} saturated periods, watchdog {} periods ({} engagements), outside joint limits {} periods",
+            c.saturations, c.watchdog_periods, c.watchdog_engagements, c.limit_periods
+        );
+    }
+    if let Some(t) = &r.tracking {
+        let v: Vec<String> = t.rms_error.iter().map(|x| format!("{x:.3e}")).collect();
         say!(
             "cadence:   tracking RMS error per joint: [{}]",
             v.join(", ")

@@ -39,20 +39,14 @@ macro_rules! out_part {
     }};
 }
 
-pub mod campaign;
-pub mod compare;
+pub mod batch;
 pub mod fault_driver;
 pub mod guard;
 pub mod ipc_bench;
 pub mod launcher;
 pub mod pm;
-pub mod progress;
 pub mod reports;
-pub mod shard;
 pub mod space_robot;
-pub mod sweep;
-pub mod sweep_outputs;
-pub mod sweep_trend;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

@@ -7,7 +7,7 @@ use cadence::config::Scenario;
 use cadence::control::{JointReference, Sinusoid};
 use cadence::experiments::{self, RecordedRun};
 use cadence::recording::RunSeries;
-use cadence::report::{self, ReportError, Reports, RunInfo, RunRecord};
+use cadence::report::{self, Report, ReportError, ReportReadError, Reports, RunInfo, RunRecord};
 use cadence::section::ExperimentSection;
 use cadence::tasks::Setup;
 use std::path::Path;
@@ -56,4 +56,14 @@ pub fn write(dir: &Path, scenario: &Scenario, record: &RunRecord) -> Result<Repo
             sections: &sections,
         },
     )
+}
+
+/// Read a run's `report.json` with its types; a key that is neither one of the report's
+/// sections nor an experiment's is an error naming it.
+pub fn read(path: &Path) -> Result<Report, ReportReadError> {
+    let keys: Vec<&str> = experiments::EXPERIMENTS
+        .iter()
+        .filter_map(|e| e.report_key())
+        .collect();
+    Report::read(path, &keys)
 }

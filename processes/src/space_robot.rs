@@ -237,17 +237,21 @@ pub fn run_both(
             force: false,
             split: Default::default(),
         };
-        let r = crate::compare::run_to_report(&req, key)?;
-        let s = &r["seed001"];
-        if !s["perturbations"].is_object() {
-            return Err(format!("{key}: report.json has no seed001 section: {s}"));
-        }
+        let r = crate::batch::compare::run_to_report(&req, key)?;
+        let s: cadence::experiments::space_robot::report::Seed001 = r
+            .experiment("seed001")
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| format!("{key}: report.json has no seed001 section"))?;
+        let plant = r
+            .plant
+            .as_ref()
+            .ok_or_else(|| format!("{key}: report.json has no plant section"))?;
         runs.insert(
             key.into(),
-            json!({"tip_path_error": s["tip_path_error"], "perturbations": s["perturbations"],
-                   "watchdog_engagements": r["plant"]["counters"]["watchdog_engagements"],
-                   "saturations": r["plant"]["counters"]["saturations"],
-                   "complete": r["complete"], "wall_s": r["wall_s"]}),
+            json!({"tip_path_error": s.tip_path_error, "perturbations": s.perturbations,
+                   "watchdog_engagements": plant.counters.watchdog_engagements,
+                   "saturations": plant.counters.saturations,
+                   "complete": r.complete, "wall_s": r.wall_s}),
         );
     }
     let (c, u) = (&runs["controlled"], &runs["uncontrolled"]);
@@ -269,7 +273,7 @@ pub fn run_both(
     let v = json!({"case": case, "clock": clock.name(), "controlled": c, "uncontrolled": u,
                    "uncontrolled_over_controlled": ratios, "figures": figures});
     let md = markdown(&v);
-    crate::compare::write_outputs(out, "space-robot", &v, &md)?;
+    crate::batch::compare::write_outputs(out, "space-robot", &v, &md)?;
     crate::out!("{md}");
     Ok(v)
 }

@@ -101,7 +101,7 @@ enum Cmd {
         /// Run only part I of N of the campaign (run k, entry outermost then seed, belongs to
         /// shard k mod N + 1); combine the parts with fault-campaign-merge.
         #[arg(long, value_name = "I/N")]
-        shard: Option<cadence_processes::shard::Shard>,
+        shard: Option<cadence_processes::batch::shard::Shard>,
     },
     /// Combine the shard directories of one fault campaign into exactly the campaign.json and
     /// campaign.md one unsharded campaign writes. Exits non-zero if any expected outcome failed.
@@ -174,7 +174,7 @@ enum Cmd {
         #[arg(long, default_value_t = 1)]
         seeds: u64,
         /// Runs at once.
-        #[arg(long, default_value_t = cadence_processes::sweep::DEFAULT_JOBS)]
+        #[arg(long, default_value_t = cadence_processes::batch::sweep::DEFAULT_JOBS)]
         jobs: usize,
         /// Simulated seconds per run (default: the scenario's own).
         #[arg(long)]
@@ -240,7 +240,7 @@ enum Cmd {
         /// Run only part I of N of the runs (run k, seed outermost then MPC/ISM before MPC
         /// alone, belongs to shard k mod N + 1); writes compare-part.json for compare-merge.
         #[arg(long, value_name = "I/N")]
-        shard: Option<cadence_processes::shard::Shard>,
+        shard: Option<cadence_processes::batch::shard::Shard>,
     },
     /// Combine the shard directories of one comparison into exactly the compare.json and
     /// compare.md one unsharded comparison writes.
@@ -465,7 +465,7 @@ fn sweep_trend(
     y_label: String,
     out: &std::path::Path,
 ) -> Result<(), String> {
-    use cadence_processes::sweep_trend::{Series, Trend};
+    use cadence_processes::batch::sweep_trend::{Series, Trend};
     let series = series
         .iter()
         .map(|s| {
@@ -507,8 +507,11 @@ fn sweep_trend(
 /// Prints a campaign's (or a merged campaign's) summary table; exit 1 when a run failed.
 fn campaign_outcome(
     result: Result<
-        (Vec<cadence_processes::campaign::CampaignRun>, PathBuf),
-        cadence_processes::campaign::CampaignError,
+        (
+            Vec<cadence_processes::batch::campaign::CampaignRun>,
+            PathBuf,
+        ),
+        cadence_processes::batch::campaign::CampaignError,
     >,
 ) -> ExitCode {
     match result {
@@ -553,7 +556,7 @@ fn sweep(
     shard: Option<String>,
     force: bool,
 ) -> ExitCode {
-    use cadence_processes::sweep;
+    use cadence_processes::batch::sweep;
     let parsed = (|| -> Result<sweep::SweepRequest, sweep::SweepError> {
         let params = params
             .iter()
@@ -576,7 +579,7 @@ fn sweep(
         }
     };
     match sweep::run(&req).and_then(|s| {
-        cadence_processes::sweep_outputs::write(&req.out, &s)?;
+        cadence_processes::batch::sweep_outputs::write(&req.out, &s)?;
         Ok(s)
     }) {
         Ok(s) => {
@@ -753,7 +756,7 @@ fn main() -> ExitCode {
             seeds,
             shard,
         } => {
-            let req = cadence_processes::compare::CompareRequest {
+            let req = cadence_processes::batch::compare::CompareRequest {
                 config_dir,
                 bin_dir: bin_dir(),
                 clock: clock.unwrap_or(cadence::config::ClockMode::Lockstep),
@@ -763,7 +766,7 @@ fn main() -> ExitCode {
                 seeds,
                 shard,
             };
-            match cadence_processes::compare::run(&req) {
+            match cadence_processes::batch::compare::run(&req) {
                 Ok(_) => {
                     if shard.is_none() {
                         cadence_processes::note!(
@@ -801,7 +804,7 @@ fn main() -> ExitCode {
             }
         },
         Cmd::CompareMerge(MergeArgs { dirs, out, force }) => {
-            match cadence_processes::compare::merge(&dirs, &out, force) {
+            match cadence_processes::batch::compare::merge(&dirs, &out, force) {
                 Ok(_) => {
                     cadence_processes::note!(
                         "cadence: merged into {}/compare.md and compare.json",
@@ -826,8 +829,8 @@ fn main() -> ExitCode {
             force,
         } => sweep(config, params, seeds, jobs, duration, out, shard, force),
         Cmd::SweepMerge(MergeArgs { dirs, out, force }) => {
-            match cadence_processes::sweep::merge(&dirs, &out, force).and_then(|s| {
-                cadence_processes::sweep_outputs::write(&out, &s)?;
+            match cadence_processes::batch::sweep::merge(&dirs, &out, force).and_then(|s| {
+                cadence_processes::batch::sweep_outputs::write(&out, &s)?;
                 Ok(s)
             }) {
                 Ok(s) => {
@@ -919,7 +922,7 @@ fn main() -> ExitCode {
             duration,
             shard,
         } => {
-            let req = cadence_processes::campaign::CampaignRequest {
+            let req = cadence_processes::batch::campaign::CampaignRequest {
                 config,
                 clock: clock.unwrap_or(cadence::config::ClockMode::Lockstep),
                 seeds,
@@ -930,11 +933,11 @@ fn main() -> ExitCode {
                 force,
                 shard,
             };
-            campaign_outcome(cadence_processes::campaign::run(&req))
+            campaign_outcome(cadence_processes::batch::campaign::run(&req))
         }
-        Cmd::FaultCampaignMerge(MergeArgs { dirs, out, force }) => {
-            campaign_outcome(cadence_processes::campaign::merge(&dirs, &out, force))
-        }
+        Cmd::FaultCampaignMerge(MergeArgs { dirs, out, force }) => campaign_outcome(
+            cadence_processes::batch::campaign::merge(&dirs, &out, force),
+        ),
         Cmd::Report {
             run_dir,
             out,
@@ -970,10 +973,10 @@ fn main() -> ExitCode {
                         "cadence: rebuilt {0}/report.json, report.md and report.html from the recording",
                         to.display()
                     );
-                    if r.json["complete"] != true {
+                    if !r.json.complete {
                         cadence_processes::note!("cadence: the run is incomplete:");
-                        for p in r.json["problems"].as_array().into_iter().flatten() {
-                            cadence_processes::note!("cadence:   {}", p.as_str().unwrap_or("?"));
+                        for p in &r.json.problems {
+                            cadence_processes::note!("cadence:   {p}");
                         }
                     } else {
                         for f in &r.failed_faults {

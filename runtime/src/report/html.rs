@@ -6,10 +6,10 @@
 //! the result to `body[data-plots-ok]` (and `console.error` for a plot without one), so a
 //! headless browser can tell a rendered page from a broken one.
 
+use super::document::Report;
 use super::plots::{drawn_series, legend_html, render, Line, Mark, Plot, Stroke};
 use crate::recording::RunSeries;
 use crate::section::ExperimentSection;
-use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -25,19 +25,23 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-fn cell(v: &Value) -> String {
-    match v {
-        Value::Null => "–".into(),
-        Value::String(s) => esc(s),
-        Value::Number(n) => match n.as_f64() {
-            Some(x) if n.is_f64() && (x.abs() >= 1e4 || (x != 0.0 && x.abs() < 1e-3)) => {
-                format!("{x:.3e}")
-            }
-            Some(x) if n.is_f64() => format!("{x:.4}"),
-            _ => n.to_string(),
-        },
-        Value::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(" / "),
-        other => esc(&other.to_string()),
+/// A number as the page shows it (four decimals, scientific beyond 1e4 and below 1e-3).
+fn num(x: f64) -> String {
+    match x.is_finite() {
+        false => "–".into(),
+        true if x.abs() >= 1e4 || (x != 0.0 && x.abs() < 1e-3) => format!("{x:.3e}"),
+        true => format!("{x:.4}"),
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(num).unwrap_or_else(|| "–".into())
+}
+
+fn joints(v: &[f64]) -> String {
+    match v.is_empty() {
+        true => "–".into(),
+        false => v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" / "),
     }
 }
 
@@ -159,143 +163,24 @@ fn plot(title: &str, y: &str, lines: Vec<Line>) -> Plot {
 /// The page for the report `r` of the run in `dir`, with its recording `series` and the
 /// experiments' sections.
 pub fn page(
-    r: &Value,
+    r: &Report,
     info: &super::RunInfo<'_>,
     series: &RunSeries,
     dir: &Path,
     sections: &[ExperimentSection],
 ) -> String {
     let s = info.scenario;
-    let name = r["scenario"].as_str().unwrap_or("?");
     let mut body = String::new();
     let _ = write!(
         body,
         "<h1>Run report: {}</h1>\n<p>{}</p>\n",
-        esc(name),
-        esc(r["description"].as_str().unwrap_or(""))
+        esc(&r.scenario),
+        esc(&r.description)
     );
-
-    // Machine conditions first: they say how far the timing figures can be trusted.
-    body.push_str("<h2>Machine and run</h2>\n");
-    let m = &r["machine"];
-    let mut rows = vec![
-        vec!["clock".into(), cell(&r["clock"])],
-        vec!["duration (s)".into(), cell(&r["duration_s"])],
-        vec!["run id".into(), cell(&r["run_id"])],
-        vec!["complete".into(), cell(&r["complete"])],
-        vec!["kernel".into(), cell(&m["kernel"])],
-        vec!["CPUs".into(), cell(&m["cpus"])],
-    ];
-    for key in ["sched_fifo", "mlockall", "cpu_dma_latency", "pinning"] {
-        let st = m[key]["status"].as_str().unwrap_or("–");
-        let class = if st == "refused" {
-            " class=\"refused\""
-        } else {
-            ""
-        };
-        rows.push(vec![key.into(), format!("<span{class}>{}</span>", esc(st))]);
-    }
-    if let Some(p) = r["problems"].as_array().filter(|p| !p.is_empty()) {
-        rows.push(vec!["problems".into(), cell(&Value::Array(p.clone()))]);
-    }
-    table(&mut body, &["condition", "value"], &rows);
-
-    body.push_str("<h2>Loops (µs)</h2>\n");
-    let mut rows = Vec::new();
-    if let Some(loops) = r["loops"].as_object() {
-        for (loop_name, l) in loops {
-            let p = |k: &str| {
-                format!(
-                    "{} / {} / {} / {}",
-                    cell(&l[k]["p50"]),
-                    cell(&l[k]["p99"]),
-                    cell(&l[k]["p999"]),
-                    cell(&l[k]["max"])
-                )
-            };
-            rows.push(vec![
-                esc(loop_name),
-                cell(&l["period_us"]),
-                cell(&l["policy"]),
-                cell(&l["cycles"]),
-                cell(&l["deadline_misses"]),
-                cell(&l["overruns"]),
-                p("wakeup_latency_us"),
-                p("response_us"),
-            ]);
-        }
-    }
-    table(
-        &mut body,
-        &[
-            "loop",
-            "period",
-            "policy",
-            "cycles",
-            "misses",
-            "overruns",
-            "wake-up p50 / p99 / p99.9 / max",
-            "response p50 / p99 / p99.9 / max",
-        ],
-        &rows,
-    );
-
-    let t = &r["tracking"];
-    if t.is_object() {
-        body.push_str("<h2>Tracking (per joint)</h2>\n");
-        table(
-            &mut body,
-            &[
-                "RMS error",
-                "max abs error",
-                "final error",
-                "E_c = RMS(v)",
-                "E_c,eq = RMS(v_eq)",
-            ],
-            &[vec![
-                cell(&t["rms_error"]),
-                cell(&t["max_abs_error"]),
-                cell(&t["final_error"]),
-                cell(&t["control_effort"]),
-                cell(&t["control_effort_eq"]),
-            ]],
-        );
-    }
-    if let Some(faults) = r["faults"].as_array().filter(|f| !f.is_empty()) {
-        body.push_str("<h2>Faults</h2>\n");
-        let rows: Vec<Vec<String>> = faults
-            .iter()
-            .map(|f| {
-                vec![
-                    cell(&f["kind"]),
-                    cell(&f["target"]),
-                    cell(&f["at_s"]),
-                    cell(&f["detected_after_ms"]),
-                    cell(&f["fallback"]),
-                    cell(&f["recovered_after_ms"]),
-                    cell(&f["max_error_during"]),
-                    cell(&f["violations_during"]),
-                    format!("<b>{}</b>: {}", cell(&f["outcome"]), cell(&f["why"])),
-                ]
-            })
-            .collect();
-        table(
-            &mut body,
-            &[
-                "kind",
-                "target",
-                "at (s)",
-                "detected after (ms)",
-                "fallback",
-                "recovered after (ms)",
-                "max error (rad)",
-                "violations",
-                "outcome",
-            ],
-            &rows,
-        );
-    }
-
+    conditions(&mut body, r);
+    loops(&mut body, r);
+    tracking(&mut body, r);
+    faults(&mut body, r);
     let mut figs = Figures {
         html: String::new(),
         count: 0,
@@ -411,7 +296,7 @@ pub fn page(
         "Wall-clock time of each plan, all joints.",
     );
     for loop_name in ["plant", "fast", "slow", "logger"] {
-        let deadline_us = r["loops"][loop_name]["deadline_us"].as_f64();
+        let deadline_us = r.loops.get(loop_name).map(|l| l.deadline_us as f64);
         let mut lines = Vec::new();
         for metric in ["wakeup_latency", "compute", "response"] {
             let path = crate::layout::hgrm_file(dir, loop_name, metric);
@@ -452,9 +337,147 @@ pub fn page(
 
     format!(
         "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Cadence: {title}</title>\n<style>{CSS}</style></head>\n<body data-plots=\"{n}\">\n{body}<script>{SCRIPT}</script>\n</body></html>\n",
-        title = esc(name),
+        title = esc(&r.scenario),
         n = figs.count,
     )
+}
+
+/// Machine conditions first: they say how far the timing figures can be trusted.
+fn conditions(body: &mut String, r: &Report) {
+    body.push_str("<h2>Machine and run</h2>\n");
+    let m = &r.machine;
+    let mut rows = vec![
+        vec!["clock".into(), r.clock.name().into()],
+        vec!["duration (s)".into(), num(r.duration_s)],
+        vec!["run id".into(), esc(&r.run_id)],
+        vec!["complete".into(), r.complete.to_string()],
+        vec!["kernel".into(), esc(&m.kernel)],
+        vec!["CPUs".into(), m.cpus.to_string()],
+    ];
+    for (key, g) in [
+        ("sched_fifo", &m.sched_fifo),
+        ("mlockall", &m.mlockall),
+        ("cpu_dma_latency", &m.cpu_dma_latency),
+        ("pinning", &m.pinning),
+    ] {
+        let st = g.status();
+        let class = match st {
+            "refused" => " class=\"refused\"",
+            _ => "",
+        };
+        rows.push(vec![key.into(), format!("<span{class}>{}</span>", esc(st))]);
+    }
+    if !r.problems.is_empty() {
+        let p: Vec<String> = r.problems.iter().map(|p| esc(p)).collect();
+        rows.push(vec!["problems".into(), p.join(" / ")]);
+    }
+    table(body, &["condition", "value"], &rows);
+}
+
+fn loops(body: &mut String, r: &Report) {
+    body.push_str("<h2>Loops (µs)</h2>\n");
+    let p = |x: &super::Spread| {
+        format!(
+            "{} / {} / {} / {}",
+            num(x.p50),
+            num(x.p99),
+            num(x.p999),
+            num(x.max)
+        )
+    };
+    let rows: Vec<Vec<String>> = r
+        .loops
+        .iter()
+        .map(|(name, l)| {
+            vec![
+                esc(name),
+                l.period_us.to_string(),
+                esc(&l.policy),
+                l.cycles.to_string(),
+                l.deadline_misses.to_string(),
+                l.overruns.to_string(),
+                p(&l.wakeup_latency_us),
+                p(&l.response_us),
+            ]
+        })
+        .collect();
+    table(
+        body,
+        &[
+            "loop",
+            "period",
+            "policy",
+            "cycles",
+            "misses",
+            "overruns",
+            "wake-up p50 / p99 / p99.9 / max",
+            "response p50 / p99 / p99.9 / max",
+        ],
+        &rows,
+    );
+}
+
+fn tracking(body: &mut String, r: &Report) {
+    let Some(t) = &r.tracking else {
+        return;
+    };
+    body.push_str("<h2>Tracking (per joint)</h2>\n");
+    table(
+        body,
+        &[
+            "RMS error",
+            "max abs error",
+            "final error",
+            "E_c = RMS(v)",
+            "E_c,eq = RMS(v_eq)",
+        ],
+        &[vec![
+            joints(&t.rms_error),
+            joints(&t.max_abs_error),
+            joints(&t.final_error),
+            joints(&t.control_effort),
+            joints(&t.control_effort_eq),
+        ]],
+    );
+}
+
+fn faults(body: &mut String, r: &Report) {
+    if r.faults.is_empty() {
+        return;
+    }
+    body.push_str("<h2>Faults</h2>\n");
+    let rows: Vec<Vec<String>> = r
+        .faults
+        .iter()
+        .map(|f| {
+            vec![
+                f.kind.name().into(),
+                esc(&f.target),
+                num(f.at_s),
+                opt(f.detected_after_ms),
+                f.fallback.as_deref().map(esc).unwrap_or_else(|| "–".into()),
+                opt(f.recovered_after_ms),
+                opt(f.max_error_during),
+                f.violations_during.to_string(),
+                format!("<b>{}</b>: {}", f.outcome.name(), esc(&f.why)),
+            ]
+        })
+        .collect();
+    table(
+        body,
+        &[
+            "kind",
+            "target",
+            "at (s)",
+            "detected after (ms)",
+            "fallback",
+            "recovered after (ms)",
+            "max error (rad)",
+            "violations",
+            "outcome",
+        ],
+        &rows,
+    );
 }
 
 const CSS: &str = "body{font-family:sans-serif;margin:2em;max-width:960px;color:#222}\

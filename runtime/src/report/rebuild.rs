@@ -206,7 +206,7 @@ fn unrecorded_run(from: &Path, scenario: &Scenario, segs: &[std::path::PathBuf])
              short, so how each process ended and which faults were applied are unknown; \
              rebuilt from what was recorded up to then"
         )],
-        applied_faults: serde_json::Value::Array(Vec::new()),
+        applied_faults: Vec::new(),
         remote_roles: Vec::new(),
     }
 }

@@ -4,9 +4,13 @@
 //! killed it for good.
 
 use crate::layout;
-use crate::stats::{BridgeStats, FastStats, LiveStats, LoggerStats, PlantStats, SlowStats};
+use crate::stats::{
+    BridgeStats, FastStats, LiveStats, LoggerStats, LoopSummary, PlantStats, ProcessStats,
+    RtGrants, SlowStats,
+};
 use crate::wire::Role;
 use serde::de::DeserializeOwned;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The statistics of every process of a run, as far as they were written.
@@ -71,16 +75,59 @@ impl RunStats {
         !self.missing.contains(&role)
     }
 
-    /// The common envelope of `role` as JSON (for the per-loop tables), if read.
-    pub fn envelope(&self, role: Role) -> Option<serde_json::Value> {
+    /// The common envelope of `role`'s statistics (its loop, its grants, its rejects), if
+    /// read.
+    pub fn envelope(&self, role: Role) -> Option<Envelope<'_>> {
         match role {
-            Role::Plant => self.plant.as_ref().map(|s| serde_json::to_value(s).ok())?,
-            Role::Fast => self.fast.as_ref().map(|s| serde_json::to_value(s).ok())?,
-            Role::Slow => self.slow.as_ref().map(|s| serde_json::to_value(s).ok())?,
-            Role::Logger => self.logger.as_ref().map(|s| serde_json::to_value(s).ok())?,
-            Role::Live => self.live.as_ref().map(|s| serde_json::to_value(s).ok())?,
-            Role::Bridge => self.bridge.as_ref().map(|s| serde_json::to_value(s).ok())?,
+            Role::Plant => self.plant.as_ref().map(Envelope::of),
+            Role::Fast => self.fast.as_ref().map(Envelope::of),
+            Role::Slow => self.slow.as_ref().map(Envelope::of),
+            Role::Logger => self.logger.as_ref().map(Envelope::of),
+            Role::Live => self.live.as_ref().map(Envelope::of),
+            Role::Bridge => self.bridge.as_ref().map(Envelope::of),
             Role::Launcher => None,
+        }
+    }
+}
+
+/// What every process's statistics hold beside its role's results.
+#[derive(Debug, Clone, Copy)]
+pub struct Envelope<'a> {
+    /// The role.
+    pub role: Role,
+    /// Its loop ran to the end of the run.
+    pub complete: bool,
+    /// Why not.
+    pub error: &'a Option<String>,
+    /// What it was granted (none in lockstep).
+    pub grants: Option<&'a RtGrants>,
+    /// Core asked for.
+    pub core: Option<usize>,
+    /// Scheduling policy in effect.
+    pub policy: &'a str,
+    /// Its loop's totals (none if it never started).
+    pub loop_summary: Option<&'a LoopSummary>,
+    /// Rejected inputs per reason.
+    pub rejects: &'a BTreeMap<String, u64>,
+    /// Peak resident memory, kB.
+    pub max_rss_kb: Option<u64>,
+    /// CPU time, s.
+    pub cpu_s: Option<f64>,
+}
+
+impl<'a> Envelope<'a> {
+    fn of<R>(s: &'a ProcessStats<R>) -> Envelope<'a> {
+        Envelope {
+            role: s.role,
+            complete: s.complete,
+            error: &s.error,
+            grants: s.grants.as_ref(),
+            core: s.core,
+            policy: &s.policy,
+            loop_summary: s.loop_summary.as_ref(),
+            rejects: &s.rejects,
+            max_rss_kb: s.max_rss_kb,
+            cpu_s: s.cpu_s,
         }
     }
 }
@@ -88,7 +135,7 @@ impl RunStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::{LoggerResults, ProcessStats};
+    use crate::stats::LoggerResults;
 
     fn dir(tag: &str) -> std::path::PathBuf {
         let d = std::env::temp_dir().join(format!("cadence-stats-{tag}-{}", std::process::id()));
@@ -164,7 +211,14 @@ mod tests {
             exits: vec![exit(Role::Fast, 41), exit(Role::Logger, 42)],
             complete: true,
             problems: vec![],
-            applied_faults: serde_json::json!([{"index": 0, "action": "kill", "pid": 42}]),
+            applied_faults: vec![crate::report::AppliedFault {
+                index: 0,
+                action: "kill".into(),
+                planned_s: 1.0,
+                sim_s: 1.0,
+                pid: 42,
+                wall_ns: 0,
+            }],
             remote_roles: Vec::new(),
         };
         let problems = super::super::stats_problems(&stats, &record);

@@ -1,6 +1,7 @@
 //! What the verdicts read from a run: the recording in windows of simulated time, the
 //! launcher's record of the faults it carried out, and the loops' interval logs.
 
+use super::super::document::AppliedFault;
 use super::Evidence;
 use crate::metrics::{read_hlog, LatencyHistogram, LoggedInterval};
 use crate::recording::series::StateSample;
@@ -178,20 +179,20 @@ pub(super) fn entries_within(times: &[f64], from: f64, until: f64) -> u64 {
     times.iter().filter(|t| **t >= from && **t < until).count() as u64
 }
 
-fn applied(ev: &Evidence<'_>, index: usize, action: &str, key: &str) -> Option<Value> {
-    ev.applied.as_array()?.iter().find_map(|a| {
-        (a["index"].as_u64() == Some(index as u64) && a["action"] == action).then(|| a[key].clone())
-    })
+fn applied<'a>(ev: &Evidence<'a>, index: usize, action: &str) -> Option<&'a AppliedFault> {
+    ev.applied
+        .iter()
+        .find(|a| a.index == index && a.action == action)
 }
 
 /// Simulated time the launcher carried out `action` of fault `index`, s.
 pub(super) fn applied_at(ev: &Evidence<'_>, index: usize, action: &str) -> Option<f64> {
-    applied(ev, index, action, "sim_s")?.as_f64()
+    applied(ev, index, action).map(|a| a.sim_s)
 }
 
 /// Wall-clock time the launcher carried out `action` of fault `index`, ns.
 pub(super) fn applied_wall(ev: &Evidence<'_>, index: usize, action: &str) -> Option<u64> {
-    applied(ev, index, action, "wall_ns")?.as_u64()
+    applied(ev, index, action).map(|a| a.wall_ns)
 }
 
 /// Wake-up latency and response of one loop during [at, end) against the rest of the run

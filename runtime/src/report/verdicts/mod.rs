@@ -15,20 +15,45 @@ mod link;
 mod outage;
 pub mod safe_stop;
 
+use super::document::AppliedFault;
 use super::{ReferenceFn, RunStats};
 use crate::config::{FaultKind, FaultSpec, Scenario};
 use crate::recording::series::RunSeries;
 use crate::stats::{FastResults, PlantResults, SlowResults};
 use crate::wire::Role;
 use evidence::{applied_at, max_error, violations, Window};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+/// A fault's verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The safety contract held.
+    Pass,
+    /// It did not (the why says how).
+    Fail,
+    /// This host carried the fault out for the other host to judge (the fast loop's evidence
+    /// is there): neither a pass nor a failure here.
+    JudgedOnTheOtherHost,
+}
+
+impl Outcome {
+    /// `pass`, `fail` or `judged_on_the_other_host`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Pass => "pass",
+            Outcome::Fail => "fail",
+            Outcome::JudgedOnTheOtherHost => JUDGED_THERE,
+        }
+    }
+}
+
 /// What happened around one fault, and the verdict.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FaultOutcome {
     /// Fault kind.
-    pub kind: &'static str,
+    pub kind: FaultKind,
     /// Target.
     pub target: String,
     /// Simulated time the fault acted, s.
@@ -49,8 +74,8 @@ pub struct FaultOutcome {
     pub max_error_before: Option<f64>,
     /// Constraint violations (samples) during the fault and 0.5 s after.
     pub violations_during: u64,
-    /// "pass", "fail", or [`JUDGED_THERE`].
-    pub outcome: &'static str,
+    /// The verdict.
+    pub outcome: Outcome,
     /// Why, in words.
     pub why: String,
     /// Kind-specific counts behind the verdict.
@@ -65,7 +90,7 @@ impl FaultOutcome {
     /// Nothing observed yet.
     fn unjudged() -> Self {
         FaultOutcome {
-            kind: "",
+            kind: FaultKind::Kill,
             target: String::new(),
             at_s: 0.0,
             detected: false,
@@ -76,7 +101,7 @@ impl FaultOutcome {
             max_error_during: None,
             max_error_before: None,
             violations_during: 0,
-            outcome: "fail",
+            outcome: Outcome::Fail,
             why: String::new(),
             details: Value::Null,
         }
@@ -91,8 +116,8 @@ pub struct Evidence<'a> {
     pub series: &'a RunSeries,
     /// The processes' statistics.
     pub stats: &'a RunStats,
-    /// The launcher's applied actions (`[{index, action, planned_s, sim_s, pid, wall_ns}]`).
-    pub applied: &'a Value,
+    /// The launcher's applied actions.
+    pub applied: &'a [AppliedFault],
     /// The run directory (interval logs).
     pub dir: &'a std::path::Path,
     /// The reference the run tracks.
@@ -184,10 +209,10 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
     let fast_judges = matches!(f.target.as_str(), "slow" | "bridge" | "remote_bridge");
     if fast_judges && ev.remote_roles.contains(&Role::Fast) {
         return FaultOutcome {
-            kind: f.kind.name(),
+            kind: f.kind,
             target: f.target.clone(),
             at_s: f.at_ns() as f64 * 1e-9,
-            outcome: JUDGED_THERE,
+            outcome: Outcome::JudgedOnTheOtherHost,
             why:
                 "carried out here; judged on the other host, where the fast loop runs (its report)"
                     .into(),
@@ -235,7 +260,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
         at,
         resumed,
         o: FaultOutcome {
-            kind: f.kind.name(),
+            kind: f.kind,
             target: f.target.clone(),
             at_s: at,
             detected: false,
@@ -246,7 +271,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
             max_error_during: max_error(ev, at, w.judged_until()),
             max_error_before: max_error(ev, (at - len).max(0.0), at),
             violations_during: violations(ev, at, w.judged_until()),
-            outcome: "fail",
+            outcome: Outcome::Fail,
             why: String::new(),
             details: Value::Null,
         },
@@ -297,7 +322,7 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
     }
     let mut o = j.o;
     if j.failures.is_empty() {
-        o.outcome = "pass";
+        o.outcome = Outcome::Pass;
         o.why = "as the contract expects".into();
     } else {
         o.why = j.failures.join("; ");
@@ -337,13 +362,13 @@ mod tests {
             scenario: &s,
             series: &series,
             stats: &stats,
-            applied: &Value::Null,
+            applied: &[],
             dir: std::path::Path::new("/nonexistent"),
             reference: &|_, _| 0.0,
             remote_roles: &[],
         };
         let o = &evaluate(&ev)[0];
-        assert_eq!(o.outcome, "fail");
+        assert_eq!(o.outcome, Outcome::Fail);
         assert!(o.why.contains("no statistics from fast"), "{}", o.why);
         // Nothing read from absent statistics counts as "0 messages hit".
         assert!(!o.why.contains("no message was hit"), "{}", o.why);
@@ -371,7 +396,7 @@ mod tests {
             scenario: &s,
             series: &series_rec,
             stats: &stats,
-            applied: &Value::Null,
+            applied: &[],
             dir: &dir,
             reference: &|_, _| 0.0,
             remote_roles: &[],

@@ -12,16 +12,17 @@
 //!
 //! A run is done when its `report.json` is there; an interrupted sweep runs only the others.
 
+use cadence::report::verdicts::Outcome;
+use cadence::report::Report;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use crate::shard::fnv1a;
-pub use crate::shard::Shard;
+use crate::batch::shard::fnv1a;
+pub use crate::batch::shard::Shard;
 
 /// Runs at once by default (measured on 2 cores: see docs/sweeps.md).
 pub const DEFAULT_JOBS: usize = 2;
@@ -190,7 +191,7 @@ pub fn all_runs(plan: &SweepPlan) -> Vec<PlannedRun> {
 pub fn planned_runs(plan: &SweepPlan) -> Vec<PlannedRun> {
     all_runs(plan)
         .into_iter()
-        .filter(|r| crate::shard::holds(plan.shard, r.index))
+        .filter(|r| crate::batch::shard::holds(plan.shard, r.index))
         .collect()
 }
 
@@ -202,7 +203,7 @@ pub enum SweepError {
     BadParam(String, String),
     /// `--shard` is not `I/N`.
     #[error(transparent)]
-    BadShard(#[from] crate::shard::ShardParseError),
+    BadShard(#[from] crate::batch::shard::ShardParseError),
     /// `--seeds` or `--jobs` is zero.
     #[error("{0} must be at least 1")]
     Zero(&'static str),
@@ -247,59 +248,51 @@ pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> SweepError + '_ {
 /// and final error, E_c), constraint violations per joint, the MPC's solve statistics and
 /// paths, deadline misses per loop, and whether the run completed and its faults passed.
 /// Names are flat (`rms_error[0]`, `mpc.solve_us.mean`, `deadline_misses.fast`).
-pub fn figures(report: &Value) -> BTreeMap<String, f64> {
+pub fn figures(report: &Report) -> BTreeMap<String, f64> {
     let mut f = BTreeMap::new();
-    let mut per_joint = |name: &str, v: &Value| {
-        if let Some(a) = v.as_array() {
-            for (j, x) in a.iter().enumerate() {
-                if let Some(x) = x.as_f64() {
-                    f.insert(format!("{name}[{j}]"), x);
-                }
-            }
+    let mut per_joint = |name: &str, v: &[f64]| {
+        for (j, x) in v.iter().enumerate() {
+            f.insert(format!("{name}[{j}]"), *x);
         }
     };
-    let t = &report["tracking"];
-    for k in [
-        "rms_error",
-        "max_abs_error",
-        "final_error",
-        "control_effort",
-        "control_effort_eq",
-    ] {
-        per_joint(k, &t[k]);
+    if let Some(t) = &report.tracking {
+        per_joint("rms_error", &t.rms_error);
+        per_joint("max_abs_error", &t.max_abs_error);
+        per_joint("final_error", &t.final_error);
+        per_joint("control_effort", &t.control_effort);
+        per_joint("control_effort_eq", &t.control_effort_eq);
     }
-    for k in ["q", "qd", "v"] {
-        per_joint(&format!("violations.{k}"), &report["constraints"][k]);
+    if let Some(c) = &report.constraints {
+        let float = |v: &[u64]| v.iter().map(|x| *x as f64).collect::<Vec<_>>();
+        per_joint("violations.q", &float(&c.q));
+        per_joint("violations.qd", &float(&c.qd));
+        per_joint("violations.v", &float(&c.v));
     }
-    let m = &report["mpc"];
-    for (name, v) in [
-        ("mpc.solve_us.mean", &m["solve_us"]["mean"]),
-        ("mpc.solve_us.p99", &m["solve_us"]["p99"]),
-        ("mpc.solve_us.max", &m["solve_us"]["max"]),
-        ("mpc.fallback_plans", &m["fallback_plans"]),
-        ("mpc.interior_point_solves", &m["interior_point_solves"]),
-        ("mpc.solves", &m["solves"]),
-    ] {
-        if let Some(x) = v.as_f64() {
+    if let Some(m) = &report.mpc {
+        for (name, x) in [
+            ("mpc.solve_us.mean", m.solve_us.mean),
+            ("mpc.solve_us.p99", m.solve_us.p99),
+            ("mpc.solve_us.max", m.solve_us.max),
+            ("mpc.fallback_plans", m.fallback_plans as f64),
+            ("mpc.interior_point_solves", m.interior_point_solves as f64),
+            ("mpc.solves", m.solves as f64),
+        ] {
             f.insert(name.to_string(), x);
         }
     }
-    if let Some(loops) = report["loops"].as_object() {
-        for (role, l) in loops {
-            if let Some(x) = l["deadline_misses"].as_f64() {
-                f.insert(format!("deadline_misses.{role}"), x);
-            }
-        }
+    for (role, l) in &report.loops {
+        f.insert(format!("deadline_misses.{role}"), l.deadline_misses as f64);
     }
-    if let Some(faults) = report["faults"].as_array() {
-        let passed = faults.iter().filter(|x| x["outcome"] == "pass").count();
-        f.insert("faults".into(), faults.len() as f64);
+    if !report.faults.is_empty() {
+        let passed = report
+            .faults
+            .iter()
+            .filter(|x| x.outcome == Outcome::Pass)
+            .count();
+        f.insert("faults".into(), report.faults.len() as f64);
         f.insert("faults_passed".into(), passed as f64);
     }
-    f.insert(
-        "complete".into(),
-        f64::from(u8::from(report["complete"] == true)),
-    );
+    f.insert("complete".into(), f64::from(u8::from(report.complete)));
     f
 }
 
@@ -516,12 +509,11 @@ fn validate(req: &SweepRequest) -> Result<(), SweepError> {
 /// interrupted run's partial report says so among its problems; it runs again).
 fn finished(out: &Path, run: &PlannedRun) -> Option<RunFigures> {
     let dir = format!("runs/{}", run.name());
-    let text = std::fs::read_to_string(out.join(&dir).join("report.json")).ok()?;
-    let report: Value = serde_json::from_str(&text).ok()?;
-    let cut_short = report["problems"].as_array().is_some_and(|p| {
-        p.iter()
-            .any(|x| x.as_str().is_some_and(|t| t.starts_with("interrupted by")))
-    });
+    let report = crate::reports::read(&out.join(&dir).join("report.json")).ok()?;
+    let cut_short = report
+        .problems
+        .iter()
+        .any(|t| t.starts_with("interrupted by"));
     if cut_short {
         return None;
     }
@@ -620,7 +612,7 @@ pub fn run(req: &SweepRequest) -> Result<SweepSummary, SweepError> {
     let tty = std::io::stderr().is_terminal();
     let mut running: Vec<(PlannedRun, Child)> = Vec::new();
     let mut queue = todo.into_iter();
-    crate::progress::bar(done.len(), total, "", tty);
+    crate::batch::progress::bar(done.len(), total, "", tty);
     loop {
         while running.len() < req.jobs && !INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
             let Some(r) = queue.next() else { break };
@@ -654,7 +646,7 @@ pub fn run(req: &SweepRequest) -> Result<SweepSummary, SweepError> {
             match finished(&req.out, &r) {
                 Some(f) => {
                     done.push(f);
-                    crate::progress::bar(done.len(), total, &r.name(), tty);
+                    crate::batch::progress::bar(done.len(), total, &r.name(), tty);
                 }
                 // A run cut short by the Ctrl-C that reached it too runs again on resumption.
                 None if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) => {}
@@ -718,7 +710,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepSummary, 
             runs.len()
         )));
     }
-    crate::shard::prepare_merge_out(out, force).map_err(SweepError::Merge)?;
+    crate::batch::shard::prepare_merge_out(out, force).map_err(SweepError::Merge)?;
     Ok(summary(&plan, runs))
 }
 
@@ -791,14 +783,42 @@ mod tests {
 
     #[test]
     fn figures_come_from_the_report_by_flat_names() {
-        let report = serde_json::json!({
-            "tracking": {"rms_error": [0.1, 0.2], "control_effort": [3.0, 4.0]},
-            "constraints": {"q": [0, 1], "qd": [0, 0], "v": [2, 0]},
-            "mpc": {"solve_us": {"mean": 1.5, "p99": 3.0, "max": 9.0}, "fallback_plans": 0, "solves": 10, "interior_point_solves": 1},
-            "loops": {"fast": {"deadline_misses": 0}, "plant": {"deadline_misses": 2}},
-            "faults": [{"outcome": "pass"}, {"outcome": "fail"}],
-            "complete": true
-        });
+        // A report as a run writes it, read back with its types.
+        let empty = Report::empty("sweep", cadence::config::ClockMode::Lockstep);
+        let mut v = serde_json::to_value(&empty).unwrap();
+        v["tracking"] = serde_json::json!({"source": "fast loop", "samples": 10,
+            "rms_error": [0.1, 0.2], "max_abs_error": [0.3, 0.4], "final_error": [0.0, 0.0],
+            "control_effort": [3.0, 4.0], "control_effort_eq": []});
+        v["constraints"] = serde_json::json!({"q": [0, 1], "qd": [0, 0], "v": [2, 0]});
+        let spread = serde_json::json!({"p50": 0.0, "p90": 0.0, "p99": 0.0, "p999": 0.0,
+            "max": 0.0, "mean": 0.0, "count": 0});
+        let mut percentiles = spread.clone();
+        percentiles["min"] = 0.0.into();
+        percentiles["std"] = 0.0.into();
+        let mut solve = percentiles.clone();
+        (solve["mean"], solve["p99"], solve["max"]) = (1.5.into(), 3.0.into(), 9.0.into());
+        v["mpc"] = serde_json::json!({"solve_us": solve, "iterations": {"mean": 0.0, "max": 0},
+            "status": {}, "fallback_plans": 0, "solves": 10, "unconstrained_solves": 9,
+            "interior_point_solves": 1, "polished_solves": 1, "terminal_level": []});
+        let lp = |misses: u64| {
+            serde_json::json!({"period_us": 1000, "phase_us": 0,
+            "deadline_us": 1000, "core": null, "policy": "SCHED_OTHER", "priority": null,
+            "cycles": 10, "deadline_misses": misses, "overruns": 0, "skipped_releases": 0,
+            "wakeup_latency_us": spread, "compute_us": spread, "response_us": spread,
+            "input_age_us": spread, "rejects": {}, "max_rss_kb": null, "cpu_s": null,
+            "busy_percent": null})
+        };
+        v["loops"] = serde_json::json!({"fast": lp(0), "plant": lp(2)});
+        let fault = |outcome: &str| {
+            serde_json::json!({"kind": "kill", "target": "slow",
+            "at_s": 1.0, "detected": true, "detected_after_ms": null, "fallback": null,
+            "recovered": null, "recovered_after_ms": null, "max_error_during": null,
+            "max_error_before": null, "violations_during": 0, "outcome": outcome, "why": "",
+            "details": null})
+        };
+        v["faults"] = serde_json::json!([fault("pass"), fault("fail")]);
+        v["complete"] = true.into();
+        let report: Report = serde_json::from_value(v).unwrap();
         let f = figures(&report);
         assert_eq!(f["rms_error[1]"], 0.2);
         assert_eq!(f["control_effort[0]"], 3.0);

@@ -9,7 +9,7 @@
 //! is used when the values span more than a factor of 30 (errors from 1e-4 to 1 rad).
 //! Written as SVG (offline, no script) and as a Markdown table of mean ± std [max].
 
-use crate::sweep::{io, SweepError, SweepSummary};
+use crate::batch::sweep::{io, SweepError, SweepSummary};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -357,7 +357,7 @@ fn sig(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::{points, RunFigures, SweepPlan};
+    use crate::batch::sweep::{points, RunFigures, SweepPlan};
     use std::collections::BTreeMap;
 
     fn sweep(values: &[&str], f: impl Fn(usize, u64) -> [f64; 2]) -> SweepSummary {

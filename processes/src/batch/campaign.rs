@@ -4,11 +4,12 @@
 //! A seed changes the plant (its perturbed constants and noise) and the fault time, drawn in
 //! the fault's window; the run directory of every run stays for inspection.
 
+use crate::batch::shard::Shard;
 use crate::launcher::{self, RunRequest};
-use crate::shard::Shard;
 use cadence::config::ClockMode;
+use cadence::report::verdicts::{FaultOutcome, Outcome};
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -150,8 +151,9 @@ pub struct CampaignRun {
     pub dir: PathBuf,
     /// Every fault of the run passed and the run completed.
     pub passed: bool,
-    /// The fault's judgement (report.json → faults[0]).
-    pub fault: Value,
+    /// The fault's judgement (report.json → faults[0]); `None` where the run left no report
+    /// or judged no fault.
+    pub fault: Option<FaultOutcome>,
     /// Problems of the run.
     pub problems: Vec<String>,
     /// Position among all runs of the campaign (entry outermost, then seed): shards keep it.
@@ -159,8 +161,33 @@ pub struct CampaignRun {
     pub index: usize,
 }
 
+/// campaign.json: the plan, its totals per kind and every run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CampaignSummary {
+    /// Runs.
+    pub total_runs: usize,
+    /// Runs that passed.
+    pub total_passed: usize,
+    /// Clock of every run.
+    pub clock: ClockMode,
+    /// Seeds per fault.
+    pub seeds: u64,
+    /// Simulated seconds per run.
+    pub duration_s: f64,
+    /// The scenario every run starts from.
+    pub config: PathBuf,
+    /// What decides the runs (shards merge only when these agree).
+    pub plan: CampaignPlan,
+    /// Which part, for a shard's campaign.json.
+    pub shard: Option<String>,
+    /// Totals per kind.
+    pub kinds: BTreeMap<String, KindSummary>,
+    /// Every run.
+    pub runs: Vec<CampaignRun>,
+}
+
 /// Per-kind summary.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct KindSummary {
     /// Runs.
     pub runs: u64,
@@ -187,11 +214,10 @@ impl KindSummary {
     fn count(&mut self, r: &CampaignRun) {
         self.runs += 1;
         self.passed += r.passed as u64;
-        self.worst_detection_ms = max_opt(
-            self.worst_detection_ms,
-            r.fault["detected_after_ms"].as_f64(),
-        );
-        self.worst_error = max_opt(self.worst_error, r.fault["max_error_during"].as_f64());
+        let f = r.fault.as_ref();
+        self.worst_detection_ms =
+            max_opt(self.worst_detection_ms, f.and_then(|f| f.detected_after_ms));
+        self.worst_error = max_opt(self.worst_error, f.and_then(|f| f.max_error_during));
     }
 }
 
@@ -272,7 +298,8 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
         seeds: req.seeds,
         duration_s: req.duration_s,
         only: req.only.clone(),
-        config_digest: crate::shard::digest_file(&req.config).map_err(CampaignError::Scenario)?,
+        config_digest: crate::batch::shard::digest_file(&req.config)
+            .map_err(CampaignError::Scenario)?,
     };
     // A campaign directory holds one campaign: its runs are never mixed with an older one's.
     cadence::layout::prepare_run_dir(&req.out, req.force).map_err(CampaignError::OutDir)?;
@@ -281,7 +308,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
         .iter()
         .flat_map(|e| (1..=req.seeds).map(move |seed| (*e, seed)))
         .enumerate()
-        .filter(|(i, _)| crate::shard::holds(req.shard, *i))
+        .filter(|(i, _)| crate::batch::shard::holds(req.shard, *i))
         .map(|(i, (e, seed))| (i, e, seed))
         .collect();
     let total = mine.len();
@@ -291,7 +318,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
     for (index, e, seed) in mine {
         {
             let label = format!("{} seed {seed}", e.name);
-            crate::progress::bar(runs.len(), total, &label, tty);
+            crate::batch::progress::bar(runs.len(), total, &label, tty);
             let dir = req.out.join(format!("{}-seed{seed}", e.name));
             let mut overrides: Vec<String> = vec![
                 format!("scenario.seed={seed}"),
@@ -327,19 +354,16 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
                             ));
                         }
                     };
-                    let report: Value = std::fs::read_to_string(&path)
-                        .ok()
-                        .and_then(|t| serde_json::from_str(&t).ok())
-                        .unwrap_or(Value::Null);
-                    (problems, report)
+                    (problems, crate::reports::read(&path).ok())
                 }
                 Err(err) => {
                     launcher::set_quiet(false);
                     return Err(CampaignError::Launch(e.name.to_string(), err));
                 }
             };
-            let fault = report["faults"][0].clone();
-            let passed = problems.is_empty() && fault["outcome"] == "pass";
+            let fault = report.and_then(|r| r.faults.into_iter().next());
+            let passed =
+                problems.is_empty() && fault.as_ref().is_some_and(|f| f.outcome == Outcome::Pass);
             runs.push(CampaignRun {
                 kind: e.kind.to_string(),
                 name: e.name.to_string(),
@@ -362,7 +386,7 @@ pub fn run(req: &CampaignRequest) -> Result<(Vec<CampaignRun>, PathBuf), Campaig
             }
         }
     }
-    crate::progress::bar(runs.len(), total, "done", tty);
+    crate::batch::progress::bar(runs.len(), total, "done", tty);
     launcher::set_quiet(false);
     let path = write_summary(&req.out, &plan, req.shard, &req.config, &runs)?;
     Ok((runs, path))
@@ -449,14 +473,9 @@ fn split_run(
         .out
         .join("plant-side")
         .join(cadence::layout::REPORT_JSON);
-    let mut problems: Vec<String> = std::fs::read_to_string(&report)
-        .ok()
-        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-        .and_then(|r| r["problems"].as_array().cloned())
-        .unwrap_or_default()
-        .iter()
-        .filter_map(|p| p.as_str().map(String::from))
-        .collect();
+    let mut problems: Vec<String> = crate::reports::read(&report)
+        .map(|r| r.problems)
+        .unwrap_or_default();
     for (name, status) in [("plant-side", a), ("mpc-side", b)] {
         if !status.success() && problems.is_empty() {
             problems.push(format!(
@@ -509,16 +528,12 @@ pub fn merge(
         let path = d.join("campaign.json");
         let text =
             std::fs::read_to_string(&path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-        let v: Value =
+        let v: CampaignSummary =
             serde_json::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-        let p: CampaignPlan = serde_json::from_value(v["plan"].clone())
-            .map_err(|e| bad(format!("{}: plan: {e}", path.display())))?;
-        let r: Vec<CampaignRun> = serde_json::from_value(v["runs"].clone())
-            .map_err(|e| bad(format!("{}: runs: {e}", path.display())))?;
+        let (p, r) = (v.plan, v.runs);
         match &plan {
             None => {
-                let config = v["config"].as_str().unwrap_or_default().into();
-                plan = Some((p, config));
+                plan = Some((p, v.config));
             }
             Some((q, _)) if *q != p => {
                 return Err(bad(format!(
@@ -548,7 +563,7 @@ pub fn merge(
             expected.len()
         )));
     }
-    crate::shard::prepare_merge_out(out, force).map_err(bad)?;
+    crate::batch::shard::prepare_merge_out(out, force).map_err(bad)?;
     let path = write_summary(out, &plan, None, &config, &runs)?;
     Ok((runs, path))
 }
@@ -564,7 +579,8 @@ pub fn summarise(runs: &[CampaignRun]) -> BTreeMap<String, KindSummary> {
 
 /// The judged stretches of a run's safe stop: the slowest standstill against its allowed time,
 /// and the largest hold deviation; a dash where none was long enough to judge.
-fn safe_stop_cell(stops: &Value) -> String {
+fn safe_stop_cell(fault: Option<&FaultOutcome>) -> String {
+    let stops = fault.map_or(&Value::Null, |f| &f.details["safe_stop"]);
     let judged: Vec<&Value> = stops
         .as_array()
         .into_iter()
@@ -599,18 +615,18 @@ fn write_summary(
         |p: &Path, e: std::io::Error| CampaignError::Io(p.display().to_string(), e.to_string());
     let kinds = summarise(runs);
     let passed = runs.iter().filter(|r| r.passed).count();
-    let summary = json!({
-        "total_runs": runs.len(),
-        "total_passed": passed,
-        "clock": plan.clock.name(),
-        "seeds": plan.seeds,
-        "duration_s": plan.duration_s,
-        "config": config,
-        "plan": plan,
-        "shard": shard.map(|s| s.to_string()),
-        "kinds": kinds,
-        "runs": runs,
-    });
+    let summary = CampaignSummary {
+        total_runs: runs.len(),
+        total_passed: passed,
+        clock: plan.clock,
+        seeds: plan.seeds,
+        duration_s: plan.duration_s,
+        config: config.to_path_buf(),
+        plan: plan.clone(),
+        shard: shard.map(|s| s.to_string()),
+        kinds: kinds.clone(),
+        runs: runs.to_vec(),
+    };
     let path = out.join("campaign.json");
     cadence::layout::write_file(
         &path,
@@ -651,22 +667,26 @@ fn write_summary(
     }
     md.push_str("\n| run | seed | at (s) | detected after (ms) | recovered after (ms) | max error during / before (rad) | violations | safe stop: standstill / allowed (ms), hold (mrad) | outcome |\n|---|---|---|---|---|---|---|---|---|\n");
     for r in runs {
-        let f = &r.fault;
+        let f = r.fault.as_ref();
         md.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} / {} | {} | {} | {} |\n",
             r.name,
             r.seed,
-            fmt_opt(f["at_s"].as_f64(), 3),
-            fmt_opt(f["detected_after_ms"].as_f64(), 1),
-            fmt_opt(f["recovered_after_ms"].as_f64(), 1),
-            fmt_opt(f["max_error_during"].as_f64(), 4),
-            fmt_opt(f["max_error_before"].as_f64(), 4),
-            f["violations_during"],
-            safe_stop_cell(&f["details"]["safe_stop"]),
+            fmt_opt(f.map(|f| f.at_s), 3),
+            fmt_opt(f.and_then(|f| f.detected_after_ms), 1),
+            fmt_opt(f.and_then(|f| f.recovered_after_ms), 1),
+            fmt_opt(f.and_then(|f| f.max_error_during), 4),
+            fmt_opt(f.and_then(|f| f.max_error_before), 4),
+            f.map(|f| f.violations_during.to_string())
+                .unwrap_or_else(|| "null".into()),
+            safe_stop_cell(f),
             if r.passed {
                 "pass".to_string()
             } else {
-                format!("**fail**: {}", f["why"].as_str().unwrap_or("run failed"))
+                format!(
+                    "**fail**: {}",
+                    f.map(|f| f.why.as_str()).unwrap_or("run failed")
+                )
             }
         ));
     }

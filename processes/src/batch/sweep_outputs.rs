@@ -3,7 +3,7 @@
 //! largest run, the box from the first to the third quartile, a line at the median, a dot at
 //! the mean), inline SVG, no script, nothing fetched: it opens offline.
 
-use crate::sweep::{io, SweepError, SweepSummary};
+use crate::batch::sweep::{io, SweepError, SweepSummary};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -11,7 +11,7 @@ use std::path::Path;
 /// Part `index` (1-based) of `count`, given as `I/N`.
 ///
 /// ```
-/// use cadence_processes::shard::Shard;
+/// use cadence_processes::batch::shard::Shard;
 /// let s: Shard = "2/3".parse().unwrap();
 /// assert!(s.holds(1) && s.holds(4) && !s.holds(0));
 /// ```

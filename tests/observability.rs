@@ -541,14 +541,17 @@ fn the_foxglove_layout_plots_fields_that_exist() {
         &std::fs::read_to_string(repo().join("config/foxglove-layout.json")).unwrap(),
     )
     .unwrap();
+    // The layout is the default scenario's: seed 000's law names its signals.
+    let law = cadence::experiments::catalog().law("ism_mpc").unwrap();
+    let n = cadence::recording::RecordNames::new(law.signals, Dims::new(3, 3));
     let schemas: BTreeMap<&str, Value> = BTreeMap::from([
-        ("/state", JointState::schema()),
-        ("/command", JointCommand::schema()),
-        ("/telemetry", Telemetry::schema()),
-        ("/plan", Plan::schema()),
-        ("/loop_stats", LoopStats::schema()),
-        ("/heartbeat", Heartbeat::schema()),
-        ("/fault", FaultEvent::schema()),
+        ("/state", JointState::schema(&n)),
+        ("/command", JointCommand::schema(&n)),
+        ("/telemetry", Telemetry::schema(&n)),
+        ("/plan", Plan::schema(&n)),
+        ("/loop_stats", LoopStats::schema(&n)),
+        ("/heartbeat", Heartbeat::schema(&n)),
+        ("/fault", FaultEvent::schema(&n)),
     ]);
     let has = |schema: &Value, dotted: &str| {
         dotted

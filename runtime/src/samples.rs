@@ -2,6 +2,8 @@
 //! and an experiment's report section read. The recording (`crate::recording`) reads them from
 //! the log; whoever reads them needs nothing of the log's format.
 
+use std::collections::BTreeMap;
+
 /// One measured state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSample {
@@ -28,14 +30,18 @@ pub struct TelemetrySample {
     pub q_ref: Vec<f64>,
     /// Commanded acceleration v.
     pub v: Vec<f64>,
-    /// Sliding variable σ.
-    pub sigma: Vec<f64>,
-    /// ISM term.
-    pub u_ism: Vec<f64>,
-    /// Filtered equivalent control ũ_eq (empty in a recording made before it was logged).
-    pub u_eq: Vec<f64>,
-    /// v with the switching term replaced by ũ_eq (empty in an older recording).
+    /// v with the switching term replaced by its equivalent control (empty in an older
+    /// recording).
     pub v_eq: Vec<f64>,
+    /// The law's own signals, by the names it gave them (`sigma`, `u_ism`, ...).
+    pub signals: BTreeMap<String, Vec<f64>>,
+}
+
+impl TelemetrySample {
+    /// The law's signal `name`, if the record has it.
+    pub fn signal(&self, name: &str) -> Option<&[f64]> {
+        self.signals.get(name).map(Vec::as_slice)
+    }
 }
 
 /// One plan.

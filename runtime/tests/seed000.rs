@@ -105,7 +105,7 @@ fn on_the_uncertainty_free_plant_sigma_stays_in_its_band() {
         plant.advance(1).unwrap();
     }
     let gains = &s.fast.ism.as_ref().unwrap().gain;
-    let sigma_abs_max = fast.results().sigma_abs_max;
+    let sigma_abs_max = fast.results().signal_abs_max["sigma"].clone();
     for j in 0..3 {
         let band = 2.0 * gains[j] * 1e-3;
         assert!(

@@ -19,14 +19,14 @@
 //!     ..Default::default()
 //! };
 //! let link = ZenohLink::open(&settings, "cadence/demo")?;
-//! let mut out = link.exporter::<JointState>(false)?;
+//! let mut out = link.exporter::<JointState>(None)?;
 //! out.send(&JointState::default())?;
 //! assert!(encoding_of::<JointState>().ends_with("cadence.JointState.v2@6"));
 //! # Ok(()) }
 //! ```
 
 use crate::channels::Topic;
-use crate::recording::LogRecord;
+use crate::recording::{LogRecord, RecordNames};
 use crate::wire::bytes::{from_bytes, BytesError, WireBytes};
 use crate::wire::SCHEMA_VERSION;
 use zenoh::bytes::Encoding;
@@ -222,16 +222,19 @@ impl ZenohLink {
     /// The sending side of channel `T` (and its JSON key when `json`).
     pub fn exporter<T: Topic + WireBytes + LogRecord>(
         &self,
-        json: bool,
+        json: Option<RecordNames>,
     ) -> Result<Exporter<T>, BridgeError> {
         let key = key_of(&self.prefix, T::NAME, false);
         let raw = self.publisher(key.clone(), Encoding::from(encoding_of::<T>()))?;
         let json = match json {
-            true => Some(self.publisher(
-                key_of(&self.prefix, T::NAME, true),
-                Encoding::APPLICATION_JSON.with_schema(T::SCHEMA_NAME),
-            )?),
-            false => None,
+            Some(names) => Some((
+                self.publisher(
+                    key_of(&self.prefix, T::NAME, true),
+                    Encoding::APPLICATION_JSON.with_schema(T::SCHEMA_NAME),
+                )?,
+                names,
+            )),
+            None => None,
         };
         Ok(Exporter {
             raw,
@@ -272,7 +275,8 @@ impl ZenohLink {
 /// Sends one channel's messages to other hosts.
 pub struct Exporter<T> {
     raw: Publisher<'static>,
-    json: Option<Publisher<'static>>,
+    /// The JSON publisher and the run's names of what the records carry.
+    json: Option<(Publisher<'static>, RecordNames)>,
     key: String,
     sent: u64,
     _t: core::marker::PhantomData<T>,
@@ -287,8 +291,8 @@ impl<T: Topic + WireBytes + LogRecord> Exporter<T> {
             reason: e.to_string(),
         };
         self.raw.put(msg.as_bytes()).wait().map_err(io)?;
-        if let Some(j) = &self.json {
-            let text = msg.to_json().to_string();
+        if let Some((j, names)) = &self.json {
+            let text = msg.to_json(names).to_string();
             j.put(text).wait().map_err(io)?;
         }
         self.sent += 1;
@@ -394,7 +398,7 @@ mod tests {
         let la = ZenohLink::open(&a, "cadence/test-link").unwrap();
         let lb = ZenohLink::open(&b, "cadence/test-link").unwrap();
         let mut imp = lb.importer::<JointState>().unwrap();
-        let mut out = la.exporter::<JointState>(false).unwrap();
+        let mut out = la.exporter::<JointState>(None).unwrap();
         let t0 = std::time::Instant::now();
         while !(la.connected() && lb.connected()) && t0.elapsed().as_secs() < 10 {
             std::thread::sleep(std::time::Duration::from_millis(10));

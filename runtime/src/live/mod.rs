@@ -12,13 +12,15 @@
 //! use cadence::live::LiveServer;
 //! use cadence::recording::TimeBase;
 //! let base = TimeBase::Simulated { wall_epoch_ns: 0 };
-//! let mut server = LiveServer::start("127.0.0.1", 8765, "cadence", base, 100.0).expect("port free");
+//! let names = cadence::recording::RecordNames::default();
+//! let mut server = LiveServer::start("127.0.0.1", 8765, "cadence", base, 100.0, names)
+//!     .expect("port free");
 //! println!("open {} in Foxglove", server.url());
 //! server.stop();
 //! ```
 
 use crate::channels::Topic;
-use crate::recording::{topic_of, LogRecord, TimeBase};
+use crate::recording::{topic_of, LogRecord, RecordNames, TimeBase};
 use foxglove::messages::{
     Color, FrameTransform, FrameTransforms, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
     SceneUpdate, SpherePrimitive, Timestamp, Vector3,
@@ -67,6 +69,7 @@ pub struct LiveServer {
     scene: Channel<SceneUpdate>,
     time_base: TimeBase,
     url: String,
+    names: RecordNames,
     /// Messages forwarded per topic.
     pub forwarded: BTreeMap<String, u64>,
     /// Messages left out by the rate limit, over all topics.
@@ -76,13 +79,15 @@ pub struct LiveServer {
 impl LiveServer {
     /// Serve on `bind:port` (port 0: any free port) as `name`; message times on `time_base`
     /// (the recording's), so a live plot and the recorded file share their time axis; at most
-    /// `rate_hz` messages per second of simulated time per channel (0: all).
+    /// `rate_hz` messages per second of simulated time per channel (0: all); records named
+    /// as `names` says (the run's law's signals).
     pub fn start(
         bind: &str,
         port: u16,
         name: &str,
         time_base: TimeBase,
         rate_hz: f64,
+        names: RecordNames,
     ) -> Result<LiveServer, LiveError> {
         let context = Context::new();
         let server = foxglove::WebSocketServer::new()
@@ -110,6 +115,7 @@ impl LiveServer {
             scene,
             time_base,
             url,
+            names,
             forwarded: BTreeMap::new(),
             decimated: 0,
         })
@@ -132,7 +138,7 @@ impl LiveServer {
             return Ok(());
         }
         let topic = topic_of(T::NAME);
-        let schema = serde_json::to_vec(&T::schema()).map_err(|e| LiveError::Topic {
+        let schema = serde_json::to_vec(&T::schema(&self.names)).map_err(|e| LiveError::Topic {
             topic: topic.clone(),
             reason: e.to_string(),
         })?;
@@ -176,7 +182,7 @@ impl LiveServer {
         }
         *last = Some(t);
         let channel = channel.clone();
-        let data = serde_json::to_vec(&msg.to_json()).map_err(|e| LiveError::Topic {
+        let data = serde_json::to_vec(&msg.to_json(&self.names)).map_err(|e| LiveError::Topic {
             topic: topic_of(T::NAME),
             reason: e.to_string(),
         })?;

@@ -303,7 +303,10 @@ fn export<T: Topic + WireBytes + LogRecord>(
 ) -> Result<Box<dyn Pump>, ProcessError> {
     Ok(Box::new(Export::<T> {
         reader: s.reader(ReaderDepth::Log)?,
-        out: link.exporter::<T>(s.scenario.bridge.json)?,
+        out: link.exporter::<T>(match s.scenario.bridge.json {
+            true => Some(s.record_names()?),
+            false => None,
+        })?,
         every,
         remote: remote.clone(),
         wait: LatencyHistogram::new(),
@@ -608,7 +611,7 @@ mod tests {
         let mut reader = local
             .reader::<JointState>(ReaderDepth::Log, s.dims())
             .unwrap();
-        let mut out = remote_link.exporter::<JointState>(false).unwrap();
+        let mut out = remote_link.exporter::<JointState>(None).unwrap();
         let t0 = std::time::Instant::now();
         while !out.matched() {
             assert!(

@@ -114,6 +114,7 @@ impl Shell for LiveShell {
             &format!("cadence: {}", s.scenario.scenario.name),
             TimeBase::Simulated { wall_epoch_ns: 0 },
             s.scenario.live.rate_hz,
+            s.record_names()?,
         )
         .map_err(live)?;
         // Every channel advertised at once, so a client sees the whole run from the start.

@@ -37,6 +37,7 @@ pub struct LoggerShell {
     restarted: bool,
     log: Option<McapLog>,
     about: Vec<(&'static str, String)>,
+    names: crate::recording::RecordNames,
     compression: ChunkCompression,
     clock: ClockMode,
     /// The previous drain found a state.
@@ -132,6 +133,7 @@ impl Shell for LoggerShell {
             compression: s.scenario.logger.compression,
             clock: s.args.clock,
             found_before: false,
+            names: s.record_names()?,
         })
     }
 
@@ -173,8 +175,14 @@ impl Shell for LoggerShell {
             path: path.display().to_string(),
             reason: e.to_string(),
         };
-        let mut log =
-            McapLog::create(&path, time_base, codec(self.compression), &self.about).map_err(io)?;
+        let mut log = McapLog::create(
+            &path,
+            time_base,
+            codec(self.compression),
+            &self.about,
+            self.names.clone(),
+        )
+        .map_err(io)?;
         // The resolved scenario goes in first, on disk at once: a recording cut short by any
         // end still says what ran, and its report can be rebuilt.
         let config =

@@ -156,6 +156,12 @@ impl Session {
         Ok(Setup::new(&self.scenario, &self.catalog)?)
     }
 
+    /// What the run's records are named by beyond their types: its law's signals.
+    pub fn record_names(&self) -> Result<crate::recording::RecordNames, ProcessError> {
+        let law = self.catalog.law(&self.scenario.fast.law)?;
+        Ok(crate::recording::RecordNames::new(law.signals, self.dims()))
+    }
+
     /// The run's coordinates and inputs.
     pub fn dims(&self) -> Dims {
         Dims::new(self.scenario.robot.dof, self.scenario.robot.inputs())

@@ -6,6 +6,7 @@
 //! (docs/performance.md). A test compares both encodings on varied messages.
 
 use super::names::{COMMAND_FLAG_NAMES, SOURCE_NAMES, STATE_FLAG_NAMES};
+use super::record_names::{RecordNames, TelemetryKey};
 use crate::wire::{Header, JointCommand, JointState, Telemetry, MAX_DOF};
 use std::io::Write;
 
@@ -155,23 +156,30 @@ pub fn command(m: &JointCommand, out: &mut Vec<u8>) {
     o.close();
 }
 
-/// A telemetry record.
-pub fn telemetry(m: &Telemetry, out: &mut Vec<u8>) {
+/// A telemetry record, the law's signals named as `names` has them.
+pub fn telemetry(m: &Telemetry, names: &RecordNames, out: &mut Vec<u8>) {
     let n = dof(m.dof);
     let mut o = Object::open(out);
-    o.num("dof", m.dof);
-    o.nums("e", &m.error, n);
-    o.names("flag_names", m.flags, &COMMAND_FLAG_NAMES);
-    o.num("flags", m.flags);
-    header(&mut o, &m.header);
-    o.nums("q_ref", &m.q_ref, n);
-    o.nums("qd_ref", &m.qd_ref, n);
-    o.nums("sigma", &m.aux_a, n);
-    times(&mut o, &m.header);
-    o.nums("u_eq", &m.aux_c, n);
-    o.nums("u_ism", &m.aux_b, n);
-    o.nums("v", &m.v, n);
-    o.nums("v_eq", &m.v_eq, n);
+    for key in names.telemetry_order() {
+        match *key {
+            TelemetryKey::Own("dof") => o.num("dof", m.dof),
+            TelemetryKey::Own("e") => o.nums("e", &m.error, n),
+            TelemetryKey::Own("flag_names") => o.names("flag_names", m.flags, &COMMAND_FLAG_NAMES),
+            TelemetryKey::Own("flags") => o.num("flags", m.flags),
+            TelemetryKey::Own("header") => header(&mut o, &m.header),
+            TelemetryKey::Own("q_ref") => o.nums("q_ref", &m.q_ref, n),
+            TelemetryKey::Own("qd_ref") => o.nums("qd_ref", &m.qd_ref, n),
+            TelemetryKey::Own("stamp") => stamp(o.key("stamp"), m.header.sample_time_ns),
+            TelemetryKey::Own("t_s") => o.num("t_s", m.header.sample_time_ns as f64 * 1e-9),
+            TelemetryKey::Own("v") => o.nums("v", &m.v, n),
+            TelemetryKey::Own("v_eq") => o.nums("v_eq", &m.v_eq, n),
+            TelemetryKey::Own(_) => {}
+            TelemetryKey::Signal(i) => {
+                let name = names.signals()[i].name;
+                o.nums(name, &m.signals[i], names.lanes(i));
+            }
+        }
+    }
     o.close();
 }
 
@@ -238,9 +246,9 @@ mod tests {
             t.q_ref[i] = x(4);
             t.qd_ref[i] = x(5);
             t.v[i] = x(6);
-            t.aux_a[i] = x(7);
-            t.aux_b[i] = x(8);
-            t.aux_c[i] = x(9);
+            t.signals[0][i] = x(7);
+            t.signals[1][i] = x(8);
+            t.signals[2][i] = x(9);
             t.v_eq[i] = x(10);
             t.error[i] = x(11);
         }
@@ -249,6 +257,46 @@ mod tests {
 
     #[test]
     fn the_direct_records_equal_the_value_records_byte_for_byte() {
+        use crate::wire::{Dims, Lanes, Signal};
+        const ODD: &[Signal] = &[
+            Signal {
+                name: "dev",
+                unit: "rad",
+                about: "before dof",
+                lanes: Lanes::Coordinates,
+            },
+            Signal {
+                name: "state_x",
+                unit: "rad",
+                about: "between stamp and t_s",
+                lanes: Lanes::Fixed(2),
+            },
+            Signal {
+                name: "w",
+                unit: "N",
+                about: "after v_eq",
+                lanes: Lanes::Inputs,
+            },
+        ];
+        const ISM: &[Signal] = &[
+            Signal {
+                name: "sigma",
+                unit: "rad/s",
+                about: "σ",
+                lanes: Lanes::Coordinates,
+            },
+            Signal {
+                name: "u_ism",
+                unit: "rad/s²",
+                about: "u_ISM",
+                lanes: Lanes::Coordinates,
+            },
+        ];
+        let laws = [
+            RecordNames::default(),
+            RecordNames::new(ISM, Dims::new(16, 16)),
+            RecordNames::new(ODD, Dims::new(5, 3)),
+        ];
         let mut out = Vec::new();
         for k in 0..300 {
             let (s, c, t) = varied(k);
@@ -256,20 +304,24 @@ mod tests {
             state(&s, &mut out);
             assert_eq!(
                 String::from_utf8_lossy(&out),
-                serde_json::to_string(&s.to_json()).unwrap()
+                serde_json::to_string(&s.to_json(&RecordNames::default())).unwrap()
             );
             out.clear();
             command(&c, &mut out);
             assert_eq!(
                 String::from_utf8_lossy(&out),
-                serde_json::to_string(&c.to_json()).unwrap()
+                serde_json::to_string(&c.to_json(&RecordNames::default())).unwrap()
             );
-            out.clear();
-            telemetry(&t, &mut out);
-            assert_eq!(
-                String::from_utf8_lossy(&out),
-                serde_json::to_string(&t.to_json()).unwrap()
-            );
+            // Every law's names fall among the record's own keys where serde_json's order
+            // puts them: before `dof`, between `stamp` and `t_s`, after `v_eq`.
+            for names in &laws {
+                out.clear();
+                telemetry(&t, names, &mut out);
+                assert_eq!(
+                    String::from_utf8_lossy(&out),
+                    serde_json::to_string(&t.to_json(names)).unwrap()
+                );
+            }
         }
     }
 }

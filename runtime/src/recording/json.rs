@@ -1,3 +1,4 @@
+use super::record_names::RecordNames;
 use crate::wire::*;
 use serde_json::{json, Map, Value};
 
@@ -12,13 +13,13 @@ use serde_json::{json, Map, Value};
 pub trait LogRecord {
     /// Schema name (the wire type's name).
     const SCHEMA_NAME: &'static str;
-    /// The record as JSON.
-    fn to_json(&self) -> Value;
-    /// JSON schema of [`LogRecord::to_json`]'s output.
-    fn schema() -> Value;
+    /// The record as JSON (`names`: what the run names beyond the type, its law's signals).
+    fn to_json(&self, names: &RecordNames) -> Value;
+    /// JSON schema of [`LogRecord::to_json`]'s output in a run of `names`.
+    fn schema(names: &RecordNames) -> Value;
     /// [`LogRecord::to_json`]'s record serialised straight into `out`, byte for byte the same,
     /// for the messages of every tick; `false` (and nothing written) for a type without one.
-    fn write_json(&self, _out: &mut Vec<u8>) -> bool {
+    fn write_json(&self, _names: &RecordNames, _out: &mut Vec<u8>) -> bool {
         false
     }
 }
@@ -28,10 +29,11 @@ pub use super::names::*;
 
 const COORD: &str = "SI unit of the coordinate: rad (revolute), m (prismatic or modal)";
 
-/// The unit of a record's field, for column headers (`field` as the CSV export names it:
+/// The unit of a record's own field, for column headers (`field` as the CSV export names it:
 /// nested fields dotted, array elements indexed, `q[0]` or `header.publish_ns`). Coordinates
 /// are SI: `rad|m` means rad for a revolute joint, m for a prismatic joint or a modal
-/// amplitude. `None` for counts, codes and names.
+/// amplitude. `None` for counts, codes and names, and for a law's signal, whose unit its
+/// schema property carries (`unit`).
 pub fn unit(channel: &str, field: &str) -> Option<&'static str> {
     let base = field.split('[').next().unwrap_or(field);
     if base.ends_with("_ns") || base.ends_with("stamp.nsec") || base == "log_time_ns" {
@@ -45,8 +47,7 @@ pub fn unit(channel: &str, field: &str) -> Option<&'static str> {
             "rad|m"
         }
         ("state", "qd") | ("telemetry" | "plan", "qd_ref") | ("plan", "qd") => "rad/s|m/s",
-        ("telemetry", "sigma") => "rad/s|m/s",
-        ("telemetry", "v" | "u_ism" | "u_eq" | "v_eq") | ("plan", "u" | "u_ref") => "rad/s²|m/s²",
+        ("telemetry", "v" | "v_eq") | ("plan", "u" | "u_ref") => "rad/s²|m/s²",
         ("state", "tau_applied") | ("command", "tau") => "N·m|N",
         _ => return None,
     })
@@ -217,11 +218,11 @@ fn dof(n: u32) -> usize {
 
 impl LogRecord for JointState {
     const SCHEMA_NAME: &'static str = "cadence.JointState";
-    fn write_json(&self, out: &mut Vec<u8>) -> bool {
+    fn write_json(&self, _names: &RecordNames, out: &mut Vec<u8>) -> bool {
         super::direct::state(self, out);
         true
     }
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         let (n, m) = (dof(self.dof), dof(self.inputs));
         record(
             &self.header,
@@ -230,7 +231,7 @@ impl LogRecord for JointState {
                "q": cut(&self.q, n), "qd": cut(&self.qd, n), "tau_applied": cut(&self.tau_applied, m)}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         message(
             "Measured state of the plant, every plant period",
             vec![
@@ -260,11 +261,11 @@ impl LogRecord for JointState {
 
 impl LogRecord for JointCommand {
     const SCHEMA_NAME: &'static str = "cadence.JointCommand";
-    fn write_json(&self, out: &mut Vec<u8>) -> bool {
+    fn write_json(&self, _names: &RecordNames, out: &mut Vec<u8>) -> bool {
         super::direct::command(self, out);
         true
     }
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         let m = dof(self.inputs);
         record(
             &self.header,
@@ -273,7 +274,7 @@ impl LogRecord for JointCommand {
                 "state_seq": self.state_seq, "tau": cut(&self.tau, m)}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         message(
             "Actuator command of the fast loop, every fast period",
             vec![
@@ -301,74 +302,65 @@ impl LogRecord for JointCommand {
 
 impl LogRecord for Telemetry {
     const SCHEMA_NAME: &'static str = "cadence.Telemetry";
-    fn write_json(&self, out: &mut Vec<u8>) -> bool {
-        super::direct::telemetry(self, out);
+    fn write_json(&self, names: &RecordNames, out: &mut Vec<u8>) -> bool {
+        super::direct::telemetry(self, names, out);
         true
     }
-    fn to_json(&self) -> Value {
+    fn to_json(&self, names: &RecordNames) -> Value {
         let n = dof(self.dof);
-        record(
-            &self.header,
-            json!({"dof": self.dof, "flags": self.flags,
-                "flag_names": bit_names(self.flags, &COMMAND_FLAG_NAMES),
-                "q_ref": cut(&self.q_ref, n), "qd_ref": cut(&self.qd_ref, n), "v": cut(&self.v, n),
-                "sigma": cut(&self.aux_a, n), "u_ism": cut(&self.aux_b, n),
-                "u_eq": cut(&self.aux_c, n), "v_eq": cut(&self.v_eq, n), "e": cut(&self.error, n)}),
-        )
+        let mut fields = json!({"dof": self.dof, "flags": self.flags,
+            "flag_names": bit_names(self.flags, &COMMAND_FLAG_NAMES),
+            "q_ref": cut(&self.q_ref, n), "qd_ref": cut(&self.qd_ref, n), "v": cut(&self.v, n),
+            "v_eq": cut(&self.v_eq, n), "e": cut(&self.error, n)});
+        for (i, s) in names.signals().iter().enumerate() {
+            fields[s.name] = cut(&self.signals[i], names.lanes(i));
+        }
+        record(&self.header, fields)
     }
-    fn schema() -> Value {
-        message(
-            "What the fast loop did in one cycle",
-            vec![
-                ("dof", integer("coordinates in use")),
-                (
-                    "flags",
-                    integer("the command's bits: 1 fallback_law, 2 hold, 4 sensor_frozen, 8 startup"),
-                ),
-                (
-                    "flag_names",
-                    names_of(&COMMAND_FLAG_NAMES, "the set bits of flags, named"),
-                ),
-                (
-                    "q_ref",
-                    numbers(&format!("reference position used this cycle, {COORD}")),
-                ),
-                (
-                    "qd_ref",
-                    numbers(&format!("reference velocity used this cycle, {COORD} per s")),
-                ),
-                (
-                    "v",
-                    numbers("commanded acceleration of the decoupled double integrators, v = u_MPC + u_ISM, rad/s² (m/s²)"),
-                ),
-                (
-                    "sigma",
-                    numbers("law signal a: the sliding variable σ for ISM, rad/s (m/s); the TV-LQR's displacement; the backstepping errors"),
-                ),
-                (
-                    "u_ism",
-                    numbers("law signal b: the switching term u_ISM for ISM, rad/s² (m/s²); the TV-LQR's input; the backstepping Lyapunov value"),
-                ),
-                (
-                    "u_eq",
-                    numbers("law signal c: ũ_eq, the first-order filtered equivalent control of ISM (time constant fast.ism.mu), rad/s² (m/s²); 0 for other laws"),
-                ),
-                (
-                    "v_eq",
-                    numbers("v with the switching term replaced by its equivalent control, u_MPC + ũ_eq for ISM (v for other laws), rad/s² (m/s²)"),
-                ),
-                (
-                    "e",
-                    numbers(&format!("tracking error q − q_ref of the state this cycle acted on, {COORD}")),
-                ),
-            ],
-        )
+    fn schema(names: &RecordNames) -> Value {
+        let mut props = vec![
+            ("dof", integer("coordinates in use")),
+            (
+                "flags",
+                integer("the command's bits: 1 fallback_law, 2 hold, 4 sensor_frozen, 8 startup"),
+            ),
+            (
+                "flag_names",
+                names_of(&COMMAND_FLAG_NAMES, "the set bits of flags, named"),
+            ),
+            (
+                "q_ref",
+                numbers(&format!("reference position used this cycle, {COORD}")),
+            ),
+            (
+                "qd_ref",
+                numbers(&format!("reference velocity used this cycle, {COORD} per s")),
+            ),
+            (
+                "v",
+                numbers("commanded acceleration of the decoupled double integrators (v = u_MPC + u_ISM for seed 000's law; the law's own input otherwise), rad/s² (m/s²)"),
+            ),
+            (
+                "v_eq",
+                numbers("v with the switching term replaced by its equivalent control (u_MPC + ũ_eq for the sliding mode; v for a law without one), rad/s² (m/s²)"),
+            ),
+            (
+                "e",
+                numbers(&format!("tracking error q − q_ref of the state this cycle acted on, {COORD}")),
+            ),
+        ];
+        for s in names.signals() {
+            let mut v = numbers(&format!("the law's signal: {}, {}", s.about, s.unit));
+            v["unit"] = json!(s.unit);
+            props.push((s.name, v));
+        }
+        message("What the fast loop did in one cycle", props)
     }
 }
 
 impl LogRecord for Plan {
     const SCHEMA_NAME: &'static str = "cadence.Plan";
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         let n = dof(self.dof);
         let s = (self.steps as usize).min(MAX_PLAN_STEPS);
         record(
@@ -379,7 +371,7 @@ impl LogRecord for Plan {
                "qd": cut2(&self.qd, s + 1, n), "q_ref": cut2(&self.q_ref, s + 1, n), "qd_ref": cut2(&self.qd_ref, s + 1, n), "u_ref": cut2(&self.u_ref, s, n)}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         message(
             "A planned trajectory of the slow loop: piecewise-constant acceleration over steps",
             vec![
@@ -438,14 +430,14 @@ impl LogRecord for Plan {
 
 impl LogRecord for LoopStats {
     const SCHEMA_NAME: &'static str = "cadence.LoopStats";
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         record(
             &self.header,
             json!({"cycles": self.cycles, "deadline_misses": self.deadline_misses, "overruns": self.overruns,
                "rejects": self.rejects, "wakeup_ns": self.wakeup_ns, "compute_ns": self.compute_ns, "response_ns": self.response_ns}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         let p3 = |what: &str| {
             described(
                 json!({"type": "array", "items": {"type": "integer"}, "minItems": 3, "maxItems": 3}),
@@ -472,14 +464,14 @@ impl LogRecord for LoopStats {
 
 impl LogRecord for Heartbeat {
     const SCHEMA_NAME: &'static str = "cadence.Heartbeat";
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         record(
             &self.header,
             json!({"pid": self.pid, "state": self.state,
                 "state_name": code_name(self.state, &PROCESS_STATE_NAMES, 1)}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         message(
             "Liveness of a process",
             vec![
@@ -496,7 +488,7 @@ impl LogRecord for Heartbeat {
 
 impl LogRecord for Lifecycle {
     const SCHEMA_NAME: &'static str = "cadence.Lifecycle";
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         let name = match self.command {
             lifecycle_command::START => "start",
             lifecycle_command::STOP => "stop",
@@ -508,7 +500,7 @@ impl LogRecord for Lifecycle {
                 "epoch_wall_ns": self.epoch_wall_ns, "lead_ns": self.lead_ns}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         message(
             "The launcher's command to every process",
             vec![
@@ -550,7 +542,7 @@ fn fault_code_name(kind: u32, code: u32) -> String {
 
 impl LogRecord for FaultEvent {
     const SCHEMA_NAME: &'static str = "cadence.FaultEvent";
-    fn to_json(&self) -> Value {
+    fn to_json(&self, _names: &RecordNames) -> Value {
         // NaN is not JSON: a non-finite value is logged as its text.
         let value = if self.value.is_finite() {
             json!(self.value)
@@ -565,7 +557,7 @@ impl LogRecord for FaultEvent {
                 "value": value}),
         )
     }
-    fn schema() -> Value {
+    fn schema(_names: &RecordNames) -> Value {
         let mut peers = SOURCE_NAMES.to_vec();
         peers.push("none");
         let rejects = Reject::NAMES
@@ -651,7 +643,11 @@ mod tests {
     }
 
     fn check<T: LogRecord>(msg: &T) {
-        check_against_schema(&msg.to_json(), &T::schema(), T::SCHEMA_NAME);
+        check_named(msg, &RecordNames::default());
+    }
+
+    fn check_named<T: LogRecord>(msg: &T, names: &RecordNames) {
+        check_against_schema(&msg.to_json(names), &T::schema(names), T::SCHEMA_NAME);
     }
 
     #[test]
@@ -676,11 +672,39 @@ mod tests {
             flags: command_flags::HOLD,
             ..Default::default()
         });
-        check(&Telemetry {
+        const LAW: &[Signal] = &[
+            Signal {
+                name: "sigma",
+                unit: "rad/s",
+                about: "σ",
+                lanes: Lanes::Coordinates,
+            },
+            Signal {
+                name: "lyapunov",
+                unit: "1",
+                about: "V",
+                lanes: Lanes::Fixed(1),
+            },
+        ];
+        let names = RecordNames::new(LAW, Dims::new(3, 2));
+        let tel = Telemetry {
             header: h,
             dof: 3,
             ..Default::default()
-        });
+        };
+        check_named(&tel, &names);
+        let r = tel.to_json(&names);
+        assert_eq!(
+            (
+                r["sigma"].as_array().map(Vec::len),
+                r["lyapunov"].as_array().map(Vec::len)
+            ),
+            (Some(3), Some(1))
+        );
+        assert_eq!(
+            Telemetry::schema(&names)["properties"]["sigma"]["unit"],
+            "rad/s"
+        );
         check(&Plan {
             header: h,
             dof: 3,
@@ -721,7 +745,7 @@ mod tests {
             flags: state_flags::WATCHDOG | state_flags::SATURATED,
             ..Default::default()
         }
-        .to_json();
+        .to_json(&RecordNames::default());
         assert_eq!(r["stamp"], json!({"sec": 2, "nsec": 500_000_001}));
         assert_eq!(
             r["header"]["stamp"], r["stamp"],
@@ -741,7 +765,7 @@ mod tests {
             .code() as u32,
             ..Default::default()
         }
-        .to_json();
+        .to_json(&RecordNames::default());
         assert_eq!(f["kind_name"], json!("reject"));
         assert_eq!(f["code_name"], json!("non_finite"));
         assert_eq!(f["peer_name"], json!("none"));

@@ -1,3 +1,4 @@
+use super::record_names::RecordNames;
 use super::LogRecord;
 use crate::channels::Topic;
 use serde_json::Value;
@@ -120,6 +121,8 @@ pub struct McapLog {
     pub reordered: u64,
     /// The last record's encoding, kept for its capacity.
     encoded: Vec<u8>,
+    /// What the run names beyond the types (its law's signals).
+    names: RecordNames,
 }
 
 impl McapLog {
@@ -129,12 +132,13 @@ impl McapLog {
     pub const TIME_BASE_METADATA: &'static str = "cadence.time_base";
 
     /// Create `path`; `about` goes into the time-base metadata record beside the base itself
-    /// (clock, run id, plant period).
+    /// (clock, run id, plant period); `names` names the run's law's signals.
     pub fn create(
         path: &Path,
         time_base: TimeBase,
         compression: Compression,
         about: &[(&str, String)],
+        names: RecordNames,
     ) -> Result<Self, RecordingError> {
         let file = crate::layout::create_new(path).map_err(|e| RecordingError::Io {
             path: path.display().to_string(),
@@ -193,6 +197,7 @@ impl McapLog {
             written: BTreeMap::new(),
             reordered: 0,
             encoded: Vec::with_capacity(4096),
+            names,
         })
     }
 
@@ -200,10 +205,11 @@ impl McapLog {
         if let Some((id, _)) = self.channels.get(T::NAME) {
             return Ok(*id);
         }
-        let schema = serde_json::to_vec(&T::schema()).map_err(|e| RecordingError::Mcap {
-            what: "schema",
-            reason: e.to_string(),
-        })?;
+        let schema =
+            serde_json::to_vec(&T::schema(&self.names)).map_err(|e| RecordingError::Mcap {
+                what: "schema",
+                reason: e.to_string(),
+            })?;
         let sid = self
             .writer
             .add_schema(T::SCHEMA_NAME, "jsonschema", &schema)
@@ -222,10 +228,12 @@ impl McapLog {
         let h = msg.header();
         let mut data = std::mem::take(&mut self.encoded);
         data.clear();
-        if !msg.write_json(&mut data) {
-            serde_json::to_writer(&mut data, &msg.to_json()).map_err(|e| RecordingError::Mcap {
-                what: "encode",
-                reason: e.to_string(),
+        if !msg.write_json(&self.names, &mut data) {
+            serde_json::to_writer(&mut data, &msg.to_json(&self.names)).map_err(|e| {
+                RecordingError::Mcap {
+                    what: "encode",
+                    reason: e.to_string(),
+                }
             })?;
         }
         let mut log_time = self.time_base.log_offset_ns() + h.sample_time_ns;
@@ -398,6 +406,38 @@ pub fn read_messages(path: &Path) -> Result<Vec<LoggedMessage>, RecordingError> 
     Ok(out)
 }
 
+/// The units a recording's schemas declare for their top-level fields (a law's signals carry
+/// `unit` in their schema property), by topic and field.
+fn schema_units(path: &Path) -> Result<BTreeMap<(String, String), String>, RecordingError> {
+    let buf = std::fs::read(path).map_err(|e| RecordingError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let opts = enumset::enum_set!(mcap::read::Options::IgnoreEndMagic);
+    let stream = mcap::MessageStream::new_with_options(&buf, opts).map_err(mcap_err("read"))?;
+    let mut units = BTreeMap::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for m in stream {
+        let Ok(m) = m else { break };
+        let topic = m.channel.topic.trim_start_matches('/').to_string();
+        if !seen.insert(topic.clone()) {
+            continue;
+        }
+        let Some(schema) = m.channel.schema.as_ref() else {
+            continue;
+        };
+        let Ok(v) = serde_json::from_slice::<Value>(&schema.data) else {
+            continue;
+        };
+        for (field, p) in v["properties"].as_object().into_iter().flatten() {
+            if let Some(u) = p["unit"].as_str() {
+                units.insert((topic.clone(), field.clone()), u.to_string());
+            }
+        }
+    }
+    Ok(units)
+}
+
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
     match v {
         Value::Object(m) => {
@@ -433,6 +473,7 @@ pub fn export_csv(recording: &Path, dir: &Path) -> Result<BTreeMap<String, usize
     for m in read_messages(recording)? {
         by_topic.entry(m.topic.clone()).or_default().push(m);
     }
+    let declared = schema_units(recording)?;
     let mut rows = BTreeMap::new();
     for (topic, msgs) in by_topic {
         // Columns: the union over all messages, in first-seen order (plans vary in size).
@@ -450,9 +491,13 @@ pub fn export_csv(recording: &Path, dir: &Path) -> Result<BTreeMap<String, usize
         }
         let header: Vec<String> = columns
             .iter()
-            .map(|c| match super::json::unit(&topic, c) {
-                Some(u) => format!("{c} [{u}]"),
-                None => c.clone(),
+            .map(|c| {
+                let base = c.split('[').next().unwrap_or(c).to_string();
+                let own = || super::json::unit(&topic, c).map(String::from);
+                match declared.get(&(topic.clone(), base)).cloned().or_else(own) {
+                    Some(u) => format!("{c} [{u}]"),
+                    None => c.clone(),
+                }
             })
             .collect();
         let mut text = header.join(",");

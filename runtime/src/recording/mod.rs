@@ -12,6 +12,7 @@ mod direct;
 mod json;
 mod mcap_log;
 mod names;
+mod record_names;
 pub mod series;
 
 pub use json::LogRecord;
@@ -19,4 +20,5 @@ pub use mcap_log::{
     export_csv, log_time_span, publish_time_span, read_attachments, read_messages, read_metadata,
     topic_of, Compression, LoggedMessage, McapLog, RecordingError, TimeBase,
 };
+pub use record_names::RecordNames;
 pub use series::RunSeries;

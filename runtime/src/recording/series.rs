@@ -71,6 +71,21 @@ pub struct RunSeries {
     pub segments: Vec<SegmentInfo>,
 }
 
+/// The numeric arrays of a telemetry record that are not the record's own: the law's signals,
+/// by their names.
+fn law_signals(d: &Value) -> std::collections::BTreeMap<String, Vec<f64>> {
+    const OWN: [&str; 5] = ["q_ref", "qd_ref", "v", "v_eq", "e"];
+    d.as_object()
+        .into_iter()
+        .flatten()
+        .filter(|(k, v)| {
+            !OWN.contains(&k.as_str())
+                && v.as_array().is_some_and(|a| a.iter().all(Value::is_number))
+        })
+        .map(|(k, v)| (k.clone(), floats(v)))
+        .collect()
+}
+
 fn floats(v: &Value) -> Vec<f64> {
     v.as_array()
         .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
@@ -138,10 +153,8 @@ impl RunSeries {
                 flags,
                 q_ref: floats(&d["q_ref"]),
                 v: floats(&d["v"]),
-                sigma: floats(&d["sigma"]),
-                u_ism: floats(&d["u_ism"]),
-                u_eq: floats(&d["u_eq"]),
                 v_eq: floats(&d["v_eq"]),
+                signals: law_signals(d),
             }),
             "plan" => {
                 let u0 = d["u"]

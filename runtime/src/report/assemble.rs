@@ -73,7 +73,7 @@ pub fn assemble(
         mpc: slow.and_then(|p| p.mpc.clone()),
         ism: fast.map(|f| LawReport {
             step_us: f.law_step_us,
-            sigma_abs_max: (f.law == "ism_mpc").then(|| f.sigma_abs_max.clone()),
+            sigma_abs_max: f.signal_abs_max.get("sigma").cloned(),
         }),
         plant: plant.cloned(),
         fast: fast.cloned(),

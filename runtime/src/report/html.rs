@@ -240,7 +240,10 @@ pub fn page(
             .collect();
         let u_mpc: Vec<(f64, f64)> = tl
             .iter()
-            .filter_map(|x| Some((x.t, x.v.get(i)? - x.u_ism.get(i)?)))
+            .filter_map(|x| {
+                let u_ism = x.signal("u_ism").and_then(|s| s.get(i)).unwrap_or(&0.0);
+                Some((x.t, x.v.get(i)? - u_ism))
+            })
             .collect();
         let v_eq: Vec<(f64, f64)> = tl
             .iter()
@@ -261,12 +264,13 @@ pub fn page(
             "The commanded acceleration switches every cycle (the sign law): its envelope per slow period (light), the MPC's part u_MPC, and u_MPC + ũ_eq, the switching term replaced by its filtered equivalent control.",
         );
     }
+    // σ where the law publishes it and the sliding mode is on (off, it is 0: no plot).
     let ism = s.fast.ism.as_ref().is_some_and(|m| m.enabled);
-    if ism {
+    if ism && tl.iter().any(|x| x.signal("sigma").is_some()) {
         for i in 0..dof {
             let sigma: Vec<(f64, f64)> = tl
                 .iter()
-                .filter_map(|x| Some((x.t, *x.sigma.get(i)?)))
+                .filter_map(|x| Some((x.t, *x.signal("sigma")?.get(i)?)))
                 .collect();
             figs.add_sized(
                 &format!("sigma-{}", i + 1),

@@ -78,9 +78,7 @@ mod tests {
             flags: 0,
             q_ref: vec![q_ref],
             v: vec![v],
-            sigma: vec![0.0],
-            u_ism: vec![0.0],
-            u_eq: vec![0.0],
+            signals: Default::default(),
             v_eq: vec![v / 2.0],
         }
     }

@@ -2,6 +2,7 @@
 
 use super::{LinkCounters, Percentiles};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Tracking results per joint, e = q − q_ref.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,8 +66,9 @@ pub struct FastResults {
     pub constraints: Violations,
     /// Compute time of the law (the whole step), µs.
     pub law_step_us: Percentiles,
-    /// Largest |σ| per joint after the first cycle (zeros for a law without a sliding surface).
-    pub sigma_abs_max: Vec<f64>,
+    /// Largest magnitude of each of the law's signals after the first cycle, by the signal's
+    /// name, per lane (`sigma`: |σ| per joint for the sliding mode; empty for a law with none).
+    pub signal_abs_max: BTreeMap<String, Vec<f64>>,
     /// Cycles on the fallback law (no plan covering the instant), the start-up's not counted.
     pub fallback_cycles: u64,
     /// Cycles before the first plan came (the fallback law held the start; not a fault while

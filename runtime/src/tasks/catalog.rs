@@ -19,6 +19,7 @@ use crate::config::{ConfigError, ModelSpec, PluginSections, Scenario};
 use crate::control::JointReference;
 use crate::model::Model;
 use crate::rng::SplitMix64;
+use crate::wire::Signal;
 use std::any::Any;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -66,6 +67,9 @@ pub struct LawEntry {
     pub build: fn(&Setup<'_>) -> Result<Box<dyn Law>, ConfigError>,
     /// Its section under `[fast]`, when config does not hold it.
     pub section: Option<SectionEntry>,
+    /// The signals it publishes on the telemetry channel, in the order of
+    /// [`super::LawOutput::signals`]: the recording, the live view and the report name them so.
+    pub signals: &'static [Signal],
 }
 
 /// A slow-loop planner by name (`slow.planner`).

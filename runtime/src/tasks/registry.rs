@@ -50,18 +50,21 @@ pub const LAWS: &[LawEntry] = &[
         about: "computed-torque PID on the plan ([fast.pd])",
         build: laws::pd::build,
         section: None,
+        signals: &[],
     },
     LawEntry {
         name: "ism_mpc",
         about: "inverse dynamics + integral sliding mode, v = u_MPC + u_ISM ([fast.ism])",
         build: laws::ism_mpc::build,
         section: None,
+        signals: laws::ism_mpc::SIGNALS,
     },
     LawEntry {
         name: "open_loop",
         about: "torque sinusoids ([fast.open_loop])",
         build: laws::open_loop::build,
         section: None,
+        signals: &[],
     },
 ];
 

@@ -2,6 +2,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout. Bump on any change to a payload type.
 pub const SCHEMA_VERSION: u32 = 6;
+use super::signals::LAW_SIGNALS;
 pub use crate::dims::{MAX_DOF, MAX_PLAN_STEPS};
 
 /// How many entries of a run's messages are in use: `coordinates` generalized coordinates (q,
@@ -333,13 +334,11 @@ pub struct Telemetry {
     pub qd_ref: [f64; MAX_DOF],
     /// Commanded acceleration (the outer-loop input v).
     pub v: [f64; MAX_DOF],
-    /// Controller-specific signal (sliding variable σ for ISM, 0 otherwise).
-    pub aux_a: [f64; MAX_DOF],
-    /// Controller-specific signal (u_ISM for ISM, 0 otherwise).
-    pub aux_b: [f64; MAX_DOF],
-    /// Controller-specific signal (ũ_eq, the low-pass filtered equivalent control, for ISM;
-    /// 0 otherwise).
-    pub aux_c: [f64; MAX_DOF],
+    /// The law's own signals, as it declares them ([`super::signals::Signal`]: the sliding
+    /// variable σ, u_ISM and ũ_eq for ISM; the chain errors and V for backstepping; ...);
+    /// lanes a law does not declare stay 0. The names are the law's, carried by the run's
+    /// catalog, not by the message.
+    pub signals: [[f64; MAX_DOF]; LAW_SIGNALS],
     /// The commanded acceleration with the switching term replaced by its equivalent control
     /// (u_MPC + ũ_eq for ISM; `v` for a law without a switching term).
     pub v_eq: [f64; MAX_DOF],
@@ -356,9 +355,7 @@ impl Default for Telemetry {
             q_ref: [0.0; MAX_DOF],
             qd_ref: [0.0; MAX_DOF],
             v: [0.0; MAX_DOF],
-            aux_a: [0.0; MAX_DOF],
-            aux_b: [0.0; MAX_DOF],
-            aux_c: [0.0; MAX_DOF],
+            signals: [[0.0; MAX_DOF]; LAW_SIGNALS],
             v_eq: [0.0; MAX_DOF],
             error: [0.0; MAX_DOF],
         }

@@ -10,7 +10,9 @@
 
 pub mod bytes;
 mod messages;
+pub mod signals;
 pub mod validate;
 
 pub use messages::*;
+pub use signals::{Lanes, Signal, LAW_SIGNALS};
 pub use validate::{Reject, RejectCounters, Validate};

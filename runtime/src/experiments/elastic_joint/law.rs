@@ -2,8 +2,8 @@
 //! the chain form derived from the nominal model, the recursive design with gains `κ = σ = ω`
 //! (`[fast.backstepping] omega`; 1 is the report's design), the flat output `q_l1` regulated
 //! to the reference's link-1 position. Its output: the motor torques, `v = (v, u2)` (the
-//! chain input and the triangulating motor-2 acceleration), the errors `e1..e8` in `aux_a` and
-//! `V = ½ Σ e²` in `aux_b[0]`.
+//! chain input and the triangulating motor-2 acceleration), and its signals: the errors
+//! `e1..e8` (`chain_error`) and `V = ½ Σ e²` (`lyapunov`).
 
 use super::config::backstepping;
 use super::model;
@@ -12,6 +12,25 @@ use crate::control::backstepping::{lyapunov, Backstepping, BacksteppingGains, Ch
 use crate::model::ElasticJoint;
 use crate::tasks::laws::{Law, LawInput, LawOutput};
 use crate::tasks::{Setup, Task, Tick};
+use crate::wire::{Lanes, Signal};
+
+/// What the law publishes: the chain's errors and its Lyapunov function.
+pub const SIGNALS: &[Signal] = &[
+    Signal {
+        name: "chain_error",
+        unit: "rad·s⁻ᵏ⁺¹ (e_k)",
+        about: "the backstepping errors e1..e8 of the chain form (e_k in the (k−1)-th derivative of q_l1's units)",
+        lanes: Lanes::Fixed(STATES),
+    },
+    Signal {
+        name: "lyapunov",
+        unit: "(as Σ e²)",
+        about: "the design's Lyapunov function V = ½ Σ e²",
+        lanes: Lanes::Fixed(1),
+    },
+];
+const CHAIN_ERROR: usize = 0;
+const LYAPUNOV: usize = 1;
 
 /// The backstepping law.
 pub struct BacksteppingLaw {
@@ -57,8 +76,8 @@ impl Task for BacksteppingLaw {
         out.tau[..2].copy_from_slice(&s.tau);
         out.v[0] = s.v;
         out.v[1] = s.u2;
-        out.aux_a[..STATES].copy_from_slice(&s.e);
-        out.aux_b[0] = s.lyapunov;
+        out.signals[CHAIN_ERROR][..STATES].copy_from_slice(&s.e);
+        out.signals[LYAPUNOV][0] = s.lyapunov;
     }
 }
 

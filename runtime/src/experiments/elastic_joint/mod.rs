@@ -38,6 +38,7 @@ pub const PLUGINS: PluginSet = PluginSet {
             key: "backstepping",
             check: config::check_backstepping,
         }),
+        signals: law::SIGNALS,
     }],
     references: &[ReferenceEntry {
         name: "equilibrium",

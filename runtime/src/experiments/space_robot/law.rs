@@ -3,7 +3,8 @@
 //! along the maneuver of `[fast.tvlqr] case`, x the measured deviation of all 15 coordinates
 //! from it. `feedback = false` and `open_loop = false` leave Q0 alone (the paper's
 //! "uncontrolled"). Past the schedule's end the inputs are 0 (the robot coasts). Its output:
-//! the inputs, x's displacement part in `aux_a` (15) and u_o + u_c in `aux_b`.
+//! the inputs, and its signals x's displacement part (`deviation`, 15) and the inputs beyond
+//! Q0 (`correction`).
 
 use super::config::tvlqr_section;
 use super::schedule;
@@ -13,7 +14,26 @@ use crate::model::space_robot::rigid::RIGID_DOF;
 use crate::model::space_robot::DOF;
 use crate::tasks::laws::{Law, LawInput, LawOutput};
 use crate::tasks::{Setup, Task, Tick};
+use crate::wire::{Lanes, Signal};
 use std::sync::Arc;
+
+/// What the law publishes: the deviation from the maneuver and the inputs beyond Q0.
+pub const SIGNALS: &[Signal] = &[
+    Signal {
+        name: "deviation",
+        unit: "rad|m",
+        about: "x's displacement part: each coordinate less the maneuver's (the modes less 0)",
+        lanes: Lanes::Coordinates,
+    },
+    Signal {
+        name: "correction",
+        unit: "N·m|N",
+        about: "the inputs beyond the rigid feedforward Q0: u_o and the TV-LQR feedback −G(t) x",
+        lanes: Lanes::Inputs,
+    },
+];
+const DEVIATION: usize = 0;
+const CORRECTION: usize = 1;
 
 /// The perturbation controller.
 pub struct TvlqrLaw {
@@ -70,10 +90,10 @@ impl Task for TvlqrLaw {
             }
         }
         for i in 0..DOF {
-            out.aux_a[i] = x.q[i] - if i < RIGID_DOF { s.q[i] } else { 0.0 };
+            out.signals[DEVIATION][i] = x.q[i] - if i < RIGID_DOF { s.q[i] } else { 0.0 };
         }
         for i in 0..self.schedule.inputs {
-            out.aux_b[i] = out.tau[i] - if i < RIGID_DOF { s.force[i] } else { 0.0 };
+            out.signals[CORRECTION][i] = out.tau[i] - if i < RIGID_DOF { s.force[i] } else { 0.0 };
         }
     }
 }

@@ -43,6 +43,7 @@ pub const PLUGINS: PluginSet = PluginSet {
             key: "tvlqr",
             check: config::check_tvlqr_section,
         }),
+        signals: law::SIGNALS,
     }],
     references: &[ReferenceEntry {
         name: "maneuver",

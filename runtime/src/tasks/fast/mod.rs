@@ -15,7 +15,11 @@ use crate::config::ConfigError;
 use crate::control::ReferencePoint;
 use crate::model::linalg::{vec_from, JointVec, ZERO_VEC};
 use crate::stats::{FastResults, Violations};
-use crate::wire::{command_flags, plan_status, JointCommand, JointState, Plan, Telemetry, MAX_DOF};
+use crate::wire::signals::check_signals;
+use crate::wire::{
+    command_flags, plan_status, Dims, JointCommand, JointState, Plan, Signal, Telemetry,
+    LAW_SIGNALS, MAX_DOF,
+};
 
 /// Engagement times kept for the report (preallocated; later ones are counted only).
 pub const ENTRIES_KEPT: usize = 64;
@@ -42,7 +46,9 @@ pub struct FastTask {
     last_t: Option<u64>,
     bounds: Option<(JointVec, JointVec, JointVec)>,
     tracking: TrackingStats,
-    sigma_abs_max: JointVec,
+    signals: &'static [Signal],
+    signal_lanes: [usize; LAW_SIGNALS],
+    signal_abs_max: [JointVec; LAW_SIGNALS],
     violations: [[u64; MAX_DOF]; 3],
     frozen: FrozenSensorMonitor,
     last_v: JointVec,
@@ -70,7 +76,15 @@ impl FastTask {
     /// The fast loop of a (validated) scenario, with the law `fast.law` names.
     pub fn new(setup: &Setup<'_>) -> Result<Self, ConfigError> {
         let s = setup.scenario;
-        let law = setup.law()?;
+        let entry = setup.law_entry()?;
+        let law = (entry.build)(setup)?;
+        check_signals(entry.signals)
+            .map_err(|why| ConfigError::invalid("fast.law", &s.fast.law, why))?;
+        let dims = Dims::new(s.robot.dof, s.robot.inputs());
+        let mut signal_lanes = [0; LAW_SIGNALS];
+        for (lanes, signal) in signal_lanes.iter_mut().zip(entry.signals) {
+            *lanes = signal.lanes.count(dims);
+        }
         Ok(FastTask {
             dof: s.robot.dof,
             inputs: s.robot.inputs(),
@@ -85,7 +99,9 @@ impl FastTask {
                 .as_ref()
                 .map(|c| (vec_from(&c.q_max), vec_from(&c.qd_max), vec_from(&c.v_max))),
             tracking: TrackingStats::new(s.robot.dof),
-            sigma_abs_max: ZERO_VEC,
+            signals: entry.signals,
+            signal_lanes,
+            signal_abs_max: [ZERO_VEC; LAW_SIGNALS],
             violations: [[0; MAX_DOF]; 3],
             frozen: FrozenSensorMonitor::default(),
             last_v: ZERO_VEC,
@@ -178,8 +194,11 @@ impl FastTask {
         }
         let (q, v) = (&state.q, &out.v);
         if !first {
-            for i in 0..self.dof {
-                self.sigma_abs_max[i] = self.sigma_abs_max[i].max(out.aux_a[i].abs());
+            for (k, lanes) in self.signal_lanes.iter().enumerate() {
+                for i in 0..*lanes {
+                    let m = &mut self.signal_abs_max[k][i];
+                    *m = m.max(out.signals[k][i].abs());
+                }
             }
         }
         self.tracking.record(
@@ -231,9 +250,7 @@ impl FastTask {
         telemetry.q_ref = reference.q_ref;
         telemetry.qd_ref = reference.qd_ref;
         telemetry.v = out.v;
-        telemetry.aux_a = out.aux_a;
-        telemetry.aux_b = out.aux_b;
-        telemetry.aux_c = out.aux_c;
+        telemetry.signals = out.signals;
         telemetry.v_eq = out.v_eq;
         for i in 0..self.dof {
             telemetry.error[i] = state.q[i] - reference.q_ref[i];
@@ -252,7 +269,15 @@ impl FastTask {
                 qd: take(1),
                 v: take(2),
             },
-            sigma_abs_max: self.sigma_abs_max[..self.dof].to_vec(),
+            signal_abs_max: self
+                .signals
+                .iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    let lanes = self.signal_lanes[k];
+                    (x.name.to_string(), self.signal_abs_max[k][..lanes].to_vec())
+                })
+                .collect(),
             fallback_cycles: self.fallback_cycles,
             startup_cycles: self.startup_cycles,
             fallback_entries: self.fallback_entries,

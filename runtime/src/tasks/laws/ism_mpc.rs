@@ -14,6 +14,32 @@ use crate::dims::MAX_DOF;
 use crate::model::linalg::{JointVec, ZERO_VEC};
 use crate::model::Model;
 use crate::tasks::{models, Setup, Task, Tick};
+use crate::wire::{Lanes, Signal};
+
+/// What the law publishes: σ, u_ISM and ũ_eq per joint.
+pub const SIGNALS: &[Signal] = &[
+    Signal {
+        name: "sigma",
+        unit: "rad/s|m/s",
+        about: "the integral sliding variable σ",
+        lanes: Lanes::Coordinates,
+    },
+    Signal {
+        name: "u_ism",
+        unit: "rad/s²|m/s²",
+        about: "the switching term u_ISM = −U_max sgn(σ) (sat(σ/ε) with a boundary layer ε)",
+        lanes: Lanes::Coordinates,
+    },
+    Signal {
+        name: "u_eq",
+        unit: "rad/s²|m/s²",
+        about: "ũ_eq, the first-order filtered equivalent control (time constant fast.ism.mu)",
+        lanes: Lanes::Coordinates,
+    },
+];
+const SIGMA: usize = 0;
+const U_ISM: usize = 1;
+const U_EQ: usize = 2;
 
 /// The ISM + MPC inner law.
 pub struct IsmMpcLaw {
@@ -94,12 +120,12 @@ impl Task for IsmMpcLaw {
                 r.u[i]
             };
             if self.enabled {
-                out.aux_b[i] = self.ism[i].step(x.q[i], x.qd[i], u, x.dt);
-                out.aux_a[i] = self.ism[i].sigma;
-                out.aux_c[i] = self.ism[i].u_eq;
+                out.signals[U_ISM][i] = self.ism[i].step(x.q[i], x.qd[i], u, x.dt);
+                out.signals[SIGMA][i] = self.ism[i].sigma;
+                out.signals[U_EQ][i] = self.ism[i].u_eq;
             }
-            out.v[i] = u + out.aux_b[i];
-            out.v_eq[i] = u + out.aux_c[i];
+            out.v[i] = u + out.signals[U_ISM][i];
+            out.v_eq[i] = u + out.signals[U_EQ][i];
         }
         inverse_dynamics_torque(&*self.nominal, &x.q, &x.qd, &out.v, &mut out.tau);
     }

@@ -10,6 +10,7 @@ pub mod pd;
 use super::Task;
 use crate::control::ReferencePoint;
 use crate::model::linalg::{JointVec, ZERO_VEC};
+use crate::wire::LAW_SIGNALS;
 
 /// What a law reads each cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,12 +36,9 @@ pub struct LawOutput {
     pub tau: JointVec,
     /// Commanded acceleration of the decoupled double integrators (0 for a law without one).
     pub v: JointVec,
-    /// A law's own signal, logged (the sliding variable σ for ISM).
-    pub aux_a: JointVec,
-    /// A law's second signal, logged (u_ISM for ISM).
-    pub aux_b: JointVec,
-    /// A law's third signal, logged (ũ_eq, the filtered equivalent control, for ISM).
-    pub aux_c: JointVec,
+    /// The law's own signals, in the order its catalog entry declares them
+    /// ([`crate::wire::Signal`]); lanes it does not declare stay 0.
+    pub signals: [JointVec; LAW_SIGNALS],
     /// `v` with the switching term replaced by its equivalent control (u_MPC + ũ_eq for ISM).
     /// The fast task fills it with NaN before the step and copies `v` into every entry the law
     /// left NaN, so a law without a switching term need not write it.
@@ -52,9 +50,7 @@ impl Default for LawOutput {
         LawOutput {
             tau: ZERO_VEC,
             v: ZERO_VEC,
-            aux_a: ZERO_VEC,
-            aux_b: ZERO_VEC,
-            aux_c: ZERO_VEC,
+            signals: [ZERO_VEC; LAW_SIGNALS],
             v_eq: ZERO_VEC,
         }
     }

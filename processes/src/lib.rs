@@ -40,13 +40,12 @@ macro_rules! out_part {
 }
 
 pub mod batch;
+pub mod bench;
+pub mod cli;
 pub mod fault_driver;
 pub mod guard;
-pub mod ipc_bench;
 pub mod launcher;
-pub mod pm;
 pub mod reports;
-pub mod space_robot;
 
 use cadence::config::ClockMode;
 use cadence::process::ProcessArgs;

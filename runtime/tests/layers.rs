@@ -185,17 +185,27 @@ fn targets(line: &str, here: &[String]) -> Vec<Vec<String>> {
 }
 
 /// Whether a path from module `here` to `target` runs from one experiment's folder into
-/// another's (an experiment may use the seam's own names, `Experiment` and `RecordedRun`).
-fn crosses_experiments(here: &[String], target: &[String]) -> bool {
+/// another's (`folders`: the experiments; what else `experiments/` holds is the seam every
+/// experiment may use).
+fn crosses_experiments(here: &[String], target: &[String], folders: &[String]) -> bool {
     let folder = |p: &[String]| match p {
-        [top, name, ..] if top == "experiments" && name != "registry" => Some(name.clone()),
+        [top, name, ..] if top == "experiments" && folders.contains(name) => Some(name.clone()),
         _ => None,
     };
-    let shared = ["Experiment", "RecordedRun"];
     match (folder(here), folder(target)) {
-        (Some(a), Some(b)) => a != b && !shared.contains(&b.as_str()),
+        (Some(a), Some(b)) => a != b,
         _ => false,
     }
+}
+
+/// The experiments: the folders of `experiments/`.
+fn experiment_folders(src: &Path) -> Vec<String> {
+    std::fs::read_dir(src.join("experiments"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect()
 }
 
 fn code_of(line: &str) -> &str {
@@ -213,6 +223,8 @@ fn every_import_runs_in_an_allowed_direction() {
     files.sort();
     let mut violations = Vec::new();
     let mut checked: BTreeMap<&str, usize> = BTreeMap::new();
+    let folders = experiment_folders(src);
+    assert!(folders.len() >= 4, "{folders:?}");
     for file in &files {
         let rel = file.strip_prefix(src).unwrap();
         let here = module_path(rel);
@@ -237,7 +249,7 @@ fn every_import_runs_in_an_allowed_direction() {
                 let ok = to == part
                     || allowed(part).contains(&to)
                     || allowed_modules(part).contains(&module.as_str());
-                if crosses_experiments(&here, &target) {
+                if crosses_experiments(&here, &target, &folders) {
                     violations.push(format!(
                         "{}:{}: experiment {} uses experiment {}: {}",
                         rel.display(),
@@ -317,21 +329,16 @@ fn the_scanner_resolves_crate_super_and_groups() {
     assert_eq!(t[0], vec!["tasks".to_string(), "Task".to_string()]);
     assert!(targets("my_crate::config::x", &root).is_empty());
     let path = |p: &str| p.split("::").map(String::from).collect::<Vec<_>>();
+    let folders = vec!["space_robot".to_string(), "elastic_joint".to_string()];
     let law = path("experiments::space_robot::law");
-    assert!(crosses_experiments(
-        &law,
-        &path("experiments::elastic_joint::model")
-    ));
-    assert!(!crosses_experiments(
-        &law,
-        &path("experiments::space_robot::schedule")
-    ));
-    assert!(!crosses_experiments(
-        &law,
-        &path("experiments::RecordedRun")
-    ));
+    let crosses = |to: &str| crosses_experiments(&law, &path(to), &folders);
+    assert!(crosses("experiments::elastic_joint::model"));
+    assert!(!crosses("experiments::space_robot::schedule"));
+    assert!(!crosses("experiments::RecordedRun"));
+    assert!(!crosses("experiments::bench::BenchEntry"));
     assert!(!crosses_experiments(
         &path("experiments::registry"),
-        &path("experiments::space_robot::SpaceRobot")
+        &path("experiments::space_robot::SpaceRobot"),
+        &folders
     ));
 }

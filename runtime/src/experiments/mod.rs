@@ -17,6 +17,8 @@
 //! assert!(catalog.model("parallel_legs", "robot").is_ok());
 //! ```
 
+pub mod bench;
+pub mod command;
 pub mod elastic_joint;
 pub mod parallel_legs;
 pub mod prrr;
@@ -66,5 +68,13 @@ pub trait Experiment: Sync {
     /// none to this run).
     fn report(&self, _run: &RecordedRun<'_>) -> Option<ExperimentSection> {
         None
+    }
+    /// Its subcommands of the `cadence` command line.
+    fn commands(&self) -> &'static [command::CommandEntry] {
+        &[]
+    }
+    /// Its benchmarks.
+    fn benches(&self) -> &'static [bench::BenchEntry] {
+        &[]
     }
 }

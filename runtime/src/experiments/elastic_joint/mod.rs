@@ -3,6 +3,8 @@
 //! equilibrium it regulates to (`equilibrium`, `[slow.equilibrium]`) and the report section of
 //! how the arm converged, with the law's Lyapunov function along the run.
 
+pub mod bench;
+pub mod command;
 pub mod config;
 pub mod law;
 pub mod model;
@@ -71,5 +73,13 @@ impl Experiment for ElasticJoint {
 
     fn report(&self, run: &RecordedRun<'_>) -> Option<ExperimentSection> {
         report::section(run)
+    }
+
+    fn benches(&self) -> &'static [super::bench::BenchEntry] {
+        bench::BENCHES
+    }
+
+    fn commands(&self) -> &'static [super::command::CommandEntry] {
+        &[command::COMMAND]
     }
 }

@@ -3,6 +3,8 @@
 //! (`platform`, `[slow.platform]`, checked over the whole move before any process starts), and
 //! the report section of the platform's pose from the recorded legs through the forward model.
 
+pub mod bench;
+pub mod command;
 pub mod config;
 pub mod model;
 pub mod reference;
@@ -60,5 +62,13 @@ impl Experiment for ParallelLegs {
 
     fn report(&self, run: &RecordedRun<'_>) -> Option<ExperimentSection> {
         report::section(run)
+    }
+
+    fn benches(&self) -> &'static [super::bench::BenchEntry] {
+        bench::BENCHES
+    }
+
+    fn commands(&self) -> &'static [super::command::CommandEntry] {
+        &[command::COMMAND]
     }
 }

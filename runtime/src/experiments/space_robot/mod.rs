@@ -4,6 +4,8 @@
 //! (`maneuver`), the start-state check, the planning step (the maneuver and its TV-LQR
 //! schedule, planned into the run directory), and the report section of Fig. 4's quantities.
 
+pub mod bench;
+pub mod command;
 pub mod config;
 mod law;
 mod reference;
@@ -80,6 +82,14 @@ impl Experiment for SpaceRobot {
 
     fn report(&self, run: &RecordedRun<'_>) -> Option<ExperimentSection> {
         report::section(run)
+    }
+
+    fn benches(&self) -> &'static [super::bench::BenchEntry] {
+        bench::BENCHES
+    }
+
+    fn commands(&self) -> &'static [super::command::CommandEntry] {
+        &[command::PLAN, command::FLY]
     }
 }
 

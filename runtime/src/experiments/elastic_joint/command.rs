@@ -1,4 +1,5 @@
-//! The figures of docs/seed-002.md, each from one subcommand (`scripts/seed002 --help`):
+//! `cadence seed002`: the figures of docs/seed-002.md, each from one subcommand
+//! (`scripts/seed002 --help`):
 //! - `continuous`: the report's design (ω = 1) in continuous time, in double-double with an
 //!   adaptive integrator: V against V(0) e^{−2t}, convergence times, the transient's peaks;
 //! - `sampled [--omega W] [--tau-max T]`: the law sampled at 1 kHz with the torques held (the
@@ -6,19 +7,80 @@
 //! - `robustness [--seeds N]`: the shipped scenario with the plant's p1..p7, K1, K2 each off by
 //!   up to ±10 % (`robot.uncertainty.scale = 1`), and with lower torque limits.
 
-// Chain states are indexed by number, as the equations do.
-#![allow(clippy::needless_range_loop)]
-
-use cadence::ad::{DoubleDouble, Scalar};
-use cadence::config::{Scenario, UncertaintySpec};
-use cadence::control::backstepping::{
+use crate::ad::{DoubleDouble, Scalar};
+use crate::config::{Scenario, UncertaintySpec};
+use crate::control::backstepping::{
     chain_state, coordinates, lyapunov, Backstepping, BacksteppingGains, ChainForm, STATES,
     STATE_NAMES,
 };
-use cadence::model::adaptive::{dopri5, Tolerance};
-use cadence::model::{ElasticJoint, ElasticJointParams};
+use crate::experiments::command::{parsed, CommandEntry, CommandError, Host};
+use crate::model::adaptive::{dopri5, Tolerance};
+use crate::model::{ElasticJoint, ElasticJointParams};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::f64::consts::PI;
-use std::process::ExitCode;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// `cadence seed002`.
+pub const COMMAND: CommandEntry = CommandEntry {
+    name: "seed002",
+    args: Seed002::command,
+    run: seed002,
+};
+
+/// Seed 002's figures: the report's law in continuous time, the laws sampled at 1 kHz, and
+/// robustness to parameter error and torque limits.
+#[derive(Parser, Debug)]
+#[command(name = "seed002")]
+pub struct Seed002 {
+    /// The elastic-joint scenario the sampled figures run.
+    #[arg(long, default_value = "config/elastic-joint.toml")]
+    config: PathBuf,
+    #[command(subcommand)]
+    figure: Figure,
+}
+
+#[derive(Subcommand, Debug)]
+enum Figure {
+    /// The report's law (omega = 1) in continuous time: double-double arithmetic, an adaptive
+    /// Dormand-Prince integrator with the law at every stage (about a minute).
+    Continuous,
+    /// The scenario in-process: the law every 1 ms, torques held, RK4 plant.
+    Sampled {
+        /// Time scale ω, rad/s (1: the report's law).
+        #[arg(long, default_value_t = 5.0)]
+        omega: f64,
+        /// Torque limit of both motors, N·m (default: the scenario's).
+        #[arg(long)]
+        tau_max: Option<f64>,
+        /// Simulated seconds (default: the scenario's).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// The same with p1..p7, K1, K2 each off by up to ±10 % (seeds 1..N), at torque limits
+    /// 200, 100 and 60 N·m.
+    Robustness {
+        /// Seeds.
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+    },
+}
+
+fn seed002(m: &clap::ArgMatches, _host: &dyn Host) -> Result<String, CommandError> {
+    let a: Seed002 = parsed(m)?;
+    let mut out = String::new();
+    match a.figure {
+        Figure::Continuous => continuous(&mut out),
+        Figure::Sampled {
+            omega,
+            tau_max,
+            duration,
+        } => sampled(&mut out, &a.config, omega, tau_max, duration),
+        Figure::Robustness { seeds } => robustness(&mut out, &a.config, seeds),
+    }
+    .map_err(CommandError::Failed)?;
+    Ok(out)
+}
 
 const X0: [f64; STATES] = [0.0, 0.0, PI / 4.0, 0.0, PI / 8.0, 0.0, 0.0, 0.0];
 const X_EQ: [f64; STATES] = [0.0, 0.0, 0.0, 0.0, 0.25, 0.0, 0.0, 0.0];
@@ -32,7 +94,7 @@ fn law(omega: f64) -> Result<Backstepping, String> {
     ))
 }
 
-fn continuous() -> Result<(), String> {
+fn continuous(out: &mut String) -> Result<(), String> {
     let arm = ElasticJoint::new(ElasticJointParams::default());
     let l = law(1.0)?;
     type D = DoubleDouble;
@@ -71,20 +133,27 @@ fn continuous() -> Result<(), String> {
         }
     })
     .map_err(|e| e.to_string())?;
-    println!(
+    let _ = writeln!(
+        out,
         "report's design (omega = 1), continuous time, double-double, Dormand-Prince rel 1e-11"
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  steps accepted {}, rejected {}",
         stats.accepted, stats.rejected
     );
-    println!("  V(0) = {v0:.4e}, max |V(t)/(V(0) e^-2t) - 1| = {worst:.2e}");
-    println!(
+    let _ = writeln!(
+        out,
+        "  V(0) = {v0:.4e}, max |V(t)/(V(0) e^-2t) - 1| = {worst:.2e}"
+    );
+    let _ = writeln!(
+        out,
         "  peak |v| = {v_peak:.3e} rad/s^2, peak |tau| = [{:.3e}, {:.3e}] N m",
         tau_peak[0], tau_peak[1]
     );
     for i in 0..STATES {
-        println!(
+        let _ = writeln!(
+        out,
             "  x{} {:6}: peak |x - x_eq| = {:11.4e}, within 1e-3 after {:6.2} s, final error {:.1e}",
             i + 1,
             STATE_NAMES[i],
@@ -96,10 +165,8 @@ fn continuous() -> Result<(), String> {
     Ok(())
 }
 
-fn scenario() -> Result<Scenario, String> {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/elastic-joint.toml");
-    Scenario::load(&path).map_err(|e| e.to_string())
+fn scenario(path: &Path) -> Result<Scenario, String> {
+    Scenario::load(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 struct Outcome {
@@ -128,27 +195,28 @@ fn run(s: &Scenario, l: &Backstepping) -> Outcome {
     let mut t_last = 0.0;
     let dt = s.plant.timing.period_us as f64 * 1e-6;
     let mut k = 0u64;
-    let res = cadence::sim::simulate_observed(s, &cadence::experiments::catalog(), |state| {
-        let t = k as f64 * dt;
-        k += 1;
-        t_last = t;
-        let x = chain_state(&state.q, &state.qd);
-        let step = l.step_chain(&x);
-        out.v_peak = out.v_peak.max(step.v.abs());
-        for j in 0..2 {
-            out.tau_peak[j] = out.tau_peak[j].max(step.tau[j].abs().min(s.robot.tau_max[j]));
-        }
-        if let Some(p) = prev_v {
-            out.v_max_increase = out.v_max_increase.max(step.lyapunov - p);
-        }
-        prev_v = Some(step.lyapunov);
-        for i in 0..STATES {
-            if (x[i] - X_EQ[i]).abs() > 1e-3 {
-                last_outside[i] = Some(t);
+    let res =
+        crate::sim::simulate_observed(s, &crate::tasks::Catalog::new([&super::PLUGINS]), |state| {
+            let t = k as f64 * dt;
+            k += 1;
+            t_last = t;
+            let x = chain_state(&state.q, &state.qd);
+            let step = l.step_chain(&x);
+            out.v_peak = out.v_peak.max(step.v.abs());
+            for j in 0..2 {
+                out.tau_peak[j] = out.tau_peak[j].max(step.tau[j].abs().min(s.robot.tau_max[j]));
             }
-        }
-        out.final_x = x;
-    });
+            if let Some(p) = prev_v {
+                out.v_max_increase = out.v_max_increase.max(step.lyapunov - p);
+            }
+            prev_v = Some(step.lyapunov);
+            for i in 0..STATES {
+                if (x[i] - X_EQ[i]).abs() > 1e-3 {
+                    last_outside[i] = Some(t);
+                }
+            }
+            out.final_x = x;
+        });
     match res {
         Ok(o) => out.saturations = o.plant.saturations,
         Err(_) => out.diverged_at = Some(t_last),
@@ -173,13 +241,19 @@ fn fmt_conv(c: &[Option<f64>; STATES]) -> String {
         .join(" ")
 }
 
-fn sampled(omega: f64, tau_max: Option<f64>, duration: Option<f64>) -> Result<(), String> {
-    let mut s = scenario()?;
+fn sampled(
+    out: &mut String,
+    config: &Path,
+    omega: f64,
+    tau_max: Option<f64>,
+    duration: Option<f64>,
+) -> Result<(), String> {
+    let mut s = scenario(config)?;
     s.fast
         .plugins
         .set(
             "backstepping",
-            &cadence::experiments::elastic_joint::config::BacksteppingSection { omega },
+            &super::config::BacksteppingSection { omega },
         )
         .map_err(|e| e.to_string())?;
     if let Some(t) = tau_max {
@@ -190,27 +264,32 @@ fn sampled(omega: f64, tau_max: Option<f64>, duration: Option<f64>) -> Result<()
     }
     let l = law(omega)?;
     let o = run(&s, &l);
-    println!(
+    let _ = writeln!(
+        out,
         "omega = {omega} rad/s, sampled every {} us, torque limit {:?} N m, {} s",
         s.fast.timing.period_us, s.robot.tau_max, s.scenario.duration_s
     );
     if let Some(t) = o.diverged_at {
-        println!("  the plant diverged at {t:.3} s");
+        let _ = writeln!(out, "  the plant diverged at {t:.3} s");
     }
-    println!(
+    let _ = writeln!(
+        out,
         "  V(0) = {:.4e}, largest increase of V between samples {:.3e}",
         lyapunov(&l.errors(&X0)),
         o.v_max_increase
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  peak |v| = {:.3e} rad/s^2, peak |tau| = [{:.2}, {:.2}] N m, saturated periods {}",
         o.v_peak, o.tau_peak[0], o.tau_peak[1], o.saturations
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  within 1e-3 after (s), x1..x8: {}",
         fmt_conv(&o.convergence)
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  final error, x1..x8: {:?}",
         (0..STATES)
             .map(|i| format!("{:.1e}", o.final_x[i] - X_EQ[i]))
@@ -219,15 +298,17 @@ fn sampled(omega: f64, tau_max: Option<f64>, duration: Option<f64>) -> Result<()
     Ok(())
 }
 
-fn robustness(seeds: u64) -> Result<(), String> {
+fn robustness(out: &mut String, config: &Path, seeds: u64) -> Result<(), String> {
     let omega = 5.0;
     let l = law(omega)?;
-    println!("omega = {omega}: plant parameters p1..p7, K1, K2 each uniform in +-10 % (robot.uncertainty.scale = 1), law on the nominal model");
-    println!("seed  tau_max  settled  within-1e-3-after(s) x1..x8                          final |x_l - 0|  peak|tau|");
+    let _ = writeln!(
+        out,"omega = {omega}: plant parameters p1..p7, K1, K2 each uniform in +-10 % (robot.uncertainty.scale = 1), law on the nominal model");
+    let _ = writeln!(
+        out,"seed  tau_max  settled  within-1e-3-after(s) x1..x8                          final |x_l - 0|  peak|tau|");
     for tau_max in [200.0, 100.0, 60.0] {
         let mut settled = 0;
         for seed in 1..=seeds {
-            let mut s = scenario()?;
+            let mut s = scenario(config)?;
             s.scenario.seed = seed;
             s.scenario.duration_s = 8.0;
             s.robot.uncertainty = Some(UncertaintySpec { scale: 1.0 });
@@ -238,7 +319,8 @@ fn robustness(seeds: u64) -> Result<(), String> {
             let ok =
                 o.diverged_at.is_none() && [1, 3, 5, 7].iter().all(|&i| o.final_x[i].abs() < 1e-3);
             settled += ok as u32;
-            println!(
+            let _ = writeln!(
+                out,
                 "{seed:4}  {tau_max:7.0}  {:7}  {:55}  {:.1e} {:.1e}  {:.1}/{:.1}",
                 if ok { "yes" } else { "NO" },
                 fmt_conv(&o.convergence),
@@ -248,37 +330,7 @@ fn robustness(seeds: u64) -> Result<(), String> {
                 o.tau_peak[1]
             );
         }
-        println!("tau_max {tau_max}: {settled}/{seeds} settled");
+        let _ = writeln!(out, "tau_max {tau_max}: {settled}/{seeds} settled");
     }
     Ok(())
-}
-
-fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let value = |flag: &str| -> Option<f64> {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .and_then(|v| v.parse().ok())
-    };
-    let r = match args.first().map(String::as_str) {
-        Some("continuous") => continuous(),
-        Some("sampled") => sampled(
-            value("--omega").unwrap_or(5.0),
-            value("--tau-max"),
-            value("--duration"),
-        ),
-        Some("robustness") => robustness(value("--seeds").map(|s| s as u64).unwrap_or(10)),
-        _ => {
-            eprintln!("usage: scripts/seed002 continuous | sampled [--omega W] [--tau-max T] [--duration S] | robustness [--seeds N]");
-            return ExitCode::from(2);
-        }
-    };
-    match r {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("seed002: {e}");
-            ExitCode::from(1)
-        }
-    }
 }

@@ -320,3 +320,49 @@ pub fn one_way(
     clean_run(answer_run(run_id));
     result
 }
+
+/// The hidden arguments that make `cadence-bench` the echo peer of an IPC benchmark.
+#[derive(clap::Args, Debug)]
+pub struct EchoArgs {
+    /// Internal: run as the echo peer of `ipc_one_way` for this run id.
+    #[arg(long, hide = true)]
+    echo: Option<String>,
+    /// Internal: the echo peer copies messages in and out instead of working in place.
+    #[arg(long, hide = true)]
+    echo_copy: bool,
+    /// Internal: the echo peer answers with plans.
+    #[arg(long, hide = true)]
+    echo_plan: bool,
+    /// Internal: the echo peer shares core 0 and yields while it waits.
+    #[arg(long, hide = true)]
+    echo_same_core: bool,
+}
+
+impl EchoArgs {
+    /// Serve as the echo peer when asked to: its exit status, or `None` for a benchmark run.
+    pub fn serve(&self) -> Option<std::process::ExitCode> {
+        let id = self.echo.as_ref()?;
+        let id = match crate::parse_hex(id) {
+            Ok(id) => id,
+            Err(e) => {
+                crate::note!("cadence-bench: {e}");
+                return Some(std::process::ExitCode::from(2));
+            }
+        };
+        let transfer = match self.echo_copy {
+            true => Transfer::Copy,
+            false => Transfer::InPlace,
+        };
+        let answer = match self.echo_plan {
+            true => Answer::Plan,
+            false => Answer::State,
+        };
+        Some(match echo(id, transfer, answer, self.echo_same_core) {
+            Ok(()) => std::process::ExitCode::SUCCESS,
+            Err(e) => {
+                crate::note!("cadence-bench echo: {e}");
+                std::process::ExitCode::FAILURE
+            }
+        })
+    }
+}

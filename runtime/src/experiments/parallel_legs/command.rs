@@ -1,16 +1,38 @@
 //! `cadence pm`: seed 004's parallel manipulator from the command line, as JSON in SI units
 //! (every angle also in degrees, under the same name with `_deg`).
 
-use cadence::model::parallel::{
+use crate::experiments::command::{parsed, CommandEntry, CommandError, Host};
+use crate::model::parallel::{
     forward_all, jacobians, motion, nearest, stiffness, FullPose, Geometry, Material, Pose,
 };
-use clap::{Args, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde_json::{json, Map, Value};
 
+/// `cadence pm`.
+pub const COMMAND: CommandEntry = CommandEntry {
+    name: "pm",
+    args: Pm::command,
+    run: pm,
+};
+
+fn pm(m: &clap::ArgMatches, _host: &dyn Host) -> Result<String, CommandError> {
+    let cli: Pm = parsed(m)?;
+    run(&cli.cmd).map_err(CommandError::Usage)
+}
+
+/// Seed 004's parallel manipulator: inverse and forward position, velocity and acceleration,
+/// stiffness, as JSON in SI units.
+#[derive(Parser, Debug)]
+#[command(name = "pm")]
+pub struct Pm {
+    #[command(subcommand)]
+    cmd: PmCmd,
+}
+
 /// The pm subcommands.
 #[derive(Subcommand, Debug)]
-pub enum PmCmd {
+enum PmCmd {
     /// Leg lengths of a pose (eq. 10–11), and the pose's six coordinates.
     Inverse {
         #[command(flatten)]
@@ -76,7 +98,7 @@ pub enum PmCmd {
 
 /// The triangles.
 #[derive(Args, Debug)]
-pub struct Size {
+struct Size {
     /// E: distance from O to each base vertex (m).
     #[arg(long, allow_negative_numbers = true)]
     base: f64,
@@ -87,7 +109,7 @@ pub struct Size {
 
 /// A pose (α, λ, Z_o), angles in rad or in degrees.
 #[derive(Args, Debug)]
-pub struct PoseArgs {
+struct PoseArgs {
     /// α (rad).
     #[arg(long, allow_negative_numbers = true, conflicts_with = "alpha_deg")]
     alpha: Option<f64>,
@@ -178,7 +200,7 @@ fn vec3(v: &Vector3<f64>) -> Value {
 }
 
 /// Runs a pm subcommand; the JSON text, or the error for exit status 2.
-pub fn run(cmd: &PmCmd) -> Result<String, String> {
+fn run(cmd: &PmCmd) -> Result<String, String> {
     let value = match cmd {
         PmCmd::Inverse { size, pose } => {
             let g = geometry(size)?;

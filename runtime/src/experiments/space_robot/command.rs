@@ -6,19 +6,113 @@
 //! With `--controller`, also the perturbation controller along it (eq. 45–56, period twice the
 //! plan's step) and the flexible robot flown in-process under Q0 alone and under the
 //! controller: the paper's Fig. 4 quantities, peak and RMS, and their ratios.
-//! `cadence space-robot` ([`run_both`]): the same maneuver flown as separate processes by the
-//! launcher, uncontrolled and controlled.
+//! `cadence space-robot` ([`run_both`]): the same maneuver flown as separate processes (the
+//! host's launcher), uncontrolled and controlled.
 
-use cadence::control::flight::{fly, Flight, PeakRms};
-use cadence::control::perturbation::ZeroOrder;
-use cadence::control::redundancy::{
+use super::report::{Deviations, Seed001, KEY};
+use crate::config::{ClockMode, Scenario};
+use crate::control::flight::{fly, Flight, PeakRms};
+use crate::control::perturbation::ZeroOrder;
+use crate::control::redundancy::{
     initial_configuration, plan, rigid_forces, DockingPath, Maneuver, ManeuverSettings,
 };
-use cadence::control::tvlqr::{schedule, Weights};
-use cadence::model::space_robot::{SpaceRobot, SpaceRobotParams};
+use crate::control::tvlqr::{schedule, Weights};
+use crate::experiments::command::{parsed, CommandEntry, CommandError, Host, HostRun};
+use crate::figure::{Line, Plot};
+use crate::model::space_robot::{SpaceRobot, SpaceRobotParams};
+use crate::tasks::Setup;
+use clap::{CommandFactory, Parser};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// `cadence space-robot-plan`.
+pub const PLAN: CommandEntry = CommandEntry {
+    name: "space-robot-plan",
+    args: PlanArgs::command,
+    run: plan_command,
+};
+
+/// `cadence space-robot`.
+pub const FLY: CommandEntry = CommandEntry {
+    name: "space-robot",
+    args: FlyArgs::command,
+    run: fly_command,
+};
+
+/// Seed 001's rigid maneuver for case 1 or 2: the redundancy resolved by global optimisation
+/// (shooting with continuation); writes maneuver-caseN.json and fig3-caseN.svg into --out and
+/// prints the summary as JSON.
+#[derive(Parser, Debug)]
+#[command(name = "space-robot-plan")]
+pub struct PlanArgs {
+    /// 1 or 2 (section VII.A's initial configurations).
+    #[arg(long, default_value_t = 1)]
+    case: usize,
+    /// Output directory (created).
+    #[arg(long, default_value = ".")]
+    out: PathBuf,
+    /// RK4 step of the shooting, s.
+    #[arg(long, default_value_t = 1e-3)]
+    step: f64,
+    /// Also build the perturbation controller (TV-LQR, period twice --step: use 0.0005 for
+    /// 1 kHz) and fly the flexible robot under Q0 alone and under the controller.
+    #[arg(long)]
+    controller: bool,
+}
+
+/// Seed 001's experiment: the docking maneuver flown as separate processes under the
+/// feedforward alone and under the TV-LQR, the paper's Fig. 4 quantities side by side; writes
+/// space-robot.json, space-robot.md and both run directories into --out.
+#[derive(Parser, Debug)]
+#[command(name = "space-robot")]
+pub struct FlyArgs {
+    /// 1 or 2.
+    #[arg(long, default_value_t = 1)]
+    case: usize,
+    /// lockstep (default) or realtime.
+    #[arg(long, value_parser = clock_of)]
+    clock: Option<ClockMode>,
+    /// Output directory (default: runs/space-robot-<time>). A used one is refused.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Clear a used --out directory first instead of refusing it.
+    #[arg(long)]
+    force: bool,
+    /// Directory with space-robot-case1.toml and space-robot-case2.toml.
+    #[arg(long, default_value = "config")]
+    config_dir: PathBuf,
+}
+
+fn clock_of(s: &str) -> Result<ClockMode, String> {
+    ClockMode::from_name(s).ok_or_else(|| format!("'{s}': realtime or lockstep"))
+}
+
+fn plan_command(m: &clap::ArgMatches, _host: &dyn Host) -> Result<String, CommandError> {
+    let a: PlanArgs = parsed(m)?;
+    run(a.case, &a.out, a.step, a.controller).map_err(CommandError::Usage)
+}
+
+fn fly_command(m: &clap::ArgMatches, host: &dyn Host) -> Result<String, CommandError> {
+    let a: FlyArgs = parsed(m)?;
+    if !(1..=2).contains(&a.case) {
+        return Err(CommandError::Usage(format!(
+            "--case {}: the paper has cases 1 and 2",
+            a.case
+        )));
+    }
+    let out = a.out.unwrap_or_else(|| {
+        let secs = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        PathBuf::from("runs").join(format!("space-robot-{secs}-{}", std::process::id()))
+    });
+    crate::layout::prepare_run_dir(&out, a.force)
+        .map_err(|e| CommandError::Usage(format!("--out {e}")))?;
+    let clock = a.clock.unwrap_or(ClockMode::Lockstep);
+    run_both(host, a.case, clock, &a.config_dir, &out).map_err(CommandError::Failed)
+}
 
 /// The bodies' joints of a rigid configuration: platform centre, shoulder, elbow, wrist, tip.
 fn joints(p: &SpaceRobotParams, q: &[f64; 5]) -> [(f64, f64); 5] {
@@ -124,7 +218,7 @@ pub fn run(case: usize, out: &Path, step_s: f64, controller: bool) -> Result<Str
         .collect();
     let file = |name: String, text: String| -> Result<(), String> {
         let path = out.join(name);
-        cadence::layout::write_file(&path, text.as_bytes())
+        crate::layout::write_file(&path, text.as_bytes())
             .map_err(|e| format!("{}: {e}", path.display()))
     };
     file(
@@ -206,53 +300,46 @@ fn controlled_flight(
 /// `cadence space-robot`: seed 001's experiment — the docking maneuver of `case` flown as
 /// separate processes under the feedforward Q0 alone ("uncontrolled") and under Q0 + u_o +
 /// TV-LQR ("controlled"), the paper's Fig. 4 quantities side by side. Writes
-/// `space-robot.json`, `space-robot.md` and the two run directories into `out`.
+/// `space-robot.json`, `space-robot.md` and the two run directories into `out`; returns the
+/// table.
 pub fn run_both(
+    host: &dyn Host,
     case: usize,
-    clock: cadence::config::ClockMode,
+    clock: ClockMode,
     config_dir: &Path,
-    bin_dir: &Path,
     out: &Path,
-    force: bool,
-) -> Result<serde_json::Value, String> {
-    use crate::launcher::RunRequest;
-    if !(1..=2).contains(&case) {
-        return Err(format!("--case {case}: the paper has cases 1 and 2"));
-    }
-    cadence::layout::prepare_run_dir(out, force).map_err(|e| format!("--out {e}"))?;
+) -> Result<String, String> {
     let off = vec![
         "fast.tvlqr.feedback=false".to_string(),
         "fast.tvlqr.open_loop=false".to_string(),
     ];
     let mut runs = serde_json::Map::new();
+    let mut flown = Vec::new();
     for (key, overrides) in [("controlled", Vec::new()), ("uncontrolled", off)] {
-        let req = RunRequest {
+        let r = host.run(&HostRun {
             config: config_dir.join(format!("space-robot-case{case}.toml")),
-            clock: Some(clock),
-            duration_s: None,
-            out: out.join(key),
-            bin_dir: bin_dir.to_path_buf(),
+            clock,
             overrides,
-            faults: Vec::new(),
-            force: false,
-            split: Default::default(),
-        };
-        let r = crate::batch::compare::run_to_report(&req, key)?;
-        let s: cadence::experiments::space_robot::report::Seed001 = r
-            .experiment("seed001")
-            .map_err(|e| e.to_string())?
-            .ok_or_else(|| format!("{key}: report.json has no seed001 section"))?;
+            out: out.join(key),
+        })?;
+        let s: Seed001 = r
+            .sections
+            .get(KEY)
+            .cloned()
+            .filter(|v| !v.is_null())
+            .ok_or_else(|| format!("{key}: report.json has no {KEY} section"))
+            .and_then(|v| serde_json::from_value(v).map_err(|e| format!("{key}: {KEY}: {e}")))?;
         let plant = r
             .plant
-            .as_ref()
             .ok_or_else(|| format!("{key}: report.json has no plant section"))?;
         runs.insert(
             key.into(),
             json!({"tip_path_error": s.tip_path_error, "perturbations": s.perturbations,
-                   "watchdog_engagements": plant.counters.watchdog_engagements,
-                   "saturations": plant.counters.saturations,
+                   "watchdog_engagements": plant.watchdog_engagements,
+                   "saturations": plant.saturations,
                    "complete": r.complete, "wall_s": r.wall_s}),
         );
+        flown.push((key, r.dir.clone(), r.states));
     }
     let (c, u) = (&runs["controlled"], &runs["uncontrolled"]);
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
@@ -269,13 +356,22 @@ pub fn run_both(
         json!({"peak": f(&u["tip_path_error"]["max"]) / f(&c["tip_path_error"]["max"]),
                "rms": f(&u["tip_path_error"]["rms"]) / f(&c["tip_path_error"]["rms"])}),
     );
-    let figures = fig4(case, out)?;
+    let figures = fig4(host, case, out, &flown)?;
     let v = json!({"case": case, "clock": clock.name(), "controlled": c, "uncontrolled": u,
                    "uncontrolled_over_controlled": ratios, "figures": figures});
     let md = markdown(&v);
-    crate::batch::compare::write_outputs(out, "space-robot", &v, &md)?;
-    crate::out!("{md}");
-    Ok(v)
+    for (name, text) in [
+        (
+            "space-robot.json",
+            serde_json::to_string_pretty(&v).unwrap_or_default(),
+        ),
+        ("space-robot.md", md.clone()),
+    ] {
+        let path = out.join(name);
+        crate::layout::write_file(&path, text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(md)
 }
 
 /// The Fig. 4 quantities: report key and what it is.
@@ -344,21 +440,21 @@ fn markdown(v: &serde_json::Value) -> String {
 
 /// The paper's Fig. 4 a–d from the two runs' recordings, controlled over uncontrolled:
 /// `fig4a-caseN.svg` … `fig4d-caseN.svg` in `out`; returns their names.
-fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
-    use cadence::report::plots::{render, Line, Plot};
+fn fig4(
+    host: &dyn Host,
+    case: usize,
+    out: &Path,
+    flown: &[(&str, PathBuf, Vec<crate::samples::StateSample>)],
+) -> Result<Vec<String>, String> {
     let mut series = Vec::new();
-    for key in ["uncontrolled", "controlled"] {
-        let dir = out.join(key);
-        let cfg = dir.join(cadence::layout::CONFIG_FILE);
-        let s =
-            cadence::config::Scenario::load(&cfg).map_err(|e| format!("{}: {e}", cfg.display()))?;
-        let catalog = cadence::experiments::catalog();
-        let setup = cadence::tasks::Setup::new(&s, &catalog)
-            .map_err(|e| format!("{}: {e}", cfg.display()))?;
-        let view = cadence::experiments::space_robot::report::deviations(&setup)
+    for (key, dir, states) in flown {
+        let cfg = dir.join(crate::layout::CONFIG_FILE);
+        let s = Scenario::load(&cfg).map_err(|e| format!("{}: {e}", cfg.display()))?;
+        let catalog = crate::tasks::Catalog::new([&super::PLUGINS]);
+        let setup = Setup::new(&s, &catalog).map_err(|e| format!("{}: {e}", cfg.display()))?;
+        let view: Deviations = super::report::deviations(&setup)
             .ok_or_else(|| format!("{}: not a space-robot scenario", cfg.display()))?;
-        let states = cadence::recording::series::RunSeries::load(&dir).states;
-        series.push((key, view.series(&states)));
+        series.push((*key, view.series(states)));
     }
     // (file tag, title, unit, its curves: deviation column and name)
     type Panel<'a> = (&'a str, &'a str, &'a str, &'a [(usize, &'a str)]);
@@ -407,10 +503,10 @@ fn fig4(case: usize, out: &Path) -> Result<Vec<String>, String> {
             svg_legend: true,
             ..Plot::default()
         };
-        let svg = render(&plot, 720, 360)?;
+        let svg = host.svg(&plot, 720, 360)?;
         let name = format!("fig4{tag}-case{case}.svg");
         let path = out.join(&name);
-        cadence::layout::write_file(&path, svg.as_bytes())
+        crate::layout::write_file(&path, svg.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         names.push(name);
     }

@@ -44,6 +44,65 @@ const COLOURS: [&str; 6] = [
     "#1f5fa8", "#c0392b", "#2e8b57", "#8e44ad", "#d68910", "#555",
 ];
 
+// The picture's layout (px): panel width and height, the left margin for the y labels, the
+// top margin for the titles, the gap between panels.
+const PANEL_W: f64 = 300.0;
+const PANEL_H: f64 = 220.0;
+const LEFT: f64 = 62.0;
+const TOP: f64 = 30.0;
+const GAP: f64 = 40.0;
+
+/// One panel's axes: its left edge, the x range, and the y range `a..b` (decades on a log
+/// axis).
+struct Axes {
+    x0: f64,
+    x_lo: f64,
+    x_span: f64,
+    log: bool,
+    a: f64,
+    b: f64,
+}
+
+impl Axes {
+    fn x(&self, v: f64) -> f64 {
+        self.x0 + 12.0 + (PANEL_W - 24.0) * (v - self.x_lo) / self.x_span
+    }
+
+    fn y(&self, v: f64) -> f64 {
+        let tv = if self.log { v.log10() } else { v };
+        TOP + PANEL_H * (1.0 - (tv - self.a) / (self.b - self.a))
+    }
+
+    /// Decades on a log axis, quarters (rounded to a nice step) on a linear one.
+    fn ticks(&self) -> Vec<f64> {
+        if self.log {
+            (self.a as i32..=self.b as i32)
+                .map(|e| 10f64.powi(e))
+                .collect()
+        } else {
+            let step = nice_step((self.b - self.a) / 4.0);
+            let first = (self.a / step).ceil() as i64;
+            (first..)
+                .map(|i| i as f64 * step)
+                .take_while(|t| *t <= self.b + 1e-12 * step)
+                .collect()
+        }
+    }
+
+    fn tick_label(&self, t: f64) -> String {
+        if self.log {
+            format!("1e{:.0}", t.log10())
+        } else {
+            let s = sig(t);
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            }
+        }
+    }
+}
+
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -111,9 +170,8 @@ impl Trend {
     /// The SVG picture: one panel per joint, a curve per series.
     pub fn svg(&self) -> Result<String, SweepError> {
         let panels = self.panels()?;
-        let (pw, ph, left, top, gap) = (300.0, 220.0, 62.0, 30.0, 40.0);
-        let width = left + panels.len() as f64 * (pw + gap) + 10.0;
-        let height = top + ph + 70.0 + 16.0 * self.series.len() as f64;
+        let width = LEFT + panels.len() as f64 * (PANEL_W + GAP) + 10.0;
+        let height = TOP + PANEL_H + 70.0 + 16.0 * self.series.len() as f64;
         let mut svg = String::new();
         let _ = write!(
             svg,
@@ -131,149 +189,155 @@ impl Trend {
             });
         let x_span = if x_hi > x_lo { x_hi - x_lo } else { 1.0 };
         for (k, panel) in panels.iter().enumerate() {
-            let x0 = left + k as f64 * (pw + gap);
-            let all: Vec<f64> = self
-                .series
-                .iter()
-                .flat_map(|s| self.cells(s, panel))
-                .flatten()
-                .flat_map(|(m, _, lo, hi)| [m, lo, hi])
-                .filter(|v| v.is_finite())
-                .collect();
-            let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let log = lo > 0.0 && hi / lo > 30.0;
-            let (a, b) = if log {
-                (lo.log10().floor(), hi.log10().ceil())
-            } else {
-                let span = if hi > lo {
-                    hi - lo
-                } else {
-                    hi.abs().max(1e-12)
-                };
-                // errors and efforts are ≥ 0: their axis starts at 0
-                let a = if lo >= 0.0 { 0.0 } else { lo - 0.05 * span };
-                (a, hi + 0.05 * span)
-            };
-            let ty = |v: f64| if log { v.log10() } else { v };
-            let y = |v: f64| top + ph * (1.0 - (ty(v) - a) / (b - a));
-            let x = |v: f64| x0 + 12.0 + (pw - 24.0) * (v - x_lo) / x_span;
-            let _ = write!(
-                svg,
-                "<rect x=\"{x0:.1}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#999\"/>\
-                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{}</text>",
-                x0 + pw / 2.0,
-                top - 10.0,
-                esc(&panel_title(panel))
-            );
-            // y ticks: decades on a log axis, quarters on a linear one
-            let ticks: Vec<f64> = if log {
-                (a as i32..=b as i32).map(|e| 10f64.powi(e)).collect()
-            } else {
-                let step = nice_step((b - a) / 4.0);
-                let first = (a / step).ceil() as i64;
-                (first..)
-                    .map(|i| i as f64 * step)
-                    .take_while(|t| *t <= b + 1e-12 * step)
-                    .collect()
-            };
-            for t in ticks {
-                let _ = write!(
-                    svg,
-                    "<line x1=\"{x0:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>\
-                     <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\">{}</text>",
-                    x0 + pw,
-                    y(t),
-                    y(t),
-                    x0 - 4.0,
-                    y(t) + 3.5,
-                    if log {
-                        format!("1e{:.0}", t.log10())
-                    } else {
-                        let s = sig(t);
-                        if s.contains('.') {
-                            s.trim_end_matches('0').trim_end_matches('.').to_string()
-                        } else {
-                            s
-                        }
-                    }
-                );
-            }
-            for xv in &self.x {
-                let _ = write!(
-                    svg,
-                    "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"middle\">{xv}</text>",
-                    x(*xv),
-                    top + ph + 14.0
-                );
-            }
-            let _ = write!(
-                svg,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
-                x0 + pw / 2.0,
-                top + ph + 32.0,
-                esc(&self.x_label)
-            );
-            if k == 0 {
-                let _ = write!(
-                    svg,
-                    "<text x=\"14\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\" \
-                     transform=\"rotate(-90 14 {:.1})\">{}</text>",
-                    top + ph / 2.0,
-                    top + ph / 2.0,
-                    esc(&self.y_label)
-                );
-            }
+            let axes = self.axes(panel, LEFT + k as f64 * (PANEL_W + GAP), x_lo, x_span);
+            self.frame(&mut svg, &axes, panel, k == 0);
             for (si, s) in self.series.iter().enumerate() {
-                let colour = COLOURS[si % COLOURS.len()];
-                let cells = self.cells(s, panel);
-                let dx = (si as f64 - (self.series.len() as f64 - 1.0) / 2.0) * 4.0;
-                let mut path = String::new();
-                for (xv, c) in self.x.iter().zip(&cells) {
-                    let Some((m, sd, mn, mx)) = c else { continue };
-                    if !(m.is_finite() && (!log || *m > 0.0)) {
-                        continue;
-                    }
-                    let cx = x(*xv) + dx;
-                    let _ = write!(
-                        path,
-                        "{}{cx:.1},{:.1}",
-                        if path.is_empty() { "M" } else { " L" },
-                        y(*m)
-                    );
-                    let _ = write!(
-                        svg,
-                        "<line x1=\"{cx:.1}\" x2=\"{cx:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"{colour}\"/>\
-                         <circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{colour}\">\
-                         <title>{}: mean {m:.3e} ± {sd:.2e}, min {mn:.3e}, max {mx:.3e}</title></circle>",
-                        y(*mn),
-                        y(*mx),
-                        y(*m),
-                        esc(&s.label)
-                    );
-                }
-                let _ = write!(
-                    svg,
-                    "<path d=\"{path}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>"
-                );
+                self.curve(&mut svg, &axes, si, s, panel);
             }
         }
-        for (si, s) in self.series.iter().enumerate() {
-            let yl = top + ph + 50.0 + 16.0 * si as f64;
+        self.legend(&mut svg);
+        svg.push_str("</svg>\n");
+        Ok(svg)
+    }
+
+    /// One panel's axes: its place, and a log axis when the values span more than 30×.
+    fn axes(&self, panel: &str, x0: f64, x_lo: f64, x_span: f64) -> Axes {
+        let all: Vec<f64> = self
+            .series
+            .iter()
+            .flat_map(|s| self.cells(s, panel))
+            .flatten()
+            .flat_map(|(m, _, lo, hi)| [m, lo, hi])
+            .filter(|v| v.is_finite())
+            .collect();
+        let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let log = lo > 0.0 && hi / lo > 30.0;
+        let (a, b) = if log {
+            (lo.log10().floor(), hi.log10().ceil())
+        } else {
+            let span = if hi > lo {
+                hi - lo
+            } else {
+                hi.abs().max(1e-12)
+            };
+            // errors and efforts are ≥ 0: their axis starts at 0
+            let a = if lo >= 0.0 { 0.0 } else { lo - 0.05 * span };
+            (a, hi + 0.05 * span)
+        };
+        Axes {
+            x0,
+            x_lo,
+            x_span,
+            log,
+            a,
+            b,
+        }
+    }
+
+    /// The panel's box, title, y ticks, x values and axis labels (the y label on the first).
+    fn frame(&self, svg: &mut String, ax: &Axes, panel: &str, first: bool) {
+        let x0 = ax.x0;
+        let _ = write!(
+            svg,
+            "<rect x=\"{x0:.1}\" y=\"{TOP}\" width=\"{PANEL_W}\" height=\"{PANEL_H}\" fill=\"none\" stroke=\"#999\"/>\
+             <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{}</text>",
+            x0 + PANEL_W / 2.0,
+            TOP - 10.0,
+            esc(&panel_title(panel))
+        );
+        for t in ax.ticks() {
             let _ = write!(
                 svg,
-                "<line x1=\"{left}\" x2=\"{:.0}\" y1=\"{yl:.1}\" y2=\"{yl:.1}\" stroke=\"{}\" stroke-width=\"2\"/>\
+                "<line x1=\"{x0:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#eee\"/>\
+                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\">{}</text>",
+                x0 + PANEL_W,
+                ax.y(t),
+                ax.y(t),
+                x0 - 4.0,
+                ax.y(t) + 3.5,
+                ax.tick_label(t)
+            );
+        }
+        for xv in &self.x {
+            let _ = write!(
+                svg,
+                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"middle\">{xv}</text>",
+                ax.x(*xv),
+                TOP + PANEL_H + 14.0
+            );
+        }
+        let _ = write!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
+            x0 + PANEL_W / 2.0,
+            TOP + PANEL_H + 32.0,
+            esc(&self.x_label)
+        );
+        if first {
+            let _ = write!(
+                svg,
+                "<text x=\"14\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\" \
+                 transform=\"rotate(-90 14 {:.1})\">{}</text>",
+                TOP + PANEL_H / 2.0,
+                TOP + PANEL_H / 2.0,
+                esc(&self.y_label)
+            );
+        }
+    }
+
+    /// Series `si` in one panel: a marker and whisker per point, joined by a line (offset a
+    /// little per series so whiskers at the same x do not hide one another).
+    fn curve(&self, svg: &mut String, ax: &Axes, si: usize, s: &Series, panel: &str) {
+        let colour = COLOURS[si % COLOURS.len()];
+        let cells = self.cells(s, panel);
+        let dx = (si as f64 - (self.series.len() as f64 - 1.0) / 2.0) * 4.0;
+        let mut path = String::new();
+        for (xv, c) in self.x.iter().zip(&cells) {
+            let Some((m, sd, mn, mx)) = c else { continue };
+            if !(m.is_finite() && (!ax.log || *m > 0.0)) {
+                continue;
+            }
+            let cx = ax.x(*xv) + dx;
+            let _ = write!(
+                path,
+                "{}{cx:.1},{:.1}",
+                if path.is_empty() { "M" } else { " L" },
+                ax.y(*m)
+            );
+            let _ = write!(
+                svg,
+                "<line x1=\"{cx:.1}\" x2=\"{cx:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"{colour}\"/>\
+                 <circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{colour}\">\
+                 <title>{}: mean {m:.3e} ± {sd:.2e}, min {mn:.3e}, max {mx:.3e}</title></circle>",
+                ax.y(*mn),
+                ax.y(*mx),
+                ax.y(*m),
+                esc(&s.label)
+            );
+        }
+        let _ = write!(
+            svg,
+            "<path d=\"{path}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>"
+        );
+    }
+
+    /// The legend under the panels: a line per series.
+    fn legend(&self, svg: &mut String) {
+        for (si, s) in self.series.iter().enumerate() {
+            let yl = TOP + PANEL_H + 50.0 + 16.0 * si as f64;
+            let _ = write!(
+                svg,
+                "<line x1=\"{LEFT}\" x2=\"{:.0}\" y1=\"{yl:.1}\" y2=\"{yl:.1}\" stroke=\"{}\" stroke-width=\"2\"/>\
                  <text x=\"{:.0}\" y=\"{:.1}\" font-size=\"11\">{} (mean; whisker: smallest to largest of {} seeds)</text>",
-                left + 24.0,
+                LEFT + 24.0,
                 COLOURS[si % COLOURS.len()],
-                left + 30.0,
+                LEFT + 30.0,
                 yl + 4.0,
                 esc(&s.label),
                 s.sweep.plan.seeds
             );
         }
-        svg.push_str("</svg>\n");
-        Ok(svg)
     }
 
     /// The Markdown table: a row per x value, per series and panel mean ± std [max].

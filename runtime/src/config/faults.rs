@@ -318,6 +318,15 @@ impl FaultSpec {
     }
 
     fn validate(&self, i: usize, dof: usize, duration_s: f64) -> Result<(), ConfigError> {
+        self.validate_target(i)?;
+        self.validate_time(i, duration_s)?;
+        self.validate_amounts(i, duration_s)?;
+        self.validate_magnitude(i, dof)?;
+        self.validate_expectation(i)
+    }
+
+    /// What a fault of this kind can act on.
+    fn validate_target(&self, i: usize) -> Result<(), ConfigError> {
         let f = |name: &str| format!("faults[{i}].{name}");
         let k = self.kind;
         let targets: &[&str] = match k {
@@ -345,6 +354,12 @@ impl FaultSpec {
                 format!("{why}a {} fault targets one of {targets:?}", k.name()),
             ));
         }
+        Ok(())
+    }
+
+    /// When: one instant or a window, inside the run.
+    fn validate_time(&self, i: usize, duration_s: f64) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("faults[{i}].{name}");
         match (self.at_s, self.window_s) {
             (Some(_), Some(_)) | (None, None) => {
                 return Err(invalid(
@@ -371,6 +386,13 @@ impl FaultSpec {
             }
             _ => {}
         }
+        Ok(())
+    }
+
+    /// How long, how late, how often: duration, restart, delay and share.
+    fn validate_amounts(&self, i: usize, duration_s: f64) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("faults[{i}].{name}");
+        let k = self.kind;
         let needs_duration = !matches!(
             k,
             FaultKind::Kill | FaultKind::Payload | FaultKind::Disturbance
@@ -417,6 +439,13 @@ impl FaultSpec {
         if !(self.share.is_finite() && self.share > 0.0 && self.share <= 1.0) {
             return Err(invalid(f("share"), self.share, "must be in (0, 1]"));
         }
+        Ok(())
+    }
+
+    /// How much: a magnitude per joint, one payload mass, or none.
+    fn validate_magnitude(&self, i: usize, dof: usize) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("faults[{i}].{name}");
+        let k = self.kind;
         let m = &self.magnitude;
         match k {
             FaultKind::NoiseBurst | FaultKind::Disturbance => {
@@ -441,6 +470,12 @@ impl FaultSpec {
             }
             _ => {}
         }
+        Ok(())
+    }
+
+    /// The frequency of a periodic fault and what the campaign expects of the run.
+    fn validate_expectation(&self, i: usize) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("faults[{i}].{name}");
         if !(self.frequency_hz.is_finite() && self.frequency_hz >= 0.0) {
             return Err(invalid(
                 f("frequency_hz"),

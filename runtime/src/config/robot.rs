@@ -396,6 +396,22 @@ impl RobotSection {
         check_vec("robot.q0", &self.q0, n, |_| true, "finite")?;
         check_optional_vec("robot.qd0", &self.qd0, n, |_| true, "finite")?;
         check_vec("robot.tau_max", &self.tau_max, m, |v| v > 0.0, "> 0")?;
+        self.validate_limits(n)?;
+        if let Some(f) = &self.friction {
+            f.validate(n)?;
+        }
+        self.validate_draws()?;
+        if let Some(d) = &self.disturbance {
+            d.validate(n)?;
+        }
+        if let Some(s) = &self.sensor {
+            s.validate()?;
+        }
+        Ok((n, m))
+    }
+
+    /// The joint limits, when given: both, finite, each minimum below its maximum.
+    fn validate_limits(&self, n: usize) -> Result<(), ConfigError> {
         if !self.q_min.is_empty() || !self.q_max.is_empty() {
             check_vec("robot.q_min", &self.q_min, n, |_| true, "finite")?;
             check_vec("robot.q_max", &self.q_max, n, |_| true, "finite")?;
@@ -409,29 +425,11 @@ impl RobotSection {
                 }
             }
         }
-        if let Some(f) = &self.friction {
-            check_vec(
-                "robot.friction.viscous",
-                &f.viscous,
-                n,
-                |v| v >= 0.0,
-                ">= 0",
-            )?;
-            check_vec(
-                "robot.friction.coulomb",
-                &f.coulomb,
-                n,
-                |v| v >= 0.0,
-                ">= 0",
-            )?;
-            if !(f.smoothing.is_finite() && f.smoothing > 0.0) {
-                return Err(invalid(
-                    "robot.friction.smoothing",
-                    f.smoothing,
-                    "must be > 0",
-                ));
-            }
-        }
+        Ok(())
+    }
+
+    /// The uncertainty's scale and the payload.
+    fn validate_draws(&self) -> Result<(), ConfigError> {
         // Beyond twice the published ranges the draws stop being a plant anyone builds (and a
         // drawn PUMA's inertia may stop being positive definite).
         const MAX_UNCERTAINTY_SCALE: f64 = 2.0;
@@ -448,53 +446,88 @@ impl RobotSection {
         if !(self.payload_kg.is_finite() && self.payload_kg >= 0.0) {
             return Err(invalid("robot.payload_kg", self.payload_kg, "must be >= 0"));
         }
-        if let Some(d) = &self.disturbance {
+        Ok(())
+    }
+}
+
+impl FrictionSpec {
+    fn validate(&self, n: usize) -> Result<(), ConfigError> {
+        check_vec(
+            "robot.friction.viscous",
+            &self.viscous,
+            n,
+            |v| v >= 0.0,
+            ">= 0",
+        )?;
+        check_vec(
+            "robot.friction.coulomb",
+            &self.coulomb,
+            n,
+            |v| v >= 0.0,
+            ">= 0",
+        )?;
+        if !(self.smoothing.is_finite() && self.smoothing > 0.0) {
+            return Err(invalid(
+                "robot.friction.smoothing",
+                self.smoothing,
+                "must be > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl DisturbanceSpec {
+    fn validate(&self, n: usize) -> Result<(), ConfigError> {
+        check_optional_vec(
+            "robot.disturbance.eta_amplitude",
+            &self.eta_amplitude,
+            n,
+            |x| x >= 0.0,
+            ">= 0",
+        )?;
+        for (field, v) in [
+            ("sine_amplitude", &self.sine_amplitude),
+            ("step_amplitude", &self.step_amplitude),
+        ] {
             check_optional_vec(
-                "robot.disturbance.eta_amplitude",
-                &d.eta_amplitude,
+                &format!("robot.disturbance.{field}"),
+                v,
                 n,
-                |x| x >= 0.0,
-                ">= 0",
+                |_| true,
+                "finite",
             )?;
-            for (field, v) in [
-                ("sine_amplitude", &d.sine_amplitude),
-                ("step_amplitude", &d.step_amplitude),
-            ] {
-                check_optional_vec(
-                    &format!("robot.disturbance.{field}"),
-                    v,
-                    n,
-                    |_| true,
-                    "finite",
-                )?;
-            }
-            if !(d.sine_frequency_hz.is_finite() && d.sine_frequency_hz >= 0.0) {
-                return Err(invalid(
-                    "robot.disturbance.sine_frequency_hz",
-                    d.sine_frequency_hz,
-                    "must be >= 0",
-                ));
-            }
-            if !(d.step_at_s.is_finite() && d.step_at_s >= 0.0) {
-                return Err(invalid(
-                    "robot.disturbance.step_at_s",
-                    d.step_at_s,
-                    "must be >= 0",
-                ));
+        }
+        if !(self.sine_frequency_hz.is_finite() && self.sine_frequency_hz >= 0.0) {
+            return Err(invalid(
+                "robot.disturbance.sine_frequency_hz",
+                self.sine_frequency_hz,
+                "must be >= 0",
+            ));
+        }
+        if !(self.step_at_s.is_finite() && self.step_at_s >= 0.0) {
+            return Err(invalid(
+                "robot.disturbance.step_at_s",
+                self.step_at_s,
+                "must be >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl SensorSpec {
+    fn validate(&self) -> Result<(), ConfigError> {
+        for (field, v) in [
+            ("q_noise_std", self.q_noise_std),
+            ("qd_noise_std", self.qd_noise_std),
+            ("q_quantum", self.q_quantum),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(format!("robot.sensor.{field}"), v, "must be >= 0"));
             }
         }
-        if let Some(s) = &self.sensor {
-            for (field, v) in [
-                ("q_noise_std", s.q_noise_std),
-                ("qd_noise_std", s.qd_noise_std),
-                ("q_quantum", s.q_quantum),
-            ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(invalid(format!("robot.sensor.{field}"), v, "must be >= 0"));
-                }
-            }
-        }
-        Ok((n, m))
+        Ok(())
     }
 }
 

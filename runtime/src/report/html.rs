@@ -8,6 +8,7 @@
 
 use super::document::Report;
 use super::plots::{drawn_series, legend_html, render, Line, Mark, Plot, Stroke};
+use crate::config::Scenario;
 use crate::recording::RunSeries;
 use crate::section::ExperimentSection;
 use std::fmt::Write as _;
@@ -185,10 +186,37 @@ pub fn page(
         html: String::new(),
         count: 0,
     };
-    let dof = s.robot.dof;
+    tracking_figures(&mut figs, info, series);
+    for f in sections.iter().flat_map(|x| &x.figures) {
+        figs.add_sized(&f.id, &f.plot, &f.caption, f.height.unwrap_or(HEIGHT));
+    }
+    let replaced = |id: &str| {
+        sections
+            .iter()
+            .flat_map(|x| x.replaces)
+            .any(|prefix| id.starts_with(prefix))
+    };
+    if !replaced("inputs") {
+        input_figures(&mut figs, s, series);
+    }
+    sigma_figures(&mut figs, s, series);
+    plan_compute_figure(&mut figs, series);
+    latency_figures(&mut figs, r, dir);
+    body.push_str("<h2>Plots</h2>\n");
+    body.push_str(&figs.html);
+
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Cadence: {title}</title>\n<style>{CSS}</style></head>\n<body data-plots=\"{n}\">\n{body}<script>{SCRIPT}</script>\n</body></html>\n",
+        title = esc(&r.scenario),
+        n = figs.count,
+    )
+}
+
+/// Per joint, the measured position against the reference, and the tracking errors together.
+fn tracking_figures(figs: &mut Figures, info: &super::RunInfo<'_>, series: &RunSeries) {
+    let dof = info.scenario.robot.dof;
     let reference = info.reference;
     let st = &series.states;
-    let tl = &series.telemetry;
     for i in 0..dof {
         let q: Vec<(f64, f64)> = st
             .iter()
@@ -223,17 +251,14 @@ pub fn page(
         &plot("Tracking error q − q_ref", "rad", errors),
         "Per joint, against the reference.",
     );
-    for f in sections.iter().flat_map(|x| &x.figures) {
-        figs.add_sized(&f.id, &f.plot, &f.caption, f.height.unwrap_or(HEIGHT));
-    }
-    let replaced = |id: &str| {
-        sections
-            .iter()
-            .flat_map(|x| x.replaces)
-            .any(|prefix| id.starts_with(prefix))
-    };
+}
+
+/// Per joint, the commanded acceleration's envelope, the MPC's part and its equivalent.
+fn input_figures(figs: &mut Figures, s: &Scenario, series: &RunSeries) {
+    let dof = s.robot.dof;
+    let tl = &series.telemetry;
     let slow_period_s = s.slow.timing.period_ns() as f64 * 1e-9;
-    for i in (0..dof).filter(|_| !replaced("inputs")) {
+    for i in 0..dof {
         let v: Vec<(f64, f64)> = tl
             .iter()
             .filter_map(|x| Some((x.t, *x.v.get(i)?)))
@@ -264,6 +289,12 @@ pub fn page(
             "The commanded acceleration switches every cycle (the sign law): its envelope per slow period (light), the MPC's part u_MPC, and u_MPC + ũ_eq, the switching term replaced by its filtered equivalent control.",
         );
     }
+}
+
+/// Per joint, the sliding variable σ.
+fn sigma_figures(figs: &mut Figures, s: &Scenario, series: &RunSeries) {
+    let dof = s.robot.dof;
+    let tl = &series.telemetry;
     // σ where the law publishes it and the sliding mode is on (off, it is 0: no plot).
     let ism = s.fast.ism.as_ref().is_some_and(|m| m.enabled);
     if ism && tl.iter().any(|x| x.signal("sigma").is_some()) {
@@ -284,6 +315,10 @@ pub fn page(
             );
         }
     }
+}
+
+/// The slow loop's compute time per plan.
+fn plan_compute_figure(figs: &mut Figures, series: &RunSeries) {
     let solve: Vec<(f64, f64)> = series
         .plans
         .iter()
@@ -299,6 +334,10 @@ pub fn page(
         ),
         "Wall-clock time of each plan, all joints.",
     );
+}
+
+/// Per loop, the HdrHistogram percentile distributions and the loop's deadline.
+fn latency_figures(figs: &mut Figures, r: &Report, dir: &Path) {
     for loop_name in ["plant", "fast", "slow", "logger"] {
         let deadline_us = r.loops.get(loop_name).map(|l| l.deadline_us as f64);
         let mut lines = Vec::new();
@@ -336,14 +375,6 @@ pub fn page(
             "HdrHistogram percentile distribution (the .hgrm files).",
         );
     }
-    body.push_str("<h2>Plots</h2>\n");
-    body.push_str(&figs.html);
-
-    format!(
-        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Cadence: {title}</title>\n<style>{CSS}</style></head>\n<body data-plots=\"{n}\">\n{body}<script>{SCRIPT}</script>\n</body></html>\n",
-        title = esc(&r.scenario),
-        n = figs.count,
-    )
 }
 
 /// Machine conditions first: they say how far the timing figures can be trusted.

@@ -18,6 +18,7 @@
 //! cold, and its answer is then refined on its active set ([`polish`]) to the optimum itself.
 //! The shortcut allocates nothing; a Clarabel solve allocates one table of its timers.
 
+mod condensed;
 mod polish;
 
 use super::lqr::LqDesign;
@@ -250,142 +251,36 @@ impl JointMpc {
                 return Err(MpcSetupError::Bound { field, value });
             }
         }
-        let t = lq.period;
-        // S_u rows: q_k = … + Σ_{j<k} T²(k−1−j+½) u_j,  q̇_k = … + Σ_{j<k} T u_j.
-        let mut su = vec![0.0; 2 * n * n];
-        for k in 1..=n {
-            for j in 0..k {
-                su[(2 * (k - 1)) * n + j] = t * t * ((k - 1 - j) as f64 + 0.5);
-                su[(2 * (k - 1) + 1) * n + j] = t;
-            }
-        }
-        // W = blockdiag(Q, …, Q, Π): Q = diag of the LQ design's weights is recovered from Π's
-        // equation; keep the weights explicit instead.
-        let q_diag = lq_weights(&lq, r);
-        let w = |row: usize, col: usize| -> f64 {
-            let k = row / 2;
-            if row / 2 != col / 2 {
-                return 0.0;
-            }
-            if k == n - 1 {
-                lq.pi[(row % 2, col % 2)]
-            } else if row == col {
-                q_diag[row % 2]
-            } else {
-                0.0
-            }
-        };
-        let mut sutw = vec![0.0; n * 2 * n];
-        for i in 0..n {
-            for c in 0..2 * n {
-                let mut s = 0.0;
-                for rrow in 0..2 * n {
-                    let wv = w(rrow, c);
-                    if wv != 0.0 {
-                        s += su[rrow * n + i] * wv;
-                    }
-                }
-                sutw[i * 2 * n + c] = s;
-            }
-        }
-        // P = 2 (Suᵀ W Su + R I), upper triangle in CSC.
-        let (mut pi_, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-        for col in 0..n {
-            for row in 0..=col {
-                let mut s = 0.0;
-                for c in 0..2 * n {
-                    s += sutw[row * 2 * n + c] * su[c * n + col];
-                }
-                if row == col {
-                    s += r;
-                }
-                pi_.push(row);
-                pj.push(col);
-                pv.push(2.0 * s);
-            }
-        }
+        let su = condensed::prediction(n, lq.period);
+        let sutw = condensed::weighted_prediction(n, &su, &lq);
+        let p = condensed::hessian(n, &su, &sutw, r);
         let mut p_dense = vec![0.0; n * n];
-        for ((&r, &c), &v) in pi_.iter().zip(&pj).zip(&pv) {
+        for ((&r, &c), &v) in p.rows.iter().zip(&p.cols).zip(&p.vals) {
             p_dense[r * n + c] = v;
             p_dense[c * n + r] = v;
         }
         let p_inv = if settings.unconstrained_shortcut {
-            Some(inverse_of_upper(n, &pi_, &pj, &pv)?)
+            Some(inverse_of_upper(n, &p.rows, &p.cols, &p.vals)?)
         } else {
             None
         };
-        let p = CscMatrix::new_from_triplets(n, n, pi_, pj, pv);
-        // A: ±I for the inputs, ±S_u rows for the states, then the cone rows −Lᵀ S_u,N.
+        let p = CscMatrix::new_from_triplets(n, n, p.rows, p.cols, p.vals);
         let l = lq.pi_cholesky();
         let lt = [[l[(0, 0)], l[(1, 0)]], [l[(0, 1)], l[(1, 1)]]];
-        let m = 6 * n + 3;
-        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-        for k in 0..n {
-            ai.push(k);
-            aj.push(k);
-            av.push(1.0);
-            ai.push(n + k);
-            aj.push(k);
-            av.push(-1.0);
-        }
-        for row in 0..2 * n {
-            for j in 0..n {
-                let v = su[row * n + j];
-                if v != 0.0 {
-                    ai.push(2 * n + row);
-                    aj.push(j);
-                    av.push(v);
-                    ai.push(4 * n + row);
-                    aj.push(j);
-                    av.push(-v);
-                }
-            }
-        }
-        for (cone_row, lrow) in lt.iter().enumerate() {
-            for j in 0..n {
-                let v = -(lrow[0] * su[(2 * (n - 1)) * n + j]
-                    + lrow[1] * su[(2 * (n - 1) + 1) * n + j]);
-                if v != 0.0 {
-                    ai.push(6 * n + 1 + cone_row);
-                    aj.push(j);
-                    av.push(v);
-                }
-            }
-        }
-        let a = CscMatrix::new_from_triplets(m, n, ai, aj, av);
+        let m = condensed::constraint_rows(n);
+        let a = condensed::constraints(n, &su, &lt);
+        let a = CscMatrix::new_from_triplets(m, n, a.rows, a.cols, a.vals);
         let cones = [
             SupportedConeT::NonnegativeConeT(6 * n),
             SupportedConeT::SecondOrderConeT(3),
         ];
-        let s = DefaultSettings::<f64> {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            equilibrate_enable: settings.equilibrate,
-            iterative_refinement_enable: settings.iterative_refinement,
-            tol_gap_abs: settings.tolerance,
-            tol_gap_rel: settings.tolerance,
-            tol_feas: settings.tolerance,
-            max_iter: settings.max_iter,
-            time_limit: settings.time_limit_ms * 1e-3,
-            ..Default::default()
-        };
         let q0 = vec![0.0; n];
         let b0 = vec![0.0; m];
-        let mut solver = DefaultSolver::new(&p, &q0, &a, &b0, &cones, s)
+        let mut solver = DefaultSolver::new(&p, &q0, &a, &b0, &cones, clarabel_settings(settings))
             .map_err(|e| MpcSetupError::Solver(e.to_string()))?;
         // One solve at setup (at rest on the reference, every bound slack): Clarabel's first
         // solve builds its timer tree, which is setup, not a control cycle's work.
-        let mut b_rest = vec![0.0; m];
-        b_rest[..2 * n].fill(bounds.u_max);
-        for k in 0..n {
-            b_rest[2 * n + 2 * k] = bounds.q_max;
-            b_rest[2 * n + 2 * k + 1] = bounds.qd_max;
-            b_rest[4 * n + 2 * k] = bounds.q_max;
-            b_rest[4 * n + 2 * k + 1] = bounds.qd_max;
-        }
-        b_rest[6 * n] = bounds.rho.sqrt();
-        if solver.update_b(&b_rest).is_ok() {
+        if solver.update_b(&condensed::at_rest(n, &bounds)).is_ok() {
             solver.solve();
         }
         Ok(JointMpc {
@@ -583,6 +478,24 @@ fn keeps(x: f64, bound: f64) -> bool {
     x <= bound
 }
 
+/// Clarabel's settings from the MPC's: presolve and zero-dropping off, so that P and A keep
+/// their structure and every solve only rewrites q and b.
+fn clarabel_settings(settings: &MpcSolverSettings) -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        verbose: false,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        equilibrate_enable: settings.equilibrate,
+        iterative_refinement_enable: settings.iterative_refinement,
+        tol_gap_abs: settings.tolerance,
+        tol_gap_rel: settings.tolerance,
+        tol_feas: settings.tolerance,
+        max_iter: settings.max_iter,
+        time_limit: settings.time_limit_ms * 1e-3,
+        ..Default::default()
+    }
+}
+
 /// The inverse of the symmetric positive definite matrix given by its upper triangle as
 /// triplets (row, column, value), row-major N × N. Setup only.
 fn inverse_of_upper(
@@ -601,11 +514,6 @@ fn inverse_of_upper(
     })?;
     let inv = chol.inverse();
     Ok((0..n * n).map(|k| inv[(k / n, k % n)]).collect())
-}
-
-/// The diagonal Q the design was made with, stored alongside it.
-fn lq_weights(lq: &LqDesign, _r: f64) -> [f64; 2] {
-    lq.q_diag
 }
 
 #[cfg(test)]

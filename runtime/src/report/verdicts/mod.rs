@@ -203,62 +203,22 @@ pub fn evaluate(ev: &Evidence<'_>) -> Vec<FaultOutcome> {
 }
 
 fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
-    let run_end = ev.scenario.scenario.duration_s;
-    // An outage of the slow loop or of the link is judged by the fast loop's evidence: where
-    // the fast loop runs on the other host, that side's report judges it.
-    let fast_judges = matches!(f.target.as_str(), "slow" | "bridge" | "remote_bridge");
-    if fast_judges && ev.remote_roles.contains(&Role::Fast) {
-        return FaultOutcome {
-            kind: f.kind,
-            target: f.target.clone(),
-            at_s: f.at_ns() as f64 * 1e-9,
-            outcome: Outcome::JudgedOnTheOtherHost,
-            why:
-                "carried out here; judged on the other host, where the fast loop runs (its report)"
-                    .into(),
-            ..FaultOutcome::unjudged()
-        };
+    if let Some(elsewhere) = judged_elsewhere(ev, f) {
+        return elsewhere;
     }
-    // The other host's bridge: its launcher carries the fault out at the same simulated time
-    // (its own `bridge` fault); here it is judged at the planned times.
-    let remote = f.target == "remote_bridge";
-    let (acted, undone) = match f.kind {
-        FaultKind::Kill => ("kill", "restart"),
-        FaultKind::Pause => ("stop", "cont"),
-        FaultKind::CpuLoad => ("load_on", "load_off"),
-        _ => ("", ""),
+    let times = FaultTimes::of(ev, index, f);
+    let w = Window {
+        end: times.end,
+        run_end: ev.scenario.scenario.duration_s,
     };
-    let planned_end = (f.end_ns() != u64::MAX).then(|| f.end_ns() as f64 * 1e-9);
-    let external_at = match remote {
-        true => Some(f.at_ns() as f64 * 1e-9),
-        false => f
-            .kind
-            .is_external()
-            .then(|| applied_at(ev, index, acted))
-            .flatten(),
-    };
-    let resumed = match remote {
-        true => planned_end,
-        false => f
-            .kind
-            .is_external()
-            .then(|| applied_at(ev, index, undone))
-            .flatten(),
-    };
-    let at = external_at.unwrap_or(f.at_ns() as f64 * 1e-9);
-    let end = match f.kind {
-        k if k.is_external() => resumed.unwrap_or(run_end),
-        _ if f.end_ns() == u64::MAX => run_end,
-        _ => (f.end_ns() as f64 * 1e-9).min(run_end),
-    };
-    let w = Window { end, run_end };
+    let at = times.at;
     let len = (w.judged_until() - at).max(0.001);
     let mut j = Judging {
         ev,
         index,
         f,
         at,
-        resumed,
+        resumed: times.resumed,
         o: FaultOutcome {
             kind: f.kind,
             target: f.target.clone(),
@@ -279,24 +239,103 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
         failures: Vec::new(),
         notes: Vec::new(),
     };
-    if external_at.is_none() && f.kind.is_external() {
+    if times.carried_out.is_none() && f.kind.is_external() {
         j.fail("the launcher never carried it out (the run ended first?)".into());
     }
-    match f.kind {
-        FaultKind::Kill => outage::kill(&mut j),
-        FaultKind::Pause => outage::pause(&mut j),
-        FaultKind::Delay => delay::delay(&mut j),
-        FaultKind::Drop => link::drop(&mut j),
-        FaultKind::DelayMsgs => link::delay_msgs(&mut j),
-        FaultKind::Corrupt => corrupt::corrupt(&mut j),
-        FaultKind::Freeze => freeze::freeze(&mut j),
-        FaultKind::CpuLoad => cpu_load::cpu_load(&mut j),
-        FaultKind::NoiseBurst => absorbed::noise_burst(&mut j),
-        FaultKind::Payload => absorbed::payload(&mut j),
-        FaultKind::Disturbance => absorbed::disturbance(&mut j),
+    judge_kind(&mut j);
+    judge_contract(&mut j);
+    conclude(j)
+}
+
+/// An outage of the slow loop or of the link is judged by the fast loop's evidence: where the
+/// fast loop runs on the other host, that side's report judges it.
+fn judged_elsewhere(ev: &Evidence<'_>, f: &FaultSpec) -> Option<FaultOutcome> {
+    let fast_judges = matches!(f.target.as_str(), "slow" | "bridge" | "remote_bridge");
+    (fast_judges && ev.remote_roles.contains(&Role::Fast)).then(|| FaultOutcome {
+        kind: f.kind,
+        target: f.target.clone(),
+        at_s: f.at_ns() as f64 * 1e-9,
+        outcome: Outcome::JudgedOnTheOtherHost,
+        why: "carried out here; judged on the other host, where the fast loop runs (its report)"
+            .into(),
+        ..FaultOutcome::unjudged()
+    })
+}
+
+/// When a fault acted and ended (s): for one the launcher carries out, when its log says it
+/// did; for one a process carries out, the plan's times.
+struct FaultTimes {
+    /// When the launcher carried it out (None: never, or not the launcher's to do).
+    carried_out: Option<f64>,
+    /// When the launcher undid it (a restart, a continue, the load off).
+    resumed: Option<f64>,
+    at: f64,
+    end: f64,
+}
+
+impl FaultTimes {
+    fn of(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> Self {
+        let run_end = ev.scenario.scenario.duration_s;
+        // The other host's bridge: its launcher carries the fault out at the same simulated
+        // time (its own `bridge` fault); here it is judged at the planned times.
+        let remote = f.target == "remote_bridge";
+        let (acted, undone) = match f.kind {
+            FaultKind::Kill => ("kill", "restart"),
+            FaultKind::Pause => ("stop", "cont"),
+            FaultKind::CpuLoad => ("load_on", "load_off"),
+            _ => ("", ""),
+        };
+        let planned_end = (f.end_ns() != u64::MAX).then(|| f.end_ns() as f64 * 1e-9);
+        let logged = |action: &str| {
+            f.kind
+                .is_external()
+                .then(|| applied_at(ev, index, action))
+                .flatten()
+        };
+        let carried_out = match remote {
+            true => Some(f.at_ns() as f64 * 1e-9),
+            false => logged(acted),
+        };
+        let resumed = match remote {
+            true => planned_end,
+            false => logged(undone),
+        };
+        let end = match f.kind {
+            k if k.is_external() => resumed.unwrap_or(run_end),
+            _ if f.end_ns() == u64::MAX => run_end,
+            _ => (f.end_ns() as f64 * 1e-9).min(run_end),
+        };
+        FaultTimes {
+            carried_out,
+            resumed,
+            at: carried_out.unwrap_or(f.at_ns() as f64 * 1e-9),
+            end,
+        }
     }
-    // Wherever commands stopped reaching the plant, whatever the fault, its safe stop is judged.
-    let stops = safe_stop::judge(&mut j);
+}
+
+/// What the fault's own contract asks (detection, fallback, recovery), by kind.
+fn judge_kind(j: &mut Judging<'_>) {
+    match j.f.kind {
+        FaultKind::Kill => outage::kill(j),
+        FaultKind::Pause => outage::pause(j),
+        FaultKind::Delay => delay::delay(j),
+        FaultKind::Drop => link::drop(j),
+        FaultKind::DelayMsgs => link::delay_msgs(j),
+        FaultKind::Corrupt => corrupt::corrupt(j),
+        FaultKind::Freeze => freeze::freeze(j),
+        FaultKind::CpuLoad => cpu_load::cpu_load(j),
+        FaultKind::NoiseBurst => absorbed::noise_burst(j),
+        FaultKind::Payload => absorbed::payload(j),
+        FaultKind::Disturbance => absorbed::disturbance(j),
+    }
+}
+
+/// What every fault is held to: the safe stop wherever commands stopped, the operating
+/// constraints while a controller runs, the expected error bound, and evidence at all.
+fn judge_contract(j: &mut Judging<'_>) {
+    let f = j.f;
+    let stops = safe_stop::judge(j);
     if !stops.is_null() {
         if !j.o.details.is_object() {
             j.o.details = Value::Object(Default::default());
@@ -320,6 +359,10 @@ fn judge(ev: &Evidence<'_>, index: usize, f: &FaultSpec) -> FaultOutcome {
     if j.o.max_error_during.is_none() && f.target != "logger" {
         j.fail("no states recorded during the fault".into());
     }
+}
+
+/// Pass when nothing failed; the reasons and the notes, in order.
+fn conclude(j: Judging<'_>) -> FaultOutcome {
     let mut o = j.o;
     if j.failures.is_empty() {
         o.outcome = Outcome::Pass;

@@ -79,107 +79,15 @@ pub(super) fn judge(j: &mut Judging<'_>) -> Value {
         return Value::Null;
     };
     let n = plant.actuated.len();
-    let actuated: Vec<usize> = (0..n).filter(|&i| plant.actuated[i]).collect();
+    let stop = Stop {
+        actuated: (0..n).filter(|&i| plant.actuated[i]).collect(),
+        plant,
+    };
     let mut out = Vec::new();
     for (begin, end) in found {
-        let s0 = states[begin];
-        let last = end.map(|e| e - 1).unwrap_or(states.len() - 1);
-        let speed: Vec<f64> = s0.qd.iter().take(n).map(|v| v.abs()).collect();
-        let allowed = actuated
-            .iter()
-            .map(|&i| {
-                let bound = plant.velocity_bound.get(i).copied().unwrap_or(0.0);
-                speed[i].max(bound) / plant.brake_decel[i]
-            })
-            .fold(0.0, f64::max)
-            + plant.settle_s;
-        let engaged = s0.t;
-        let released = end.map(|e| states[e].t);
-        let stretch_end = states[last].t;
-        let judged = stretch_end - engaged >= allowed + STANDSTILL_WINDOW_S;
-        let mut o = StopStretch {
-            engaged_s: engaged,
-            released_s: released,
-            speed_at_engagement: speed,
-            allowed_s: allowed,
-            standstill_after_s: None,
-            hold_deviation: None,
-            judged,
-        };
-        // No limit crossed and nothing non-finite while the stop acts.
-        let on = &states[begin..=last];
-        let outside = on
-            .iter()
-            .filter(|s| s.flags & state_flags::LIMIT != 0)
-            .count();
-        let inside_before = s0.flags & state_flags::LIMIT == 0;
-        if inside_before && outside > 0 {
-            j.fail(format!(
-                "{outside} state(s) outside the joint limits during the safe stop from {engaged:.3} s"
-            ));
-        }
-        let non_finite = on
-            .iter()
-            .filter(|s| {
-                s.q.iter()
-                    .chain(&s.qd)
-                    .chain(&s.tau)
-                    .any(|x| !x.is_finite())
-            })
-            .count();
-        if non_finite > 0 {
-            j.fail(format!(
-                "{non_finite} state(s) with a non-finite value during the safe stop"
-            ));
-        }
-        if judged {
-            let tol = STANDSTILL_SPEED * STANDSTILL_WINDOW_S;
-            let still_from = (begin..=last).find(|&k| {
-                let t0 = states[k].t;
-                if t0 + STANDSTILL_WINDOW_S > stretch_end {
-                    return false;
-                }
-                states[k..=last]
-                    .iter()
-                    .take_while(|s| s.t <= t0 + STANDSTILL_WINDOW_S)
-                    .all(|s| {
-                        actuated
-                            .iter()
-                            .all(|&i| (s.q[i] - states[k].q[i]).abs() <= tol)
-                    })
-            });
-            match still_from {
-                Some(k) => {
-                    let after = states[k].t - engaged;
-                    o.standstill_after_s = Some(after);
-                    let q_s = &states[k].q;
-                    let dev = states[k..=last]
-                        .iter()
-                        .flat_map(|s| actuated.iter().map(move |&i| (s.q[i] - q_s[i]).abs()))
-                        .fold(0.0, f64::max);
-                    o.hold_deviation = Some(dev);
-                    if after > allowed + 1e-9 {
-                        j.fail(format!(
-                            "standstill {:.0} ms after the safe stop began, more than the {:.0} ms derived",
-                            after * 1e3,
-                            allowed * 1e3
-                        ));
-                    }
-                    if dev >= HOLD_TOLERANCE {
-                        j.fail(format!(
-                            "the held position moved by {dev:.3} rad, more than {HOLD_TOLERANCE} rad"
-                        ));
-                    }
-                }
-                None => j.fail(format!(
-                    "no standstill during a {:.0} ms safe stop (derived: within {:.0} ms)",
-                    (stretch_end - engaged) * 1e3,
-                    allowed * 1e3
-                )),
-            }
-        }
+        let o = judge_stretch(j, &stop, &states, begin, end);
         // Once the fault is over, commands must come back.
-        if released.is_none() && j.w.end + 0.25 < until && until < j.w.run_end {
+        if o.released_s.is_none() && j.w.end + 0.25 < until && until < j.w.run_end {
             j.fail(format!(
                 "the plant was still on its safe stop {:.0} ms after the fault ended",
                 (until - j.w.end) * 1e3
@@ -188,6 +96,128 @@ pub(super) fn judge(j: &mut Judging<'_>) -> Value {
         out.push(o);
     }
     json!(out)
+}
+
+/// The plant's safe stop as configured, and the coordinates it brakes.
+struct Stop {
+    plant: crate::stats::SafeStopReport,
+    actuated: Vec<usize>,
+}
+
+/// One stretch, `states[begin]` the state it began from, `states[end]` the first released.
+fn judge_stretch(
+    j: &mut Judging<'_>,
+    stop: &Stop,
+    states: &[&StateSample],
+    begin: usize,
+    end: Option<usize>,
+) -> StopStretch {
+    let (plant, actuated) = (&stop.plant, &stop.actuated);
+    let n = plant.actuated.len();
+    let s0 = states[begin];
+    let last = end.map(|e| e - 1).unwrap_or(states.len() - 1);
+    let speed: Vec<f64> = s0.qd.iter().take(n).map(|v| v.abs()).collect();
+    let allowed = actuated
+        .iter()
+        .map(|&i| {
+            let bound = plant.velocity_bound.get(i).copied().unwrap_or(0.0);
+            speed[i].max(bound) / plant.brake_decel[i]
+        })
+        .fold(0.0, f64::max)
+        + plant.settle_s;
+    let engaged = s0.t;
+    let stretch_end = states[last].t;
+    let judged = stretch_end - engaged >= allowed + STANDSTILL_WINDOW_S;
+    let mut o = StopStretch {
+        engaged_s: engaged,
+        released_s: end.map(|e| states[e].t),
+        speed_at_engagement: speed,
+        allowed_s: allowed,
+        standstill_after_s: None,
+        hold_deviation: None,
+        judged,
+    };
+    judge_bounded(j, &states[begin..=last], engaged);
+    if !judged {
+        return o;
+    }
+    match standstill_from(&states[begin..=last], actuated) {
+        Some(k) => {
+            let on = &states[begin + k..=last];
+            let after = on[0].t - engaged;
+            o.standstill_after_s = Some(after);
+            let q_s = &on[0].q;
+            let dev = on
+                .iter()
+                .flat_map(|s| actuated.iter().map(move |&i| (s.q[i] - q_s[i]).abs()))
+                .fold(0.0, f64::max);
+            o.hold_deviation = Some(dev);
+            if after > allowed + 1e-9 {
+                j.fail(format!(
+                    "standstill {:.0} ms after the safe stop began, more than the {:.0} ms derived",
+                    after * 1e3,
+                    allowed * 1e3
+                ));
+            }
+            if dev >= HOLD_TOLERANCE {
+                j.fail(format!(
+                    "the held position moved by {dev:.3} rad, more than {HOLD_TOLERANCE} rad"
+                ));
+            }
+        }
+        None => j.fail(format!(
+            "no standstill during a {:.0} ms safe stop (derived: within {:.0} ms)",
+            (stretch_end - engaged) * 1e3,
+            allowed * 1e3
+        )),
+    }
+    o
+}
+
+/// No limit crossed (from inside them) and nothing non-finite while the stop acts (`on`: the
+/// stretch's states, the first the one it began from).
+fn judge_bounded(j: &mut Judging<'_>, on: &[&StateSample], engaged: f64) {
+    let outside = on
+        .iter()
+        .filter(|s| s.flags & state_flags::LIMIT != 0)
+        .count();
+    let inside_before = on[0].flags & state_flags::LIMIT == 0;
+    if inside_before && outside > 0 {
+        j.fail(format!(
+            "{outside} state(s) outside the joint limits during the safe stop from {engaged:.3} s"
+        ));
+    }
+    let non_finite = on
+        .iter()
+        .filter(|s| {
+            s.q.iter()
+                .chain(&s.qd)
+                .chain(&s.tau)
+                .any(|x| !x.is_finite())
+        })
+        .count();
+    if non_finite > 0 {
+        j.fail(format!(
+            "{non_finite} state(s) with a non-finite value during the safe stop"
+        ));
+    }
+}
+
+/// The first state of `on` from which every actuated coordinate stays within the standstill
+/// tolerance for a whole window (none before the stretch ends).
+fn standstill_from(on: &[&StateSample], actuated: &[usize]) -> Option<usize> {
+    let tol = STANDSTILL_SPEED * STANDSTILL_WINDOW_S;
+    let stretch_end = on.last()?.t;
+    (0..on.len()).find(|&k| {
+        let t0 = on[k].t;
+        if t0 + STANDSTILL_WINDOW_S > stretch_end {
+            return false;
+        }
+        on[k..]
+            .iter()
+            .take_while(|s| s.t <= t0 + STANDSTILL_WINDOW_S)
+            .all(|s| actuated.iter().all(|&i| (s.q[i] - on[k].q[i]).abs() <= tol))
+    })
 }
 
 #[cfg(test)]

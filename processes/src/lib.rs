@@ -1,6 +1,8 @@
-//! Cadence's binaries: the four process shells (`plant`, `fast`, `slow`, `logger`), the launcher
-//! (`cadence`) and the benchmarks (`cadence-bench`). No control math lives here: each process
-//! binary parses its arguments and hands over to [`cadence::process::run`].
+//! Cadence's binaries: the six processes (the control processes `plant`, `fast`, `slow`; the
+//! wall-clock processes `logger`, `live`, `bridge`), the launcher (`cadence`) and the
+//! benchmarks (`cadence-bench`). No control math lives here: each process binary parses its
+//! arguments and hands over to [`cadence::process::run_control`] or
+//! [`cadence::process::run_wall_clock`] with its shell.
 
 /// A line on stderr. A closed stderr (a pipe whose reader has gone, `scripts/run 2>&1 | head
 /// -1`) never fails a run: a diagnostic that cannot be printed is dropped.
@@ -48,7 +50,7 @@ pub mod launcher;
 pub mod reports;
 
 use cadence::config::ClockMode;
-use cadence::process::ProcessArgs;
+use cadence::process::{ProcessArgs, ProcessError};
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -99,9 +101,12 @@ pub fn init_logging() {
         .try_init();
 }
 
-/// `main` of a process binary: the process of shell `S`
-/// (`process_main::<cadence::process::fast::FastShell>()`).
-pub fn process_main<S: cadence::process::driver::Shell>() -> std::process::ExitCode {
+/// The entry of a process of one kind and shell: `cadence::process::run_control::<FastShell>`.
+pub type ProcessEntry = fn(&ProcessArgs, cadence::tasks::Catalog) -> Result<(), ProcessError>;
+
+/// `main` of a process binary: the process `run` starts, of its kind and shell
+/// (`process_main(run_control::<FastShell>)`).
+pub fn process_main(run: ProcessEntry) -> std::process::ExitCode {
     init_logging();
     let cli = ProcessCli::parse();
     let args = ProcessArgs {
@@ -112,7 +117,7 @@ pub fn process_main<S: cadence::process::driver::Shell>() -> std::process::ExitC
         join_epoch_ns: cli.join_epoch_ns,
         namespace: cli.namespace,
     };
-    match cadence::process::run_as::<S>(&args, cadence::experiments::catalog()) {
+    match run(&args, cadence::experiments::catalog()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!("{e}");

@@ -1,4 +1,6 @@
 //! The plant process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main::<cadence::process::plant::PlantShell>()
+    cadence_processes::process_main(
+        cadence::process::run_control::<cadence::process::plant::PlantShell>,
+    )
 }

@@ -1,4 +1,6 @@
 //! The slow process: see `cadence::process`.
 fn main() -> std::process::ExitCode {
-    cadence_processes::process_main::<cadence::process::slow::SlowShell>()
+    cadence_processes::process_main(
+        cadence::process::run_control::<cadence::process::slow::SlowShell>,
+    )
 }

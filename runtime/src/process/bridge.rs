@@ -11,9 +11,9 @@
 //! `slow_ratio`-th tick, the ones the MPC plans from): the 1 kHz stream plant → fast loop stays
 //! on its host.
 
-use super::driver::{Cycle, Shell, Step};
-use super::lockstep::Lockstep;
+use super::driver::{Cycle, Shell};
 use super::outputs::{rejects_by_name, Histograms};
+use super::wall_clock::WallClockShell;
 use super::{ProcessError, Session};
 use crate::bridge::{Exporter, ImportReject, Importer, LinkSettings, ZenohLink};
 use crate::channels::{Reader, ReaderDepth, Topic, Writer};
@@ -363,10 +363,6 @@ impl BridgeShell {
 
 impl Shell for BridgeShell {
     const ROLE: Role = Role::Bridge;
-    const UNTIL_STOP: bool = true;
-    // Zenoh's threads, started when the session opens, carry the messages between the socket
-    // and this loop: at the normal policy they wait behind everything else on the core.
-    const REALTIME_BEFORE_OPEN: bool = true;
     type Results = BridgeResults;
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
@@ -435,51 +431,11 @@ impl Shell for BridgeShell {
         s.bridge.timing
     }
 
-    fn waiting(&mut self, s: &mut Session) -> Result<bool, ProcessError> {
-        // The barrier's messages (heartbeats, the start) cross before the run starts. Ready
-        // (heartbeats say so) only once the other side subscribes to each control channel
-        // exported here: Zenoh delivers a put only to the subscribers it knows of, so a start
-        // or a first state sent before then would reach nobody.
-        // A bridge that only exports (to dashboards) waits for nobody.
-        self.pump_all(s)?;
-        let ready = self.imports.is_empty() || self.exports.iter().all(|p| p.matched());
-        if ready && !self.announced_ready {
-            tracing::info!("bridge: the other side subscribes to every control channel exported");
-            self.announced_ready = true;
-        }
-        Ok(ready)
-    }
-
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
         self.epoch = epoch;
         for p in self.imports.iter_mut() {
             p.set_epoch(epoch);
         }
-        Ok(())
-    }
-
-    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        self.pump_all(cx.s)
-    }
-
-    fn realtime_end(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        self.pump_all(cx.s)
-    }
-
-    fn lockstep_cycle(
-        &mut self,
-        _cx: &mut Cycle<'_>,
-        _ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
-        unreachable!("the bridge runs on the wall clock in both clocks (UNTIL_STOP)")
-    }
-
-    fn rejects_total(&self) -> u64 {
-        self.imports.iter().map(|p| p.rejected()).sum()
-    }
-
-    fn report_rejects(&mut self, _s: &mut Session) -> Result<(), ProcessError> {
-        // Each reject is reported as it happens, in `Import::pump`.
         Ok(())
     }
 
@@ -512,6 +468,39 @@ impl Shell for BridgeShell {
         }
         r.link_losses = self.link_losses;
         (r, rejects)
+    }
+}
+
+impl WallClockShell for BridgeShell {
+    // Zenoh's threads, started when the session opens, carry the messages between the socket
+    // and this loop: at the normal policy they wait behind everything else on the core.
+    const REALTIME_BEFORE_OPEN: bool = true;
+
+    fn waiting(&mut self, s: &mut Session) -> Result<bool, ProcessError> {
+        // The barrier's messages (heartbeats, the start) cross before the run starts. Ready
+        // (heartbeats say so) only once the other side subscribes to each control channel
+        // exported here: Zenoh delivers a put only to the subscribers it knows of, so a start
+        // or a first state sent before then would reach nobody.
+        // A bridge that only exports (to dashboards) waits for nobody.
+        self.pump_all(s)?;
+        let ready = self.imports.is_empty() || self.exports.iter().all(|p| p.matched());
+        if ready && !self.announced_ready {
+            tracing::info!("bridge: the other side subscribes to every control channel exported");
+            self.announced_ready = true;
+        }
+        Ok(ready)
+    }
+
+    fn cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.pump_all(cx.s)
+    }
+
+    fn end(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.pump_all(cx.s)
+    }
+
+    fn rejects_total(&self) -> u64 {
+        self.imports.iter().map(|p| p.rejected()).sum()
     }
 }
 

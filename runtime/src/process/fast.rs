@@ -1,7 +1,8 @@
 //! The fast process: the fast task wired to its channels (states and plans in, commands and
 //! telemetry out) and to the faults that act on them.
 
-use super::driver::{Cycle, Shell, Step};
+use super::control_loop::{ControlShell, FreshStates, Step, Stepped};
+use super::driver::{Cycle, Shell};
 use super::lockstep::{ClockInput, Lockstep};
 use super::outputs::{rejects_by_name, Histograms};
 use super::{ProcessError, Session};
@@ -28,8 +29,7 @@ pub struct FastShell {
     telemetry_out: Writer<Telemetry>,
     plan_age: LatencyHistogram,
     step: LatencyHistogram,
-    cycles_without_state: u64,
-    last_state_seq: Option<u64>,
+    states: FreshStates,
 }
 
 /// Offer a plan to the fast task; an adopted one's age is measured.
@@ -79,7 +79,7 @@ impl FastShell {
 
     /// Lockstep: no usable state for tick `k`; tell the plant to keep what it holds.
     fn hold(&mut self, s: &Session, k: u64) -> Result<(), ProcessError> {
-        self.cycles_without_state += 1;
+        self.states.missed += 1;
         let mut c = self.command_out.loan()?;
         c.header.tick = k;
         c.header.sample_time_ns = k * s.scenario.plant.timing.period_ns();
@@ -105,8 +105,7 @@ impl Shell for FastShell {
             telemetry_out: s.writer()?,
             plan_age: LatencyHistogram::new(),
             step: LatencyHistogram::new(),
-            cycles_without_state: 0,
-            last_state_seq: None,
+            states: FreshStates::default(),
         })
     }
 
@@ -120,6 +119,23 @@ impl Shell for FastShell {
         Ok(())
     }
 
+    fn finish(&self, h: &mut Histograms) -> (FastResults, BTreeMap<String, u64>) {
+        h.add("law_step", &self.step);
+        h.add("plan_age", &self.plan_age);
+        let mut r = self.task.results();
+        r.state_link = self.state_in.counters();
+        r.plan_link = self.plan_in.counters();
+        r.command_corrupted_sent = self.corruptor.corrupted;
+        r.delayed_cycles = self.delay.delayed_cycles;
+        r.law_step_us = self.step.summary_us();
+        r.cycles_without_state = self.states.missed;
+        r.plan_age_us = self.plan_age.summary_us();
+        let rejects = rejects_by_name(&[self.state_in.rejects(), self.plan_in.rejects()]);
+        (r, rejects)
+    }
+}
+
+impl ControlShell for FastShell {
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
         let now_rel = cx.now_rel();
         if let Some(plan) = self.plan_in.drain_latest(cx.sim_ns())? {
@@ -128,25 +144,15 @@ impl Shell for FastShell {
         if self.plan_in.rejects().total() > 0 {
             self.task.plan_rejected();
         }
-        match self.state_in.drain_latest(cx.sim_ns())? {
-            Some(state) if Some(state.header.seq) != self.last_state_seq => {
-                self.last_state_seq = Some(state.header.seq);
-                cx.metrics
-                    .record_input_age(now_rel.saturating_sub(state.header.publish_ns));
-                self.control(cx.s, &state)?;
-            }
-            // No new state since the last cycle: the plant is late or gone; never act twice
-            // on the same measurement.
-            _ => self.cycles_without_state += 1,
+        // Never act twice on the same measurement.
+        if let Some(state) = self.states.take(self.state_in.drain_latest(cx.sim_ns())?) {
+            cx.record_input_age(now_rel, state.header.publish_ns);
+            self.control(cx.s, &state)?;
         }
         Ok(())
     }
 
-    fn lockstep_cycle(
-        &mut self,
-        cx: &mut Cycle<'_>,
-        ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
+    fn lockstep_cycle(&mut self, cx: &mut Cycle<'_>, ls: &mut Lockstep) -> Stepped {
         let (k, state) = match ls.clock_input(cx.s, &mut self.state_in, cx.k, Role::Plant)? {
             ClockInput::At(state) => (cx.k, state),
             // Behind the plant (paused, or joining after a restart): catch up to it.
@@ -185,11 +191,7 @@ impl Shell for FastShell {
             });
         };
         let start = monotonic_ns();
-        cx.metrics.record_input_age(
-            start
-                .saturating_sub(epoch)
-                .saturating_sub(state.header.publish_ns),
-        );
+        cx.record_input_age(start.saturating_sub(epoch), state.header.publish_ns);
         self.control(cx.s, &state)?;
         Ok(Step::Ran {
             cycle: k,
@@ -204,20 +206,5 @@ impl Shell for FastShell {
     fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError> {
         s.report_rejects("state", self.state_in.take_new_rejects(), Some(Role::Plant))?;
         s.report_rejects("plan", self.plan_in.take_new_rejects(), Some(Role::Slow))
-    }
-
-    fn finish(&self, h: &mut Histograms) -> (FastResults, BTreeMap<String, u64>) {
-        h.add("law_step", &self.step);
-        h.add("plan_age", &self.plan_age);
-        let mut r = self.task.results();
-        r.state_link = self.state_in.counters();
-        r.plan_link = self.plan_in.counters();
-        r.command_corrupted_sent = self.corruptor.corrupted;
-        r.delayed_cycles = self.delay.delayed_cycles;
-        r.law_step_us = self.step.summary_us();
-        r.cycles_without_state = self.cycles_without_state;
-        r.plan_age_us = self.plan_age.summary_us();
-        let rejects = rejects_by_name(&[self.state_in.rejects(), self.plan_in.rejects()]);
-        (r, rejects)
     }
 }

@@ -4,11 +4,12 @@
 //! state. Off the control path: a slow live view loses its own samples (counted), never a
 //! controller's, and a client that connects or stalls costs the controllers nothing but CPU.
 
-use super::driver::{Cycle, Shell, Step};
-use super::lockstep::Lockstep;
+use super::driver::{Cycle, Shell};
 use super::outputs::Histograms;
+use super::tap::{advertise_all, Advertise, Sink, Tap};
+use super::wall_clock::WallClockShell;
 use super::{ProcessError, Session};
-use crate::channels::{Reader, ReaderDepth, Topic};
+use crate::channels::Topic;
 use crate::config::{ClockMode, LoopTiming, Scenario};
 use crate::live::{LinkFrame, LiveServer};
 use crate::recording::{LogRecord, TimeBase};
@@ -19,13 +20,7 @@ use std::collections::BTreeMap;
 
 /// The live view's wiring.
 pub struct LiveShell {
-    state: Reader<JointState>,
-    command: Reader<JointCommand>,
-    telemetry: Reader<Telemetry>,
-    plan: Reader<Plan>,
-    loop_stats: Reader<LoopStats>,
-    heartbeat: Reader<Heartbeat>,
-    fault: Reader<FaultEvent>,
+    tap: Tap,
     scene: Result<ArmScene, String>,
     newest: Option<JointState>,
     sent_tick: Option<u64>,
@@ -35,33 +30,36 @@ pub struct LiveShell {
     clock: ClockMode,
 }
 
-fn pump<T: Topic + LogRecord + Copy>(
-    r: &mut Reader<T>,
-    server: &mut Option<LiveServer>,
-    mut keep: impl FnMut(&T),
-) -> Result<(), ProcessError> {
-    while let Some(m) = r.next_valid()? {
-        keep(&m);
-        if let Some(s) = server.as_mut() {
-            s.forward(&*m).map_err(|e| ProcessError::Live {
-                reason: e.to_string(),
-            })?;
+fn live(e: crate::live::LiveError) -> ProcessError {
+    ProcessError::Live {
+        reason: e.to_string(),
+    }
+}
+
+/// The server as the tap's sink.
+struct Served<'a>(&'a mut Option<LiveServer>);
+
+impl Sink for Served<'_> {
+    fn take<T: Topic + LogRecord>(&mut self, m: &T) -> Result<(), ProcessError> {
+        match self.0.as_mut() {
+            Some(s) => s.forward(m).map_err(live),
+            None => Ok(()),
         }
     }
-    Ok(())
+}
+
+impl Advertise for LiveServer {
+    fn advertise<T: Topic + LogRecord>(&mut self) -> Result<(), ProcessError> {
+        LiveServer::advertise::<T>(self).map_err(live)
+    }
 }
 
 impl LiveShell {
     fn drain(&mut self) -> Result<(), ProcessError> {
-        let server = &mut self.server;
-        let newest = &mut self.newest;
-        pump(&mut self.state, server, |m| *newest = Some(*m))?;
-        pump(&mut self.command, server, |_| {})?;
-        pump(&mut self.telemetry, server, |_| {})?;
-        pump(&mut self.plan, server, |_| {})?;
-        pump(&mut self.loop_stats, server, |_| {})?;
-        pump(&mut self.heartbeat, server, |_| {})?;
-        pump(&mut self.fault, server, |_| {})
+        if let Some(st) = self.tap.drain(&mut Served(&mut self.server))? {
+            self.newest = Some(st);
+        }
+        Ok(())
     }
 
     /// The robot at the newest state, once per new state.
@@ -89,13 +87,8 @@ impl LiveShell {
     }
 }
 
-fn count<T: Topic>(r: &Reader<T>) -> u64 {
-    r.accepted()
-}
-
 impl Shell for LiveShell {
     const ROLE: Role = Role::Live;
-    const UNTIL_STOP: bool = true;
     type Results = LiveResults;
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
@@ -103,9 +96,6 @@ impl Shell for LiveShell {
         if let Err(why) = &scene {
             tracing::warn!("live view: {why}; the channels are served, the 3D scene is not");
         }
-        let live = |e: crate::live::LiveError| ProcessError::Live {
-            reason: e.to_string(),
-        };
         // Up before the start barrier: a taken port stops the run before it starts. Times are
         // placed on the run's time base once its epoch is known.
         let mut server = LiveServer::start(
@@ -118,22 +108,10 @@ impl Shell for LiveShell {
         )
         .map_err(live)?;
         // Every channel advertised at once, so a client sees the whole run from the start.
-        server.advertise::<JointState>().map_err(live)?;
-        server.advertise::<JointCommand>().map_err(live)?;
-        server.advertise::<Telemetry>().map_err(live)?;
-        server.advertise::<Plan>().map_err(live)?;
-        server.advertise::<LoopStats>().map_err(live)?;
-        server.advertise::<Heartbeat>().map_err(live)?;
-        server.advertise::<FaultEvent>().map_err(live)?;
+        advertise_all(&mut server)?;
         tracing::info!("live view: open {} in Foxglove", server.url());
         Ok(LiveShell {
-            state: s.reader(ReaderDepth::Log)?,
-            command: s.reader(ReaderDepth::Log)?,
-            telemetry: s.reader(ReaderDepth::Log)?,
-            plan: s.reader(ReaderDepth::Log)?,
-            loop_stats: s.reader(ReaderDepth::Log)?,
-            heartbeat: s.reader(ReaderDepth::Log)?,
-            fault: s.reader(ReaderDepth::Log)?,
+            tap: Tap::open(s)?,
             scene,
             newest: None,
             sent_tick: None,
@@ -149,70 +127,20 @@ impl Shell for LiveShell {
     }
 
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
-        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
-        let time_base = match self.clock {
-            ClockMode::Lockstep => TimeBase::Simulated { wall_epoch_ns },
-            ClockMode::Realtime => TimeBase::WallClock { wall_epoch_ns },
-        };
+        let time_base = super::driver::time_base(self.clock, epoch);
         if let Some(s) = self.server.as_mut() {
             s.set_time_base(time_base);
         }
         Ok(())
     }
 
-    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        self.drain()?;
-        if let Some(st) = &self.newest {
-            cx.metrics
-                .record_input_age(cx.now_rel().saturating_sub(st.header.publish_ns));
-            cx.s.sim_tick = cx.s.sim_tick.max(st.header.tick);
-        }
-        self.send_scene();
-        Ok(())
-    }
-
-    fn realtime_end(&mut self, _cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
-        self.drain()?;
-        self.send_scene();
-        if let Some(s) = self.server.as_mut() {
-            s.stop();
-        }
-        Ok(())
-    }
-
-    fn lockstep_cycle(
-        &mut self,
-        _cx: &mut Cycle<'_>,
-        _ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
-        unreachable!("the live view runs on the wall clock in both clocks (UNTIL_STOP)")
-    }
-
-    fn rejects_total(&self) -> u64 {
-        0
-    }
-
-    fn report_rejects(&mut self, _s: &mut Session) -> Result<(), ProcessError> {
-        Ok(())
-    }
-
     fn finish(&self, _h: &mut Histograms) -> (LiveResults, BTreeMap<String, u64>) {
-        let received = BTreeMap::from([
-            (JointState::NAME.into(), count(&self.state)),
-            (JointCommand::NAME.into(), count(&self.command)),
-            (Telemetry::NAME.into(), count(&self.telemetry)),
-            (Plan::NAME.into(), count(&self.plan)),
-            (LoopStats::NAME.into(), count(&self.loop_stats)),
-            (Heartbeat::NAME.into(), count(&self.heartbeat)),
-            (FaultEvent::NAME.into(), count(&self.fault)),
-        ]);
-        let lost = self.state.gaps()
-            + self.command.gaps()
-            + self.telemetry.gaps()
-            + self.plan.gaps()
-            + self.loop_stats.gaps()
-            + self.heartbeat.gaps()
-            + self.fault.gaps();
+        let counts = self.tap.counts();
+        let received = counts
+            .iter()
+            .map(|(name, c)| (name.clone(), c.received))
+            .collect();
+        let lost = counts.values().map(|c| c.lost).sum();
         let results = LiveResults {
             url: self
                 .server
@@ -233,5 +161,26 @@ impl Shell for LiveShell {
             },
         };
         (results, BTreeMap::new())
+    }
+}
+
+impl WallClockShell for LiveShell {
+    fn cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.drain()?;
+        if let Some(st) = &self.newest {
+            cx.record_input_age(cx.now_rel(), st.header.publish_ns);
+            cx.s.sim_tick = cx.s.sim_tick.max(st.header.tick);
+        }
+        self.send_scene();
+        Ok(())
+    }
+
+    fn end(&mut self, _cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+        self.drain()?;
+        self.send_scene();
+        if let Some(s) = self.server.as_mut() {
+            s.stop();
+        }
+        Ok(())
     }
 }

@@ -2,37 +2,23 @@
 //! recording on the wall clock until the launcher says stop. At its end it attaches the run's
 //! files to the recording, so the reports can be rebuilt from it alone.
 
-use super::driver::{Cycle, Shell, Step};
-use super::lockstep::Lockstep;
+use super::driver::{Cycle, Shell};
 use super::outputs::Histograms;
+use super::tap::{Sink, Tap};
+use super::wall_clock::WallClockShell;
 use super::{ProcessError, Session};
-use crate::channels::{Reader, ReaderDepth, Topic};
+use crate::channels::Topic;
 use crate::config::{ChunkCompression, ClockMode, LoopTiming, Scenario};
 use crate::layout;
-use crate::recording::{Compression, LogRecord, McapLog, TimeBase};
-use crate::stats::{ChannelCount, LoggerResults};
+use crate::recording::{Compression, LogRecord, McapLog};
+use crate::stats::LoggerResults;
 use crate::wire::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-fn count<T: Topic>(r: &Reader<T>) -> ChannelCount {
-    ChannelCount {
-        received: r.accepted(),
-        lost: r.gaps(),
-        rejected: r.rejects().total(),
-    }
-}
-
-/// The logger's wiring. The control mailboxes overwrite; these queues are the logger's own,
-/// so a slow logger loses its samples, never a controller's.
+/// The logger's wiring: the tap on every channel, and the recording it drains into.
 pub struct LoggerShell {
-    state: Reader<JointState>,
-    command: Reader<JointCommand>,
-    telemetry: Reader<Telemetry>,
-    plan: Reader<Plan>,
-    loop_stats: Reader<LoopStats>,
-    heartbeat: Reader<Heartbeat>,
-    fault: Reader<FaultEvent>,
+    tap: Tap,
     out: PathBuf,
     restarted: bool,
     log: Option<McapLog>,
@@ -56,68 +42,37 @@ fn codec(c: ChunkCompression) -> Compression {
 /// The logger's period in lockstep, µs.
 const LOCKSTEP_DRAIN_US: u64 = 1000;
 
-fn pump<T: Topic + LogRecord>(
-    r: &mut Reader<T>,
-    log: &mut Option<McapLog>,
-    newest: &mut Option<(u64, u64)>,
-) -> Result<u64, ProcessError> {
-    let mut n = 0;
-    while let Some(m) = r.next_valid()? {
-        *newest = Some((m.header().publish_ns, m.header().tick));
-        if let Some(l) = log.as_mut() {
-            l.write(&*m).map_err(|e| ProcessError::Io {
-                role: Role::Logger,
-                path: layout::LOG_FILE.into(),
-                reason: e.to_string(),
-            })?;
-        }
-        n += 1;
+/// The recording as the tap's sink (none before the run epoch opens it).
+struct Recording<'a>(&'a mut Option<McapLog>);
+
+impl Sink for Recording<'_> {
+    fn take<T: Topic + LogRecord>(&mut self, m: &T) -> Result<(), ProcessError> {
+        let Some(l) = self.0.as_mut() else {
+            return Ok(());
+        };
+        l.write(m).map_err(|e| ProcessError::Io {
+            role: Role::Logger,
+            path: layout::LOG_FILE.into(),
+            reason: e.to_string(),
+        })
     }
-    Ok(n)
 }
 
 impl LoggerShell {
     /// Drain every queue into the recording; returns the newest state's (publish time, tick).
     fn drain(&mut self) -> Result<Option<(u64, u64)>, ProcessError> {
-        let (mut state, mut other) = (None, None);
-        let log = &mut self.log;
-        pump(&mut self.state, log, &mut state)?;
-        pump(&mut self.command, log, &mut other)?;
-        pump(&mut self.telemetry, log, &mut other)?;
-        pump(&mut self.plan, log, &mut other)?;
-        pump(&mut self.loop_stats, log, &mut other)?;
-        pump(&mut self.heartbeat, log, &mut other)?;
-        pump(&mut self.fault, log, &mut other)?;
-        Ok(state)
-    }
-
-    fn counts(&self) -> BTreeMap<String, ChannelCount> {
-        BTreeMap::from([
-            (JointState::NAME.into(), count(&self.state)),
-            (JointCommand::NAME.into(), count(&self.command)),
-            (Telemetry::NAME.into(), count(&self.telemetry)),
-            (Plan::NAME.into(), count(&self.plan)),
-            (LoopStats::NAME.into(), count(&self.loop_stats)),
-            (Heartbeat::NAME.into(), count(&self.heartbeat)),
-            (FaultEvent::NAME.into(), count(&self.fault)),
-        ])
+        let newest = self.tap.drain(&mut Recording(&mut self.log))?;
+        Ok(newest.map(|st| (st.header.publish_ns, st.header.tick)))
     }
 }
 
 impl Shell for LoggerShell {
     const ROLE: Role = Role::Logger;
-    const UNTIL_STOP: bool = true;
     type Results = LoggerResults;
 
     fn open(s: &Session) -> Result<Self, ProcessError> {
         Ok(LoggerShell {
-            state: s.reader(ReaderDepth::Log)?,
-            command: s.reader(ReaderDepth::Log)?,
-            telemetry: s.reader(ReaderDepth::Log)?,
-            plan: s.reader(ReaderDepth::Log)?,
-            loop_stats: s.reader(ReaderDepth::Log)?,
-            heartbeat: s.reader(ReaderDepth::Log)?,
-            fault: s.reader(ReaderDepth::Log)?,
+            tap: Tap::open(s)?,
             out: s.args.out.clone(),
             restarted: s.args.join_epoch_ns.is_some(),
             log: None,
@@ -141,27 +96,8 @@ impl Shell for LoggerShell {
         s.logger.timing
     }
 
-    /// In lockstep the plant runs tens of times faster than real time and waits for a
-    /// recording more than `MAX_LEAD` ticks behind: drain every millisecond, not every 10, so
-    /// each drain is short and the plant seldom waits.
-    fn timing_under(s: &Scenario, clock: ClockMode) -> LoopTiming {
-        let mut t = s.logger.timing;
-        if clock == ClockMode::Lockstep {
-            t.period_us = t.period_us.min(LOCKSTEP_DRAIN_US);
-            t.phase_us = t.phase_us.min(t.period_us - 1);
-            t.deadline_us = t.deadline_us.map(|d| d.min(t.period_us));
-        }
-        t
-    }
-
     fn start(&mut self, epoch: u64) -> Result<(), ProcessError> {
-        // The run epoch on the wall clock: realtime log times start there, so viewers show
-        // when the run happened; lockstep log times are simulated time.
-        let wall_epoch_ns = crate::time::wall_clock_of(epoch);
-        let time_base = match self.clock {
-            ClockMode::Lockstep => TimeBase::Simulated { wall_epoch_ns },
-            ClockMode::Realtime => TimeBase::WallClock { wall_epoch_ns },
-        };
+        let time_base = super::driver::time_base(self.clock, epoch);
         // A restarted logger writes a new segment; what the dead one wrote stays as it is.
         let path = match self.restarted {
             false => layout::segment(&self.out, 0),
@@ -198,11 +134,41 @@ impl Shell for LoggerShell {
         Ok(())
     }
 
-    fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+    fn finish(&self, _h: &mut Histograms) -> (LoggerResults, BTreeMap<String, u64>) {
+        let recorded = self
+            .log
+            .as_ref()
+            .map(|l| l.written.iter().map(|(k, v)| (k.to_string(), *v)).collect())
+            .unwrap_or_default();
+        let channels = self.tap.counts();
+        let results = LoggerResults {
+            reordered: self.log.as_ref().map(|l| l.reordered).unwrap_or(0),
+            recorded,
+            lost_total: channels.values().map(|c| c.lost).sum(),
+            channels,
+        };
+        (results, BTreeMap::new())
+    }
+}
+
+impl WallClockShell for LoggerShell {
+    /// In lockstep the plant runs tens of times faster than real time and waits for a
+    /// recording more than `MAX_LEAD` ticks behind: drain every millisecond, not every 10, so
+    /// each drain is short and the plant seldom waits.
+    fn timing_under(s: &Scenario, clock: ClockMode) -> LoopTiming {
+        let mut t = s.logger.timing;
+        if clock == ClockMode::Lockstep {
+            t.period_us = t.period_us.min(LOCKSTEP_DRAIN_US);
+            t.phase_us = t.phase_us.min(t.period_us - 1);
+            t.deadline_us = t.deadline_us.map(|d| d.min(t.period_us));
+        }
+        t
+    }
+
+    fn cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
         let found = self.drain()?;
         if let Some((published, tick)) = found {
-            cx.metrics
-                .record_input_age(cx.now_rel().saturating_sub(published));
+            cx.record_input_age(cx.now_rel(), published);
             // The logger's own messages carry the run's simulated time: the newest state's.
             cx.s.sim_tick = cx.s.sim_tick.max(tick);
         }
@@ -217,40 +183,8 @@ impl Shell for LoggerShell {
         Ok(())
     }
 
-    fn realtime_end(&mut self, _cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
+    fn end(&mut self, _cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
         self.drain().map(|_| ())
-    }
-
-    fn lockstep_cycle(
-        &mut self,
-        _cx: &mut Cycle<'_>,
-        _ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
-        unreachable!("the logger runs on the wall clock in both clocks (UNTIL_STOP)")
-    }
-
-    fn rejects_total(&self) -> u64 {
-        0
-    }
-
-    fn report_rejects(&mut self, _s: &mut Session) -> Result<(), ProcessError> {
-        Ok(())
-    }
-
-    fn finish(&self, _h: &mut Histograms) -> (LoggerResults, BTreeMap<String, u64>) {
-        let recorded = self
-            .log
-            .as_ref()
-            .map(|l| l.written.iter().map(|(k, v)| (k.to_string(), *v)).collect())
-            .unwrap_or_default();
-        let channels = self.counts();
-        let results = LoggerResults {
-            reordered: self.log.as_ref().map(|l| l.reordered).unwrap_or(0),
-            recorded,
-            lost_total: channels.values().map(|c| c.lost).sum(),
-            channels,
-        };
-        (results, BTreeMap::new())
     }
 
     fn before_write(&mut self, _s: &Session, own: &[(String, Vec<u8>)]) {

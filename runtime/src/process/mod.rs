@@ -3,8 +3,13 @@
 //! The driver opens a role's channels and task, announces the process with heartbeats, waits at
 //! the start barrier for the run epoch, applies its real-time requests (realtime clock), runs
 //! its loop, and on exit writes its typed statistics and histograms into the run directory for
-//! the launcher's report. A role's shell ([`plant`], [`fast`], [`slow`], [`logger`]) holds only
-//! its channels, its task and the faults that act on them: the control policy is the task's.
+//! the launcher's report. Shells come in two kinds, each trait only what its kind needs: a
+//! control shell ([`plant`], [`fast`], [`slow`]; [`control_loop`]) is periodic and
+//! lockstep-capable, its inputs rejected and counted; a wall-clock shell ([`logger`], [`live`],
+//! [`bridge`]; [`wall_clock`]) runs on the wall clock in both clocks until the launcher says
+//! stop. The logger and the live view read the run through one [`tap`] of deep queues. A shell
+//! holds only its channels, its task and the faults that act on them: the control policy is
+//! the task's.
 //!
 //! Clocks: in `realtime` every loop sleeps to its absolute releases and reads its inputs by
 //! polling latest-value mailboxes at its phase; in `lockstep` the plant is the master and each
@@ -12,6 +17,7 @@
 //! the rule of [`crate::sim`], so the result is bit-identical to the in-process run.
 
 pub mod bridge;
+pub mod control_loop;
 pub mod driver;
 pub mod fast;
 mod launched_faults;
@@ -23,6 +29,8 @@ pub mod plant;
 mod recorder_pace;
 mod session;
 pub mod slow;
+pub mod tap;
+pub mod wall_clock;
 
 pub use session::{
     install_signal_handlers, stop_signal_name, stop_signalled, ProcessArgs, Session,
@@ -79,15 +87,32 @@ pub enum ProcessError {
     },
 }
 
-/// Run the process of shell `S` to completion. Each binary in `processes/` names its own
-/// shell, so it links only its own code: the control processes carry no live-view server
-/// (with mlockall, every page a binary maps is resident).
-pub fn run_as<S: driver::Shell>(
+/// Run the process of the control shell `S` (plant, fast, slow) to completion. Each binary in
+/// `processes/` names its own shell, so it links only its own code: the control processes
+/// carry no live-view server (with mlockall, every page a binary maps is resident).
+pub fn run_control<S: control_loop::ControlShell>(
     args: &ProcessArgs,
     catalog: crate::tasks::Catalog,
 ) -> Result<(), ProcessError> {
+    let mut session = open(S::ROLE, args, catalog)?;
+    control_loop::run::<S>(&mut session)
+}
+
+/// Run the process of the wall-clock shell `S` (logger, live view, bridge) to completion.
+pub fn run_wall_clock<S: wall_clock::WallClockShell>(
+    args: &ProcessArgs,
+    catalog: crate::tasks::Catalog,
+) -> Result<(), ProcessError> {
+    let mut session = open(S::ROLE, args, catalog)?;
+    wall_clock::run::<S>(&mut session)
+}
+
+fn open(
+    role: Role,
+    args: &ProcessArgs,
+    catalog: crate::tasks::Catalog,
+) -> Result<Session, ProcessError> {
     install_signal_handlers();
     crate::channels::quiet_iceoryx_logging();
-    let mut session = Session::open(S::ROLE, args, catalog)?;
-    driver::run::<S>(&mut session)
+    Session::open(role, args, catalog)
 }

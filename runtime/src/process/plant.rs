@@ -1,7 +1,8 @@
 //! The plant process: the plant task wired to its channels (commands in, states out) and to
 //! the faults that act on them.
 
-use super::driver::{Cycle, Shell, Step};
+use super::control_loop::{ControlShell, Step, Stepped};
+use super::driver::{Cycle, Shell};
 use super::launched_faults::LaunchedFaults;
 use super::lockstep::Lockstep;
 use super::outputs::{rejects_by_name, Histograms};
@@ -138,6 +139,36 @@ impl Shell for PlantShell {
         Ok(())
     }
 
+    fn finish(&self, h: &mut Histograms) -> (PlantResults, BTreeMap<String, u64>) {
+        h.add("sense_to_actuate", &self.sense_to_actuate);
+        let t = &self.task;
+        let results = PlantResults {
+            command_link: self.command_in.counters(),
+            state_corrupted_sent: self.corruptor.corrupted,
+            sensor_frozen_samples: self.sensor.frozen_samples,
+            sensor_noisy_samples: self.sensor.noisy_samples,
+            ticks: t.tick(),
+            final_q: t.q().to_vec(),
+            final_qd: t.qd().to_vec(),
+            trajectory_hash: format!("{:016x}", t.trajectory_hash()),
+            counters: t.counters(),
+            energy: t.energy_report(),
+            watchdog_active_at_end: t.watchdog_active(),
+            safe_stop: t.safe_stop_report().clone(),
+            commands_applied: t.commands_applied(),
+            watchdog_entries_s: t.watchdog_entries_s().to_vec(),
+            sense_to_actuate_us: self.sense_to_actuate.summary_us(),
+            recorder_waits: self.pace.as_ref().map_or(0, |p| p.waits),
+            recorder_wait_ms: self
+                .pace
+                .as_ref()
+                .map_or(0.0, |p| p.waited_ns as f64 * 1e-6),
+        };
+        (results, rejects_by_name(&[self.command_in.rejects()]))
+    }
+}
+
+impl ControlShell for PlantShell {
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
         if let Some(cmd) = self.command_in.drain_latest(cx.sim_ns())? {
             self.offer(&cmd);
@@ -151,8 +182,7 @@ impl Shell for PlantShell {
         }
         self.publish_state()?;
         if let Some(c) = self.task.held() {
-            cx.metrics
-                .record_input_age(cx.now_rel().saturating_sub(c.header.publish_ns));
+            cx.record_input_age(cx.now_rel(), c.header.publish_ns);
         }
         Ok(())
     }
@@ -168,11 +198,7 @@ impl Shell for PlantShell {
         Ok(())
     }
 
-    fn lockstep_cycle(
-        &mut self,
-        cx: &mut Cycle<'_>,
-        ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
+    fn lockstep_cycle(&mut self, cx: &mut Cycle<'_>, ls: &mut Lockstep) -> Stepped {
         let k = cx.k;
         if k > 0 {
             // The fast loop's answer for tick k − 1; without one the held command ages and the
@@ -229,33 +255,5 @@ impl Shell for PlantShell {
             self.command_in.take_new_rejects(),
             Some(Role::Fast),
         )
-    }
-
-    fn finish(&self, h: &mut Histograms) -> (PlantResults, BTreeMap<String, u64>) {
-        h.add("sense_to_actuate", &self.sense_to_actuate);
-        let t = &self.task;
-        let results = PlantResults {
-            command_link: self.command_in.counters(),
-            state_corrupted_sent: self.corruptor.corrupted,
-            sensor_frozen_samples: self.sensor.frozen_samples,
-            sensor_noisy_samples: self.sensor.noisy_samples,
-            ticks: t.tick(),
-            final_q: t.q().to_vec(),
-            final_qd: t.qd().to_vec(),
-            trajectory_hash: format!("{:016x}", t.trajectory_hash()),
-            counters: t.counters(),
-            energy: t.energy_report(),
-            watchdog_active_at_end: t.watchdog_active(),
-            safe_stop: t.safe_stop_report().clone(),
-            commands_applied: t.commands_applied(),
-            watchdog_entries_s: t.watchdog_entries_s().to_vec(),
-            sense_to_actuate_us: self.sense_to_actuate.summary_us(),
-            recorder_waits: self.pace.as_ref().map_or(0, |p| p.waits),
-            recorder_wait_ms: self
-                .pace
-                .as_ref()
-                .map_or(0.0, |p| p.waited_ns as f64 * 1e-6),
-        };
-        (results, rejects_by_name(&[self.command_in.rejects()]))
     }
 }

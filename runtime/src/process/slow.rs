@@ -1,7 +1,8 @@
 //! The slow process: the slow task wired to its channels (states in, plans out) and to the
 //! faults that act on them, the lockstep emulation of a delayed solve included.
 
-use super::driver::{Cycle, Shell, Step};
+use super::control_loop::{ControlShell, FreshStates, Step, Stepped};
+use super::driver::{Cycle, Shell};
 use super::lockstep::{ClockInput, Lockstep};
 use super::outputs::{rejects_by_name, Histograms};
 use super::{ProcessError, Session};
@@ -27,8 +28,7 @@ pub struct SlowShell {
     corruptor: Corruptor,
     delay: ComputeDelay,
     late: LateSolve<Loan<Plan>>,
-    cycles_without_state: u64,
-    last_seq: Option<u64>,
+    states: FreshStates,
     /// Released by arrival: the state of the next cycle, found and not planned from yet.
     pending: Option<Delivered<JointState>>,
     /// Released by arrival: the last cycle planned.
@@ -87,9 +87,8 @@ impl Shell for SlowShell {
             corruptor: Corruptor::for_channel(&s.scenario, "plan"),
             delay: ComputeDelay::for_loop(&s.scenario, "slow"),
             late: LateSolve::default(),
-            cycles_without_state: 0,
+            states: FreshStates::default(),
             solve: LatencyHistogram::new(),
-            last_seq: None,
             pending: None,
             last_cycle: None,
             ratio: s.scenario.slow_ratio().max(1),
@@ -100,6 +99,35 @@ impl Shell for SlowShell {
         s.slow.timing
     }
 
+    fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError> {
+        self.plan_out.set_epoch(epoch_ns);
+        Ok(())
+    }
+
+    fn finish(&self, h: &mut Histograms) -> (SlowResults, BTreeMap<String, u64>) {
+        let mpc = self.task.mpc_report().map(|mut m| {
+            m.solve_us = self.solve.summary_us();
+            m
+        });
+        if mpc.is_some() {
+            h.add("mpc_solve", &self.solve);
+        }
+        let results = SlowResults {
+            planner: self.task.planner_name().to_string(),
+            state_link: self.state_in.counters(),
+            plan_corrupted_sent: self.corruptor.corrupted,
+            delayed_cycles: self.delay.delayed_cycles,
+            busy_cycles: self.late.busy_cycles,
+            superseded_plans: self.late.superseded_plans,
+            plans_published: self.task.plans(),
+            mpc,
+            cycles_without_state: self.states.missed,
+        };
+        (results, rejects_by_name(&[self.state_in.rejects()]))
+    }
+}
+
+impl ControlShell for SlowShell {
     fn ticks_per_cycle(s: &Scenario) -> u64 {
         s.slow_ratio()
     }
@@ -121,16 +149,11 @@ impl Shell for SlowShell {
         if self.last_cycle.is_some_and(|c| cycle <= c) {
             return Ok(None);
         }
-        self.cycles_without_state += cycle - self.last_cycle.map_or(0, |c| c + 1);
+        self.states.missed += cycle - self.last_cycle.map_or(0, |c| c + 1);
         self.last_cycle = Some(cycle);
         let k = state.header.tick;
         self.pending = Some(state);
         Ok(Some(k))
-    }
-
-    fn start(&mut self, epoch_ns: u64) -> Result<(), ProcessError> {
-        self.plan_out.set_epoch(epoch_ns);
-        Ok(())
     }
 
     fn realtime_cycle(&mut self, cx: &mut Cycle<'_>) -> Result<(), ProcessError> {
@@ -138,28 +161,19 @@ impl Shell for SlowShell {
             Some(found) => Some(found),
             None => self.state_in.drain_latest(cx.sim_ns())?,
         };
-        match state {
-            Some(state) if Some(state.header.seq) != self.last_seq => {
-                self.last_seq = Some(state.header.seq);
-                cx.metrics
-                    .record_input_age(cx.now_rel().saturating_sub(state.header.publish_ns));
-                let (mut plan, solve_ns) = self.plan(&state)?;
-                let extra = self.delay.extra_ns(state.header.sample_time_ns);
-                self.delay.burn(extra);
-                plan.solve_ns = solve_ns + extra;
-                self.corruptor.send(&mut self.plan_out, plan)?;
-            }
-            // Stale state: no new plan (the fast loop keeps the last one while it is valid).
-            _ => self.cycles_without_state += 1,
+        // Stale state: no new plan (the fast loop keeps the last one while it is valid).
+        if let Some(state) = self.states.take(state) {
+            cx.record_input_age(cx.now_rel(), state.header.publish_ns);
+            let (mut plan, solve_ns) = self.plan(&state)?;
+            let extra = self.delay.extra_ns(state.header.sample_time_ns);
+            self.delay.burn(extra);
+            plan.solve_ns = solve_ns + extra;
+            self.corruptor.send(&mut self.plan_out, plan)?;
         }
         Ok(())
     }
 
-    fn lockstep_cycle(
-        &mut self,
-        cx: &mut Cycle<'_>,
-        ls: &mut Lockstep,
-    ) -> Result<Step, ProcessError> {
+    fn lockstep_cycle(&mut self, cx: &mut Cycle<'_>, ls: &mut Lockstep) -> Stepped {
         let ratio = cx.s.scenario.slow_ratio();
         let (j, state) = match ls.clock_input(cx.s, &mut self.state_in, cx.k, Role::Plant)? {
             ClockInput::At(state) => (cx.j, state),
@@ -193,7 +207,7 @@ impl Shell for SlowShell {
             }),
         };
         let Some(state) = state else {
-            self.cycles_without_state += 1;
+            self.states.missed += 1;
             self.late_or_hold(cx.s, k, late)?;
             return Ok(Step::Ran {
                 cycle: j,
@@ -203,11 +217,7 @@ impl Shell for SlowShell {
         // The next solve starts in the same cycle, as a periodic loop's next release after an
         // overrun.
         let start = monotonic_ns();
-        cx.metrics.record_input_age(
-            start
-                .saturating_sub(cx.epoch)
-                .saturating_sub(state.header.publish_ns),
-        );
+        cx.record_input_age(start.saturating_sub(cx.epoch), state.header.publish_ns);
         let (mut plan, solve_ns) = self.plan(&state)?;
         let extra = self.delay.extra_ns(state.header.sample_time_ns);
         plan.solve_ns = solve_ns + extra;
@@ -236,27 +246,5 @@ impl Shell for SlowShell {
 
     fn report_rejects(&mut self, s: &mut Session) -> Result<(), ProcessError> {
         s.report_rejects("state", self.state_in.take_new_rejects(), Some(Role::Plant))
-    }
-
-    fn finish(&self, h: &mut Histograms) -> (SlowResults, BTreeMap<String, u64>) {
-        let mpc = self.task.mpc_report().map(|mut m| {
-            m.solve_us = self.solve.summary_us();
-            m
-        });
-        if mpc.is_some() {
-            h.add("mpc_solve", &self.solve);
-        }
-        let results = SlowResults {
-            planner: self.task.planner_name().to_string(),
-            state_link: self.state_in.counters(),
-            plan_corrupted_sent: self.corruptor.corrupted,
-            delayed_cycles: self.delay.delayed_cycles,
-            busy_cycles: self.late.busy_cycles,
-            superseded_plans: self.late.superseded_plans,
-            plans_published: self.task.plans(),
-            mpc,
-            cycles_without_state: self.cycles_without_state,
-        };
-        (results, rejects_by_name(&[self.state_in.rejects()]))
     }
 }

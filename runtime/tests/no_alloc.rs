@@ -78,44 +78,86 @@ fn the_counter_sees_an_allocation() {
     drop(v);
 }
 
+/// Every shipped scenario, by file name.
+fn shipped() -> Vec<String> {
+    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    names
+}
+
+/// The closed loop of scenario `name` for 200 ticks (slow step every 20th) and the watchdog's
+/// safe stop after it: (plant and fast allocations, slow allocations), counted on this thread.
+fn closed_loop_allocations(name: &str) -> (Scenario, u64, u64) {
+    let s = scenario(name);
+    let catalog = cadence::experiments::catalog();
+    let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
+    let mut plant = PlantTask::new(&setup).unwrap();
+    let mut fast = FastTask::new(&setup).unwrap();
+    let mut slow = SlowTask::new(&setup).unwrap();
+    let mut plan = Box::<Plan>::default();
+    let (mut state, mut cmd, mut tel) = (
+        JointState::default(),
+        JointCommand::default(),
+        Telemetry::default(),
+    );
+    let (mut loop_allocs, mut slow_allocs) = (0, 0);
+    for k in 0..200u64 {
+        let (n, _) = allocations(|| plant.measure(&mut state));
+        loop_allocs += n;
+        if k % 20 == 0 {
+            let (n, _) = allocations(|| slow.step(&state, &mut plan));
+            slow_allocs += n;
+        }
+        let (n, _) = allocations(|| {
+            fast.accept_plan(&plan);
+            fast.step(&state, &mut cmd, &mut tel);
+            plant.accept(&cmd);
+            plant.advance(1).unwrap();
+        });
+        loop_allocs += n;
+    }
+    // The watchdog's safe stop too (the held command ages out): brake, then hold.
+    let (n, _) = allocations(|| plant.advance(10).unwrap());
+    (s, loop_allocs + n, slow_allocs)
+}
+
 #[test]
 fn plant_fast_and_slow_steps_allocate_nothing() {
-    // The double integrator, and the PUMA with perturbation, friction and disturbance, plus a
-    // serial-chain plant (RNEA/CRBA), and seed 002's elastic-joint arm under backstepping
-    // (Taylor jets of order 8 in every fast step).
-    for name in [
-        "double-integrator.toml",
-        "puma560-pd.toml",
-        "puma560-chain.toml",
-        "elastic-joint.toml",
-    ] {
-        let s = scenario(name);
-        let catalog = cadence::experiments::catalog();
-        let setup = cadence::tasks::Setup::new(&s, &catalog).unwrap();
-        let mut plant = PlantTask::new(&setup).unwrap();
-        let mut fast = FastTask::new(&setup).unwrap();
-        let mut slow = SlowTask::new(&setup).unwrap();
-        let mut plan = Box::<Plan>::default();
-        let (mut state, mut cmd, mut tel) = (
-            JointState::default(),
-            JointCommand::default(),
-            Telemetry::default(),
+    // Every shipped scenario, whoever brought its model, law and reference: the plant and
+    // fast steps (the watchdog's safe stop included) allocate nothing, and so does the slow
+    // step of every planner but the MPC, whose solver's own allocations are held below. One
+    // thread per scenario (the counter is per thread): seed 001's planning takes seconds.
+    let names = shipped();
+    assert!(names.len() >= 15, "{names:?}");
+    let counted: Vec<(String, Scenario, u64, u64)> = std::thread::scope(|scope| {
+        let runs: Vec<_> = names
+            .iter()
+            .map(|name| (name, scope.spawn(move || closed_loop_allocations(name))))
+            .collect();
+        runs.into_iter()
+            .map(|(name, h)| {
+                let (s, l, sl) = h.join().expect("the closed loop ran");
+                (name.clone(), s, l, sl)
+            })
+            .collect()
+    });
+    for (name, s, loop_allocs, slow_allocs) in counted {
+        assert_eq!(
+            loop_allocs, 0,
+            "{name}: plant and fast steps allocated {loop_allocs} times"
         );
-        let (n, _) = allocations(|| {
-            for k in 0..200u64 {
-                plant.measure(&mut state);
-                if k % 20 == 0 {
-                    slow.step(&state, &mut plan);
-                    fast.accept_plan(&plan);
-                }
-                fast.step(&state, &mut cmd, &mut tel);
-                plant.accept(&cmd);
-                plant.advance(1).unwrap();
-            }
-            // The watchdog's safe stop too (the held command ages out): brake, then hold.
-            plant.advance(10).unwrap();
-        });
-        assert_eq!(n, 0, "{name}: closed-loop steps allocated {n} times");
+        if s.slow.planner != "mpc" {
+            assert_eq!(
+                slow_allocs, 0,
+                "{name}: slow steps allocated {slow_allocs} times"
+            );
+        }
     }
 }
 

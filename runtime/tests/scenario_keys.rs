@@ -102,19 +102,32 @@ fn renaming_any_key_of_any_shipped_scenario_names_it_and_the_required_key_it_lea
 
 #[test]
 fn every_shipped_scenario_builds_its_tasks() {
+    // One thread per scenario: seed 001's planning takes seconds.
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
-    let catalog = cadence::experiments::catalog();
-    let mut built = 0;
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            let s = Scenario::load(&p).unwrap();
-            let setup = Setup::new(&s, &catalog).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            check(&setup).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            built += 1;
+    let files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    std::thread::scope(|scope| {
+        let builds: Vec<_> = files
+            .iter()
+            .map(|p| {
+                scope.spawn(move || {
+                    let catalog = cadence::experiments::catalog();
+                    let s = Scenario::load(p).unwrap();
+                    let setup =
+                        Setup::new(&s, &catalog).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                    check(&setup).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                })
+            })
+            .collect();
+        for b in builds {
+            b.join().expect("the scenario builds");
         }
-    }
-    assert!(built >= 15, "{built}");
+    });
+    assert!(files.len() >= 15, "{files:?}");
 }
 
 #[test]

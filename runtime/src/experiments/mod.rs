@@ -18,6 +18,7 @@
 //! ```
 
 pub mod bench;
+pub mod cart_pole;
 pub mod command;
 pub mod elastic_joint;
 pub mod parallel_legs;

@@ -10,6 +10,7 @@ pub const EXPERIMENTS: &[&dyn Experiment] = &[
     &super::elastic_joint::ElasticJoint,
     &super::prrr::Prrr,
     &super::parallel_legs::ParallelLegs,
+    &super::cart_pole::CartPoleExperiment,
 ];
 
 /// The catalog of a run: the runtime's own plug-ins, then every experiment's.

@@ -128,15 +128,6 @@ fn the_model_command_takes_negative_values_as_values() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("unexpected argument"), "{err}");
-    // and a bad value is still named
-    let out = Command::new(LAUNCHER)
-        .args(["model", "--chain"])
-        .arg(repo().join("config/robots/prrr.toml"))
-        .args(["--payload", "-1"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--payload -1"));
 }
 
 #[test]

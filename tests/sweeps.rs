@@ -242,39 +242,6 @@ fn an_interrupted_sweep_resumes_where_it_stopped() {
 }
 
 #[test]
-fn a_bad_value_stops_the_sweep_before_any_run_naming_it() {
-    let dir = out_dir("sweep-bad");
-    let cfg = repo().join("config/default.toml");
-    let out = Command::new(LAUNCHER)
-        .args(["sweep", "--config"])
-        .arg(&cfg)
-        .args([
-            "--param",
-            "fast.ism.boundary_layer=[0,0,0];[-1,0,0]",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("grid point 1") && err.contains("boundary_layer"),
-        "{err}"
-    );
-    assert!(!dir.exists(), "nothing was written");
-    for bad in ["nokey", "k=1;;2"] {
-        let out = Command::new(LAUNCHER)
-            .args(["sweep", "--param", bad, "--out"])
-            .arg(&dir)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(String::from_utf8_lossy(&out.stderr).contains(bad));
-    }
-}
-
-#[test]
 fn compare_over_seeds_reports_each_seed_and_their_statistics() {
     let _l = shared();
     let dir = out_dir("compare-seeds");

@@ -8,12 +8,14 @@
 //!   [`recording`];
 //! - config: [`config`], plain data;
 //! - math: [`ad`], [`model`], [`control`], plain numbers;
-//! - tasks: [`tasks`] (the task interface, the registry, one task per role) and [`sim`];
+//! - tasks: [`tasks`] (the task interface, the catalog, one task per role), [`sim`] (the closed
+//!   loop in one process) and [`harness`] (one task driven from scripted or recorded inputs);
 //! - faults: [`faults`], injection applied by the process driver;
-//! - shells: [`process`], one driver and the wiring of each role;
+//! - shells: [`process`], control and wall-clock shells, one driver, the wiring of each role;
 //! - report: [`report`], the run's reports and the fault verdicts;
 //! - experiments: [`experiments`], one folder per robot or study (seeds 001–004): its
-//!   plug-ins, checks, planning step and report section, registered in one place.
+//!   plug-ins, checks, planning step, report section, commands and benchmarks, registered
+//!   in one place (the cart-pole is the example of one brought from outside).
 
 #![warn(missing_docs)]
 // Numeric kernels index joints, rows and columns by number, as the equations do.
@@ -28,6 +30,7 @@ pub mod dims;
 pub mod experiments;
 pub mod faults;
 pub mod figure;
+pub mod harness;
 pub mod layout;
 pub mod live;
 pub mod loops;

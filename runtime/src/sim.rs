@@ -8,7 +8,7 @@
 //! period.
 
 use crate::config::{ClockMode, ConfigError, Scenario};
-use crate::stats::{MpcReport, PlantCounters, TrackingSummary, Violations};
+use crate::stats::{EnergyReport, MpcReport, PlantCounters, TrackingSummary, Violations};
 use crate::tasks::{Catalog, Diverged, FastTask, PlantTask, Setup, SlowTask};
 use crate::wire::{JointCommand, JointState, Telemetry};
 use serde::Serialize;
@@ -36,6 +36,8 @@ pub struct SimOutcome {
     pub violations: Violations,
     /// The MPC's account, if the slow loop runs one.
     pub mpc: Option<MpcReport>,
+    /// The plant's energy books at the end.
+    pub energy: EnergyReport,
 }
 
 /// Why an in-process run stopped.
@@ -98,6 +100,7 @@ pub fn simulate_observed(
         plant: plant.counters(),
         violations: f.constraints,
         mpc: slow.mpc_report(),
+        energy: plant.energy_report(),
     })
 }
 

@@ -31,6 +31,7 @@ const PARTS: &[(&str, &str)] = &[
     ("control", "math"),
     ("tasks", "tasks"),
     ("sim", "tasks"),
+    ("harness", "tasks"),
     ("faults", "faults"),
     ("process", "shells"),
     ("report", "report"),
@@ -341,4 +342,62 @@ fn the_scanner_resolves_crate_super_and_groups() {
         &path("experiments::space_robot::SpaceRobot"),
         &folders
     ));
+}
+
+/// Every `cadence::experiments::…` path of a line: the name after `experiments::` (or each
+/// head of a `{ … }` group there).
+fn experiment_paths(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = line;
+    while let Some(i) = rest.find("experiments::") {
+        let tail = &rest[i + "experiments::".len()..];
+        if tail.starts_with('{') {
+            let end = tail.find('}').map(|e| e + 1).unwrap_or(tail.len());
+            out.extend(group_heads(&tail[..end]));
+            rest = &tail[end..];
+        } else {
+            let id: String = tail
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            rest = &tail[id.len().min(tail.len())..];
+            out.push(id);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_binaries_reach_an_experiment_only_through_the_seam() {
+    // The launcher, the command line, the benchmarks and the batch tools use the registry,
+    // the trait and the command and bench tables; an experiment's folder is its own.
+    let src = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/src"));
+    let folders = experiment_folders(src);
+    let top = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../processes/src"));
+    let mut files = Vec::new();
+    sources(top, &mut files);
+    files.sort();
+    let (mut seen, mut violations) = (0, Vec::new());
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            for name in experiment_paths(code_of(line)) {
+                seen += 1;
+                if folders.contains(&name) {
+                    violations.push(format!(
+                        "{}:{}: names experiment {name}'s folder: {}",
+                        file.display(),
+                        n + 1,
+                        line.trim()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(violations.is_empty(), "{}", violations.join("\n"));
+    assert!(seen > 5, "only {seen} paths into experiments seen");
+    assert_eq!(
+        experiment_paths("use cadence::experiments::{self, cart_pole::law}; x::experiments::prrr"),
+        ["self", "cart_pole", "prrr"]
+    );
 }

@@ -181,3 +181,48 @@ fn our_christoffel_matrix_is_the_chains() {
         }
     }
 }
+
+/// Scenario `name` closed in one process in lockstep: the same trajectory as the processes
+/// give, bit for bit (`tests/multiprocess`'s identity test holds that for every scenario).
+fn closed(name: &str) -> cadence::sim::SimOutcome {
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name);
+    let s = cadence::config::Scenario::load(&path).unwrap();
+    cadence::sim::simulate(&s, &cadence::experiments::catalog()).unwrap()
+}
+
+#[test]
+fn the_seed_003_scenarios_do_what_the_seed_says() {
+    // Computed-torque PID on the sinusoids: joint 3 starts 0.3 rad off and converges.
+    let r = closed("prrr-pid.toml");
+    for j in 0..4 {
+        let fin = r.tracking.final_error[j].abs();
+        assert!(fin < 1e-3, "prrr-pid joint {j} final error {fin}");
+    }
+    assert!(
+        r.tracking.max_abs_error[2] >= 0.29,
+        "joint 3 started 0.3 rad away"
+    );
+    // The quintic planner's move, followed closely.
+    let r = closed("prrr-quintic.toml");
+    for j in 0..4 {
+        assert!(r.tracking.max_abs_error[j] < 1e-4, "{:?}", r.tracking);
+    }
+    assert!((r.final_q[3] - std::f64::consts::FRAC_PI_2).abs() < 1e-4);
+    // Open loop: the energy books close to integration accuracy, friction included.
+    let e = closed("prrr-open-loop.toml").energy;
+    assert!(!e.disturbance_active);
+    assert!(e.friction_loss > 0.1, "{e:?}");
+    assert!(e.relative_residual < 1e-9, "{e:?}");
+    // ISM + MPC on this arm from config alone: accurate, every constraint kept, every solve
+    // solved.
+    let r = closed("prrr-mpc-ism.toml");
+    let v = &r.violations;
+    assert!(
+        v.q.iter().chain(&v.qd).chain(&v.v).all(|n| *n == 0),
+        "{v:?}"
+    );
+    assert_eq!(r.mpc.as_ref().map(|m| m.fallback_plans), Some(0));
+    for j in 0..4 {
+        assert!(r.tracking.rms_error[j] < 5e-3, "{:?}", r.tracking);
+    }
+}

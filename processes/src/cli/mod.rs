@@ -51,6 +51,9 @@ enum Cmd {
     Validate(scenario::ValidateArgs),
     /// Remove shared memory left by dead runs.
     Clean,
+    /// List every name a scenario may give (models, laws, planners, references), where each
+    /// comes from and the table it reads, and every experiment.
+    Plugins,
     /// Write one CSV per channel of a run's recording (RUN_DIR/log.mcap) into RUN_DIR/csv/ (a
     /// restarted logger's segment log.N.mcap into RUN_DIR/csv/log.N/).
     ExportCsv(recording::ExportCsvArgs),
@@ -105,6 +108,7 @@ pub fn main() -> ExitCode {
         Cmd::Run(a) => run::run(a).exit(),
         Cmd::Validate(a) => scenario::validate(a).exit(),
         Cmd::Clean => scenario::clean().exit(),
+        Cmd::Plugins => scenario::plugins().exit(),
         Cmd::Report(a) => recording::report(a).exit(),
         Cmd::ExportCsv(a) => recording::export_csv(a).exit(),
         Cmd::RecordingInfo(a) => recording::recording_info(a).exit(),

@@ -40,8 +40,11 @@ fn the_lockstep_processes_match_the_in_process_run_bit_for_bit() {
             String::from_utf8_lossy(&out.stderr)
         );
         let r = report(&dir);
-        let mut s = Scenario::load(&cfg).unwrap();
-        s.scenario.duration_s = 2.0;
+        // The scenario as the processes read it (the run's config.toml): the duration applied,
+        // and an offline plan (seed 001's schedule) read from the run directory, not planned
+        // a second time.
+        let s = Scenario::load(&dir.join("config.toml")).unwrap();
+        assert_eq!(s.scenario.duration_s, 2.0, "{name}");
         let sim =
             cadence::sim::simulate(&s, &cadence::experiments::catalog()).expect("in-process run");
         assert_eq!(

@@ -227,7 +227,7 @@ mod tests {
         // the plant every tick: tracking visibly hurt but bounded, the watchdog idle; then no
         // command: the watchdog takes over once, after its time.
         let s = scenario("puma560-pd.toml");
-        let catalog = crate::experiments::catalog();
+        let catalog = crate::tasks::Catalog::core();
         let setup = Setup::new(&s, &catalog).unwrap();
         let mut plant = PlantHarness::new(&setup).unwrap();
         let mut fast = FastHarness::new(&setup).unwrap();
@@ -261,7 +261,7 @@ mod tests {
         // next cycle follows it.
         use crate::wire::command_flags::{FALLBACK_LAW, STARTUP};
         let s = scenario("default.toml");
-        let catalog = crate::experiments::catalog();
+        let catalog = crate::tasks::Catalog::core();
         let setup = Setup::new(&s, &catalog).unwrap();
         let mut fast = FastHarness::unplanned(&setup).unwrap();
         let mut slow = SlowHarness::new(&setup).unwrap();

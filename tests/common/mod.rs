@@ -130,6 +130,10 @@ impl Drop for RunGuard {
             std::thread::sleep(Duration::from_millis(50));
             clean_run(id);
         }
+        // The run directory goes with a passing test; a failing one's stays to be read.
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
     }
 }
 

@@ -92,7 +92,7 @@ fn split_run(
     duration: &str,
     mpc_extra: &[String],
     during: impl FnOnce(&RunGuard, &RunGuard),
-) -> (Value, Value) {
+) -> (Value, Value, [RunGuard; 2]) {
     let port = free_port();
     let (da, db) = (out_dir(&format!("{name}-a")), out_dir(&format!("{name}-b")));
     let mut a = RunGuard::new(&da);
@@ -114,7 +114,7 @@ fn split_run(
     assert_eq!(a.run_id(), b.run_id());
     assert_all_gone(&a);
     assert_all_gone(&b);
-    (report(&da), report(&db))
+    (report(&da), report(&db), [a, b])
 }
 
 fn bits(v: &Value) -> Vec<u64> {
@@ -128,7 +128,7 @@ fn bits(v: &Value) -> Vec<u64> {
 #[test]
 fn a_lockstep_run_with_the_mpc_on_another_host_equals_the_one_host_run_bit_for_bit() {
     let _lock = shared();
-    let (a, b) = split_run("split-lockstep", "lockstep", "2", &[], |_, _| {});
+    let (a, b, _guards) = split_run("split-lockstep", "lockstep", "2", &[], |_, _| {});
     let one = out_dir("split-lockstep-one");
     let guard = RunGuard::new(&one);
     let out = run(&[
@@ -186,7 +186,7 @@ fn a_realtime_run_with_the_mpc_on_a_host_whose_clock_is_30_s_off_plans_from_ever
     // would start its processes 30 s late. Its bridge sees the two readings disagree and takes
     // the start's lead; its slow loop follows the states as they arrive.
     let offset = ["bridge.clock_offset_us=30000000".to_string()];
-    let (a, b) = split_run("split-realtime", "realtime", "3", &offset, |_, _| {});
+    let (a, b, _guards) = split_run("split-realtime", "realtime", "3", &offset, |_, _| {});
     let dir = std::env::temp_dir().join(format!(
         "cadence-test-split-realtime-b-{}",
         std::process::id()

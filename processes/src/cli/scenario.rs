@@ -40,67 +40,26 @@ pub fn clean() -> Outcome {
 /// The names a scenario may give, by key, with where each comes from and its own table.
 pub fn plugins() -> Outcome {
     let catalog = cadence::experiments::catalog();
-    let mut out = String::new();
-    let set_of = |name: &str| match name {
-        "core" => "the runtime".to_string(),
-        other => format!("experiment {other}"),
-    };
-    let table = |parent: &str, key: Option<&str>| match key {
-        Some(k) => format!(" [{parent}.{k}]"),
-        None => String::new(),
-    };
-    let mut rows: Vec<(&str, String)> = Vec::new();
+    // (config key, the parent of its plug-ins' tables, name, about, table key) of every entry.
+    let mut rows: Vec<(&str, &str, &str, &str, Option<&str>, &str)> = Vec::new();
     for set in catalog.sets() {
-        let from = set_of(set.name);
-        for m in set.models {
-            rows.push((
-                "robot.model",
-                format!(
-                    "{:<20} {} ({from}){}",
-                    m.name,
-                    m.about,
-                    table("robot", m.section.map(|s| s.key))
-                ),
-            ));
-        }
-        for l in set.laws {
-            rows.push((
-                "fast.law",
-                format!(
-                    "{:<20} {} ({from}){}",
-                    l.name,
-                    l.about,
-                    table("fast", l.section.map(|s| s.key))
-                ),
-            ));
-        }
-        for p in set.planners {
-            rows.push((
-                "slow.planner",
-                format!(
-                    "{:<20} {} ({from}){}",
-                    p.name,
-                    p.about,
-                    table("slow", p.section.map(|s| s.key))
-                ),
-            ));
-        }
-        for r in set.references {
-            rows.push((
-                "slow.reference",
-                format!(
-                    "{:<20} {} ({from}){}",
-                    r.name,
-                    r.about,
-                    table("slow", r.section.map(|s| s.key))
-                ),
-            ));
-        }
+        let from = set.name;
+        let key = |e: Option<cadence::tasks::catalog::SectionEntry>| e.map(|s| s.key);
+        rows.extend(set.models.iter().map(|m| ("robot.model", "robot", m.name, m.about, key(m.section), from)));
+        rows.extend(set.laws.iter().map(|l| ("fast.law", "fast", l.name, l.about, key(l.section), from)));
+        rows.extend(set.planners.iter().map(|p| ("slow.planner", "slow", p.name, p.about, key(p.section), from)));
+        rows.extend(set.references.iter().map(|r| ("slow.reference", "slow", r.name, r.about, key(r.section), from)));
     }
+    let mut out = String::new();
     for key in ["robot.model", "fast.law", "slow.planner", "slow.reference"] {
         out.push_str(&format!("{key}:\n"));
-        for (_, line) in rows.iter().filter(|(k, _)| *k == key) {
-            out.push_str(&format!("  {line}\n"));
+        for (_, parent, name, about, table, from) in rows.iter().filter(|r| r.0 == key) {
+            let from = match *from {
+                "core" => "the runtime".to_string(),
+                other => format!("experiment {other}"),
+            };
+            let table = table.map(|k| format!(" [{parent}.{k}]")).unwrap_or_default();
+            out.push_str(&format!("  {name:<20} {about} ({from}){table}\n"));
         }
     }
     out.push_str("experiments:\n");

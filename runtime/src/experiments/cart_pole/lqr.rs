@@ -159,13 +159,7 @@ mod tests {
     use crate::model::Manipulator;
 
     fn params() -> CartPoleParams {
-        CartPoleParams {
-            cart_mass: 1.0,
-            pole_mass: 0.2,
-            pole_com: 0.3,
-            pole_inertia: 0.006,
-            gravity: 9.81,
-        }
+        crate::experiments::cart_pole::model::example()
     }
 
     #[test]

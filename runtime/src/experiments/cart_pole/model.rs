@@ -79,6 +79,18 @@ impl Manipulator for CartPole {
     }
 }
 
+/// The shipped scenario's cart-pole (`config/cart-pole.toml`): the example the tests use.
+#[cfg(test)]
+pub(crate) fn example() -> CartPoleParams {
+    CartPoleParams {
+        cart_mass: 1.0,
+        pole_mass: 0.2,
+        pole_com: 0.3,
+        pole_inertia: 0.006,
+        gravity: 9.81,
+    }
+}
+
 /// The parameters of the model `spec` (`[<section>.cart_pole]`).
 pub fn params(spec: &ModelSpec, section: &str) -> Result<CartPoleParams, ConfigError> {
     cart_pole(&spec.plugins, section)
@@ -129,13 +141,7 @@ mod tests {
     }
 
     fn cart_pole() -> CartPole {
-        CartPole::new(CartPoleParams {
-            cart_mass: 1.0,
-            pole_mass: 0.2,
-            pole_com: 0.3,
-            pole_inertia: 0.006,
-            gravity: 9.81,
-        })
+        CartPole::new(example())
     }
 
     #[test]

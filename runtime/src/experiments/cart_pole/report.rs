@@ -210,16 +210,9 @@ fn figures(design: &Balance, st: &[StateSample], reference: &dyn JointReference)
 mod tests {
     use super::*;
     use crate::control::QuinticTrajectory;
-    use crate::experiments::cart_pole::model::CartPoleParams;
 
     fn design() -> Balance {
-        let p = CartPoleParams {
-            cart_mass: 1.0,
-            pole_mass: 0.2,
-            pole_com: 0.3,
-            pole_inertia: 0.006,
-            gravity: 9.81,
-        };
+        let p = crate::experiments::cart_pole::model::example();
         Balance::design(&p, 0.001, [10.0, 100.0, 1.0, 1.0], 0.1).unwrap()
     }
 

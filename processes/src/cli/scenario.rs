@@ -37,29 +37,70 @@ pub fn clean() -> Outcome {
     }
 }
 
+/// One name a scenario may give.
+struct Entry {
+    /// Its config key (`fast.law`).
+    key: &'static str,
+    /// The parent of its table (`fast`).
+    parent: &'static str,
+    name: &'static str,
+    about: &'static str,
+    /// Its own table under the parent, if it has one.
+    table: Option<&'static str>,
+    /// The plug-in set it comes from.
+    from: &'static str,
+}
+
 /// The names a scenario may give, by key, with where each comes from and its own table.
 pub fn plugins() -> Outcome {
     let catalog = cadence::experiments::catalog();
-    // (config key, the parent of its plug-ins' tables, name, about, table key) of every entry.
-    let mut rows: Vec<(&str, &str, &str, &str, Option<&str>, &str)> = Vec::new();
+    let mut rows: Vec<Entry> = Vec::new();
     for set in catalog.sets() {
-        let from = set.name;
-        let key = |e: Option<cadence::tasks::catalog::SectionEntry>| e.map(|s| s.key);
-        rows.extend(set.models.iter().map(|m| ("robot.model", "robot", m.name, m.about, key(m.section), from)));
-        rows.extend(set.laws.iter().map(|l| ("fast.law", "fast", l.name, l.about, key(l.section), from)));
-        rows.extend(set.planners.iter().map(|p| ("slow.planner", "slow", p.name, p.about, key(p.section), from)));
-        rows.extend(set.references.iter().map(|r| ("slow.reference", "slow", r.name, r.about, key(r.section), from)));
+        let at =
+            |key, parent, name, about, section: Option<cadence::tasks::catalog::SectionEntry>| {
+                Entry {
+                    key,
+                    parent,
+                    name,
+                    about,
+                    table: section.map(|s| s.key),
+                    from: set.name,
+                }
+            };
+        rows.extend(
+            set.models
+                .iter()
+                .map(|m| at("robot.model", "robot", m.name, m.about, m.section)),
+        );
+        rows.extend(
+            set.laws
+                .iter()
+                .map(|l| at("fast.law", "fast", l.name, l.about, l.section)),
+        );
+        rows.extend(
+            set.planners
+                .iter()
+                .map(|p| at("slow.planner", "slow", p.name, p.about, p.section)),
+        );
+        rows.extend(
+            set.references
+                .iter()
+                .map(|r| at("slow.reference", "slow", r.name, r.about, r.section)),
+        );
     }
     let mut out = String::new();
     for key in ["robot.model", "fast.law", "slow.planner", "slow.reference"] {
         out.push_str(&format!("{key}:\n"));
-        for (_, parent, name, about, table, from) in rows.iter().filter(|r| r.0 == key) {
-            let from = match *from {
+        for e in rows.iter().filter(|e| e.key == key) {
+            let from = match e.from {
                 "core" => "the runtime".to_string(),
                 other => format!("experiment {other}"),
             };
-            let table = table.map(|k| format!(" [{parent}.{k}]")).unwrap_or_default();
-            out.push_str(&format!("  {name:<20} {about} ({from}){table}\n"));
+            let table = e
+                .table
+                .map(|k| format!(" [{}.{k}]", e.parent))
+                .unwrap_or_default();
+            out.push_str(&format!("  {:<20} {} ({from}){table}\n", e.name, e.about));
         }
     }
     out.push_str("experiments:\n");

@@ -1,5 +1,6 @@
 //! The catalog of plug-ins a scenario may name: models, laws, planners and references, each by
-//! name with its constructor, grouped in sets: the runtime's own ([`super::registry::CORE`])
+//! name with its constructor, grouped in sets: the runtime's own (`tasks/registry.rs`, which
+//! also makes a catalog: [`Catalog::new`] puts its set first)
 //! and one per experiment. The task layer knows the entries' shape, not who registered them:
 //! whoever builds tasks holds a catalog and hands it in through a [`super::Setup`], so a new
 //! experiment's law or model needs no line in this layer.
@@ -161,7 +162,7 @@ impl PluginSet {
 /// The plug-ins a run may name, set by set; a name is looked up in order, the first set that
 /// has it wins (the runtime's own set comes first, so an experiment cannot shadow it).
 pub struct Catalog {
-    sets: Vec<&'static PluginSet>,
+    pub(super) sets: Vec<&'static PluginSet>,
 }
 
 impl core::fmt::Debug for Catalog {
@@ -193,18 +194,6 @@ fn find<'a, T>(
 }
 
 impl Catalog {
-    /// The runtime's own set, then `sets` in order.
-    pub fn new(sets: impl IntoIterator<Item = &'static PluginSet>) -> Catalog {
-        let mut all = vec![&super::registry::CORE];
-        all.extend(sets);
-        Catalog { sets: all }
-    }
-
-    /// The runtime's own plug-ins alone.
-    pub fn core() -> Catalog {
-        Catalog::new([])
-    }
-
     /// The sets, in lookup order.
     pub fn sets(&self) -> &[&'static PluginSet] {
         &self.sets

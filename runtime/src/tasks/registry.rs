@@ -2,11 +2,22 @@
 //! and references of the reference design and its comparisons. Adding one of these is its file
 //! and one line here; an experiment registers its own in its folder (`cadence::experiments`).
 
-use super::catalog::{LawEntry, ModelEntry, PlannerEntry, PluginSet, ReferenceEntry};
+use super::catalog::{Catalog, LawEntry, ModelEntry, PlannerEntry, PluginSet, ReferenceEntry};
 use super::{builders, laws, planners, reference};
 
-#[cfg(doc)]
-use super::Catalog;
+impl Catalog {
+    /// The runtime's own set, then `sets` in order.
+    pub fn new(sets: impl IntoIterator<Item = &'static PluginSet>) -> Catalog {
+        let mut all = vec![&CORE];
+        all.extend(sets);
+        Catalog { sets: all }
+    }
+
+    /// The runtime's own plug-ins alone.
+    pub fn core() -> Catalog {
+        Catalog::new([])
+    }
+}
 
 /// The runtime's own set.
 pub const CORE: PluginSet = PluginSet {

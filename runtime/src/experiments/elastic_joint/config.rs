@@ -83,12 +83,6 @@ pub fn equilibrium(plugins: &PluginSections) -> Result<EquilibriumSection, Confi
     Ok(e)
 }
 
-/// The check of a present `[<section>.elastic]`: it parses and makes an arm.
-pub fn check_elastic(plugins: &PluginSections, section: &str) -> Result<(), ConfigError> {
-    let e = elastic(plugins, section)?;
-    super::model::params_of(&e, section).map(|_| ())
-}
-
 /// The check of a present `[fast.backstepping]`.
 pub fn check_backstepping(plugins: &PluginSections, _parent: &str) -> Result<(), ConfigError> {
     backstepping(plugins).map(|_| ())

@@ -29,7 +29,7 @@ pub const PLUGINS: PluginSet = PluginSet {
         perturbed: Some(model::perturbed),
         section: Some(SectionEntry {
             key: "elastic",
-            check: config::check_elastic,
+            check: model::check_elastic,
         }),
     }],
     laws: &[LawEntry {

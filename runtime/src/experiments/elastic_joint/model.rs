@@ -2,7 +2,7 @@
 //! `[robot.elastic]` / `[nominal.elastic]`.
 
 use super::config::{elastic, ElasticSection};
-use crate::config::{ConfigError, ModelSpec};
+use crate::config::{ConfigError, ModelSpec, PluginSections};
 use crate::model::{ElasticJoint, ElasticJointParams, Model};
 use crate::rng::SplitMix64;
 
@@ -54,4 +54,9 @@ pub fn perturbed(spec: &ModelSpec, scale: f64, rng: &mut SplitMix64) -> Result<M
         ));
     }
     Ok(Box::new(ElasticJoint::new(params)))
+}
+
+/// The check of a present `[<section>.elastic]`: it parses and makes an arm.
+pub fn check_elastic(plugins: &PluginSections, section: &str) -> Result<(), ConfigError> {
+    params_of(&elastic(plugins, section)?, section).map(|_| ())
 }

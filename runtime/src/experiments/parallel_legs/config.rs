@@ -79,11 +79,6 @@ pub fn platform_move(plugins: &PluginSections) -> Result<PlatformMove, ConfigErr
     Ok(m)
 }
 
-/// The check of a present `[<section>.parallel]`: it parses and makes a mechanism.
-pub fn check_parallel(plugins: &PluginSections, section: &str) -> Result<(), ConfigError> {
-    super::model::params_of(&parallel(plugins, section)?, section).map(|_| ())
-}
-
 /// The check of a present `[slow.platform]`.
 pub fn check_platform_move(plugins: &PluginSections, _parent: &str) -> Result<(), ConfigError> {
     platform_move(plugins).map(|_| ())

@@ -28,7 +28,7 @@ pub const PLUGINS: PluginSet = PluginSet {
         perturbed: Some(model::perturbed),
         section: Some(SectionEntry {
             key: "parallel",
-            check: config::check_parallel,
+            check: model::check_parallel,
         }),
     }],
     references: &[ReferenceEntry {

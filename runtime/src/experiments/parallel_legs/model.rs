@@ -2,7 +2,7 @@
 //! lengths, from `[robot.parallel]` / `[nominal.parallel]`.
 
 use super::config::{parallel, ParallelSection};
-use crate::config::{ConfigError, ModelSpec};
+use crate::config::{ConfigError, ModelSpec, PluginSections};
 use crate::model::parallel::{Geometry, LegPlantParams, ParallelLegs, Pose};
 use crate::model::Model;
 use crate::rng::SplitMix64;
@@ -93,4 +93,9 @@ pub fn perturbed(spec: &ModelSpec, scale: f64, rng: &mut SplitMix64) -> Result<M
         ));
     }
     Ok(Box::new(ParallelLegs::new(p)))
+}
+
+/// The check of a present `[<section>.parallel]`: it parses and makes a mechanism.
+pub fn check_parallel(plugins: &PluginSections, section: &str) -> Result<(), ConfigError> {
+    params_of(&parallel(plugins, section)?, section).map(|_| ())
 }
